@@ -1,0 +1,782 @@
+//! Hand models as data: TOML files in `assets/hands/`, loaded and validated at run
+//! time. A hand is a set of named chains in the paper's palm frame T0, each either
+//! a standard-DH table or URDF-style joints (origin, axis), with optional hardware
+//! joint names, signs, offsets, limits and couplings.
+//!
+//! See `assets/hands/shadow-e-2013.toml` for a file that uses every field.
+
+use std::path::Path;
+
+use glam::{DAffine3, DVec3};
+use serde::Deserialize;
+
+use crate::kinematics::{dh_after, dh_transform, urdf_origin, Chain, Joint};
+
+/// The format tag every hand file carries.
+pub const HAND_FORMAT: &str = "glovemap-hand/1";
+
+/// The hands shipped with glovemap, by name, with their file text.
+pub const BUNDLED: &[(&str, &str)] = &[
+    ("human-thumb", include_str!("../assets/hands/human-thumb.toml")),
+    (
+        "shadow-thumb-paper",
+        include_str!("../assets/hands/shadow-thumb-paper.toml"),
+    ),
+    ("shadow-e-2013", include_str!("../assets/hands/shadow-e-2013.toml")),
+];
+
+/// What can go wrong loading a hand model.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum HandError {
+    /// The file could not be read.
+    #[error("{file}: cannot read: {source}")]
+    Io {
+        /// The file.
+        file: String,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// The TOML did not parse or a field had the wrong type.
+    #[error("{file}:{line}:{column}: {message}")]
+    Syntax {
+        /// The file.
+        file: String,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// What the parser said.
+        message: String,
+    },
+    /// The file parsed but a value is not acceptable.
+    #[error("{file}: {location}: field `{field}`: {message}")]
+    Invalid {
+        /// The file.
+        file: String,
+        /// Which chain / row / joint.
+        location: String,
+        /// The field.
+        field: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// No bundled hand of that name and no such file.
+    #[error("unknown hand `{0}` (bundled: human-thumb, shadow-thumb-paper, shadow-e-2013; or give a path to a .toml file)")]
+    Unknown(String),
+    /// The hand has no chain of that name.
+    #[error("hand `{hand}` has no chain `{chain}` (it has: {available})")]
+    NoChain {
+        /// The hand.
+        hand: String,
+        /// The chain asked for.
+        chain: String,
+        /// The chains it has.
+        available: String,
+    },
+}
+
+/// An angle in a hand file: a number of radians or an expression with `pi`
+/// (`"pi/2"`, `"-pi/2"`, `"3pi/4"`, `"3*pi/2"`, `"0.5pi"`).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(untagged)]
+enum RawAngle {
+    Num(f64),
+    Text(String),
+}
+
+impl RawAngle {
+    fn value(&self) -> Result<f64, String> {
+        match self {
+            RawAngle::Num(v) => Ok(*v),
+            RawAngle::Text(s) => parse_angle(s),
+        }
+    }
+}
+
+/// Parses `"pi/2"`, `"-3pi/4"`, `"3*pi/2"`, `"0.5 pi"`, `"1.2"` into radians.
+pub fn parse_angle(text: &str) -> Result<f64, String> {
+    let s: String = text.chars().filter(|c| !c.is_whitespace()).collect();
+    let bad = || format!("`{text}` is not an angle (a number, or k*pi/m such as \"3pi/4\")");
+    if let Ok(v) = s.parse::<f64>() {
+        return Ok(v);
+    }
+    let (num, den) = match s.split_once('/') {
+        Some((n, d)) => (n, Some(d)),
+        None => (s.as_str(), None),
+    };
+    let Some(pos) = num.find("pi") else {
+        return Err(bad());
+    };
+    let (coef, rest) = num.split_at(pos);
+    if rest != "pi" {
+        return Err(bad());
+    }
+    let coef = coef.trim_end_matches('*');
+    let k = match coef {
+        "" | "+" => 1.0,
+        "-" => -1.0,
+        c => c.parse::<f64>().map_err(|_| bad())?,
+    };
+    let m = match den {
+        None => 1.0,
+        Some(d) => d.parse::<f64>().map_err(|_| bad())?,
+    };
+    if m == 0.0 {
+        return Err(bad());
+    }
+    Ok(k * std::f64::consts::PI / m)
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawHand {
+    format: String,
+    name: String,
+    #[serde(default)]
+    description: String,
+    #[serde(default)]
+    palm: Option<RawOrigin>,
+    #[serde(default)]
+    chain: Vec<RawChain>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawOrigin {
+    #[serde(default)]
+    xyz: Option<[f64; 3]>,
+    #[serde(default)]
+    rpy: Option<[RawAngle; 3]>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawChain {
+    name: String,
+    convention: String,
+    pad_normal: [f64; 3],
+    #[serde(default)]
+    frame: Option<String>,
+    #[serde(default)]
+    row: Vec<RawRow>,
+    #[serde(default)]
+    joint: Vec<RawUrdfJoint>,
+    #[serde(default)]
+    tip: Option<[f64; 3]>,
+    #[serde(default)]
+    coupling: Vec<RawCoupling>,
+    #[serde(default)]
+    glove: Option<Vec<String>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum RawPhi {
+    Fixed(RawAngle),
+    Range([RawAngle; 2]),
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawRow {
+    #[serde(default)]
+    joint: Option<String>,
+    d: f64,
+    #[serde(default)]
+    phi: Option<RawPhi>,
+    a: f64,
+    delta: RawAngle,
+    #[serde(default)]
+    hardware: Option<RawHardware>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawHardware {
+    name: String,
+    #[serde(default = "one")]
+    sign: f64,
+    #[serde(default)]
+    offset: Option<RawAngle>,
+    limits: [RawAngle; 2],
+    #[serde(default)]
+    velocity: Option<f64>,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawUrdfJoint {
+    name: String,
+    #[serde(default)]
+    xyz: Option<[f64; 3]>,
+    #[serde(default)]
+    rpy: Option<[RawAngle; 3]>,
+    axis: [f64; 3],
+    limits: [RawAngle; 2],
+    #[serde(default)]
+    velocity: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCoupling {
+    joint: String,
+    at_most: String,
+}
+
+/// How a model joint relates to the robot's own joint: `model = sign · hw + offset`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HardwareJoint {
+    /// The robot's name for it (`THJ4`).
+    pub name: String,
+    /// +1 or −1.
+    pub sign: f64,
+    /// Radians.
+    pub offset: f64,
+    /// Hardware lower limit (robot convention).
+    pub lower: f64,
+    /// Hardware upper limit (robot convention).
+    pub upper: f64,
+    /// Maximum joint speed in rad/s, if the hand file gives one.
+    pub velocity: Option<f64>,
+}
+
+impl HardwareJoint {
+    /// Robot convention → model (DH or URDF) joint value.
+    pub fn to_model(&self, hw: f64) -> f64 {
+        self.sign * hw + self.offset
+    }
+    /// Model joint value → robot convention.
+    pub fn to_hardware(&self, model: f64) -> f64 {
+        (model - self.offset) / self.sign
+    }
+}
+
+/// `joint ≤ at_most` (indices into the chain's joints): e.g. FFJ1 ≤ FFJ2.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Coupling {
+    /// The joint that is bounded.
+    pub joint: usize,
+    /// The joint that bounds it.
+    pub at_most: usize,
+}
+
+/// A chain of a hand, with what the hand file says about the hardware.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HandChain {
+    /// The kinematic chain (in the paper's frame T0).
+    pub chain: Chain,
+    /// `"dh"` or `"urdf"`: how the file describes it.
+    pub convention: String,
+    /// One entry per joint where the file maps the chain to robot joints.
+    pub hardware: Option<Vec<HardwareJoint>>,
+    /// Inequality couplings between joints.
+    pub couplings: Vec<Coupling>,
+    /// Glove sensors that drive the joints one for one, if the file says so.
+    pub glove: Option<Vec<String>>,
+}
+
+impl HandChain {
+    /// Converts robot-convention joint values (in chain order) to model values.
+    pub fn from_hardware(&self, hw: &[f64]) -> Vec<f64> {
+        match &self.hardware {
+            Some(map) => map.iter().zip(hw).map(|(m, &v)| m.to_model(v)).collect(),
+            None => hw.to_vec(),
+        }
+    }
+
+    /// Converts model joint values to robot convention (in chain order).
+    pub fn to_hardware(&self, q: &[f64]) -> Vec<f64> {
+        match &self.hardware {
+            Some(map) => map.iter().zip(q).map(|(m, &v)| m.to_hardware(v)).collect(),
+            None => q.to_vec(),
+        }
+    }
+
+    /// Robot joint names in chain order (the model names where no map exists).
+    pub fn hardware_names(&self) -> Vec<String> {
+        match &self.hardware {
+            Some(map) => map.iter().map(|m| m.name.clone()).collect(),
+            None => self.chain.joints.iter().map(|j| j.name.clone()).collect(),
+        }
+    }
+
+    /// Clamps to the limits and enforces the couplings (`q_joint ≤ q_at_most`).
+    pub fn make_safe(&self, q: &[f64]) -> Vec<f64> {
+        let mut out = self.chain.clamp(q);
+        for c in &self.couplings {
+            if out[c.joint] > out[c.at_most] {
+                out[c.joint] = out[c.at_most].max(self.chain.joints[c.joint].lower);
+            }
+        }
+        out
+    }
+}
+
+/// A hand model: named chains in the paper's frame T0.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Hand {
+    /// The hand's name (`shadow-e-2013`).
+    pub name: String,
+    /// One line about where the numbers come from.
+    pub description: String,
+    /// The pose of the URDF palm frame in T0, if the file gives one.
+    pub palm: DAffine3,
+    /// The chains, in file order.
+    pub chains: Vec<HandChain>,
+}
+
+impl Hand {
+    /// Loads a bundled hand by name, or a hand file by path.
+    pub fn load(name_or_path: &str) -> Result<Hand, HandError> {
+        if let Some((_, text)) = BUNDLED.iter().find(|(n, _)| *n == name_or_path) {
+            return Hand::parse(text, &format!("assets/hands/{name_or_path}.toml"));
+        }
+        let path = Path::new(name_or_path);
+        if path.extension().is_some_and(|e| e == "toml") || path.exists() {
+            return Hand::from_file(path);
+        }
+        Err(HandError::Unknown(name_or_path.to_string()))
+    }
+
+    /// Reads and validates a hand file.
+    pub fn from_file(path: &Path) -> Result<Hand, HandError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| HandError::Io {
+            file: file.clone(),
+            source,
+        })?;
+        Hand::parse(&text, &file)
+    }
+
+    /// Parses and validates the text of a hand file; `file` names it in errors.
+    pub fn parse(text: &str, file: &str) -> Result<Hand, HandError> {
+        let raw: RawHand = toml::from_str(text).map_err(|e| {
+            let (line, column) = e
+                .span()
+                .map(|s| line_col(text, s.start))
+                .unwrap_or((1, 1));
+            HandError::Syntax {
+                file: file.to_string(),
+                line,
+                column,
+                message: e.message().to_string(),
+            }
+        })?;
+        build_hand(raw, file)
+    }
+
+    /// The chain of that name.
+    pub fn chain(&self, name: &str) -> Result<&HandChain, HandError> {
+        self.chains
+            .iter()
+            .find(|c| c.chain.name == name)
+            .ok_or_else(|| HandError::NoChain {
+                hand: self.name.clone(),
+                chain: name.to_string(),
+                available: self
+                    .chains
+                    .iter()
+                    .map(|c| c.chain.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            })
+    }
+
+    /// The first chain (the one a command uses when none is named).
+    pub fn first_chain(&self) -> Option<&HandChain> {
+        self.chains.first()
+    }
+}
+
+/// 1-based line and column of a byte offset.
+pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let offset = offset.min(text.len());
+    let before = &text[..offset];
+    let line = before.matches('\n').count() + 1;
+    let column = before.rfind('\n').map_or(offset, |p| offset - p - 1) + 1;
+    (line, column)
+}
+
+fn invalid(file: &str, location: &str, field: &str, message: impl Into<String>) -> HandError {
+    HandError::Invalid {
+        file: file.to_string(),
+        location: location.to_string(),
+        field: field.to_string(),
+        message: message.into(),
+    }
+}
+
+fn angle(v: &RawAngle, file: &str, loc: &str, field: &str) -> Result<f64, HandError> {
+    v.value().map_err(|m| invalid(file, loc, field, m))
+}
+
+fn limits(v: &[RawAngle; 2], file: &str, loc: &str, field: &str) -> Result<(f64, f64), HandError> {
+    let lo = angle(&v[0], file, loc, field)?;
+    let hi = angle(&v[1], file, loc, field)?;
+    if !(lo.is_finite() && hi.is_finite()) || lo > hi {
+        return Err(invalid(
+            file,
+            loc,
+            field,
+            format!("limits [{lo}, {hi}] must be finite with lower ≤ upper"),
+        ));
+    }
+    Ok((lo, hi))
+}
+
+fn unit(v: [f64; 3], file: &str, loc: &str, field: &str) -> Result<DVec3, HandError> {
+    let v = DVec3::from_array(v);
+    let n = v.length();
+    if !n.is_finite() || n < 1e-9 {
+        return Err(invalid(file, loc, field, "must be a non-zero finite vector"));
+    }
+    Ok(v / n)
+}
+
+fn origin(o: &Option<RawOrigin>, file: &str, loc: &str) -> Result<DAffine3, HandError> {
+    let Some(o) = o else {
+        return Ok(DAffine3::IDENTITY);
+    };
+    urdf_pose(o.xyz, &o.rpy, file, loc)
+}
+
+fn urdf_pose(
+    xyz: Option<[f64; 3]>,
+    rpy: &Option<[RawAngle; 3]>,
+    file: &str,
+    loc: &str,
+) -> Result<DAffine3, HandError> {
+    let xyz = DVec3::from_array(xyz.unwrap_or([0.0; 3]));
+    if !xyz.is_finite() {
+        return Err(invalid(file, loc, "xyz", "must be finite"));
+    }
+    let rpy = match rpy {
+        Some(r) => DVec3::new(
+            angle(&r[0], file, loc, "rpy")?,
+            angle(&r[1], file, loc, "rpy")?,
+            angle(&r[2], file, loc, "rpy")?,
+        ),
+        None => DVec3::ZERO,
+    };
+    Ok(urdf_origin(xyz, rpy))
+}
+
+fn build_hand(raw: RawHand, file: &str) -> Result<Hand, HandError> {
+    if raw.format != HAND_FORMAT {
+        return Err(invalid(
+            file,
+            "top level",
+            "format",
+            format!("is `{}`, expected `{HAND_FORMAT}`", raw.format),
+        ));
+    }
+    if raw.chain.is_empty() {
+        return Err(invalid(file, "top level", "chain", "a hand needs at least one [[chain]]"));
+    }
+    let palm = origin(&raw.palm, file, "[palm]")?;
+    let mut chains = Vec::new();
+    for rc in &raw.chain {
+        let loc = format!("chain `{}`", rc.name);
+        if chains.iter().any(|c: &HandChain| c.chain.name == rc.name) {
+            return Err(invalid(file, &loc, "name", "two chains share this name"));
+        }
+        let pad_normal = unit(rc.pad_normal, file, &loc, "pad_normal")?;
+        let hc = match rc.convention.as_str() {
+            "dh" => build_dh(rc, pad_normal, file, &loc)?,
+            "urdf" => build_urdf(rc, pad_normal, palm, file, &loc)?,
+            other => {
+                return Err(invalid(
+                    file,
+                    &loc,
+                    "convention",
+                    format!("is `{other}`, expected `dh` or `urdf`"),
+                ))
+            }
+        };
+        chains.push(hc);
+    }
+    Ok(Hand {
+        name: raw.name,
+        description: raw.description,
+        palm,
+        chains,
+    })
+}
+
+fn build_dh(rc: &RawChain, pad_normal: DVec3, file: &str, loc: &str) -> Result<HandChain, HandError> {
+    if !rc.joint.is_empty() || rc.tip.is_some() {
+        return Err(invalid(file, loc, "joint", "a `dh` chain has [[chain.row]]s, not joints or a tip"));
+    }
+    let mut base = DAffine3::IDENTITY;
+    let mut joints: Vec<Joint> = Vec::new();
+    let mut hardware: Vec<Option<HardwareJoint>> = Vec::new();
+    for (i, row) in rc.row.iter().enumerate() {
+        let rloc = format!("{loc}, row {}", i + 1);
+        if !(row.d.is_finite() && row.a.is_finite()) {
+            return Err(invalid(file, &rloc, "d/a", "must be finite"));
+        }
+        let delta = angle(&row.delta, file, &rloc, "delta")?;
+        let hw = match &row.hardware {
+            Some(h) => {
+                let (lower, upper) = limits(&h.limits, file, &rloc, "hardware.limits")?;
+                if h.sign != 1.0 && h.sign != -1.0 {
+                    return Err(invalid(file, &rloc, "hardware.sign", "must be 1 or -1"));
+                }
+                let offset = match &h.offset {
+                    Some(o) => angle(o, file, &rloc, "hardware.offset")?,
+                    None => 0.0,
+                };
+                Some(HardwareJoint {
+                    name: h.name.clone(),
+                    sign: h.sign,
+                    offset,
+                    lower,
+                    upper,
+                    velocity: h.velocity,
+                })
+            }
+            None => None,
+        };
+        let model_limits = hw.as_ref().map(|h| {
+            let a = h.to_model(h.lower);
+            let b = h.to_model(h.upper);
+            (a.min(b), a.max(b))
+        });
+        match (&row.phi, &row.joint) {
+            (Some(RawPhi::Fixed(phi)), None) => {
+                if hw.is_some() {
+                    return Err(invalid(file, &rloc, "hardware", "a fixed row has no hardware joint"));
+                }
+                let phi = angle(phi, file, &rloc, "phi")?;
+                let t = dh_transform(row.d, phi, row.a, delta);
+                match joints.last_mut() {
+                    Some(j) => j.after = j.after * t,
+                    None => base = base * t,
+                }
+            }
+            (Some(RawPhi::Fixed(_)), Some(_)) => {
+                return Err(invalid(file, &rloc, "phi", "a joint row needs a range [lower, upper]"));
+            }
+            (phi, Some(name)) => {
+                let (lower, upper) = match (phi, model_limits) {
+                    (Some(RawPhi::Range(r)), Some((hl, hu))) => {
+                        let (lo, hi) = limits(r, file, &rloc, "phi")?;
+                        if (lo - hl).abs() > 1e-3 || (hi - hu).abs() > 1e-3 {
+                            return Err(invalid(
+                                file,
+                                &rloc,
+                                "phi",
+                                format!("range [{lo}, {hi}] disagrees with the hardware limits mapped to the model, [{hl:.4}, {hu:.4}]"),
+                            ));
+                        }
+                        (lo, hi)
+                    }
+                    (Some(RawPhi::Range(r)), None) => limits(r, file, &rloc, "phi")?,
+                    (None, Some(l)) => l,
+                    (None, None) => {
+                        return Err(invalid(file, &rloc, "phi", "a joint row needs a range or hardware limits"));
+                    }
+                    (Some(RawPhi::Fixed(_)), _) => unreachable_fixed(),
+                };
+                joints.push(Joint {
+                    name: name.clone(),
+                    axis: DVec3::Z,
+                    lower,
+                    upper,
+                    after: dh_after(row.d, row.a, delta),
+                });
+                hardware.push(hw);
+            }
+            (_, None) => {
+                return Err(invalid(file, &rloc, "phi", "a fixed row needs a number; a joint row needs a range and `joint = \"name\"`"));
+            }
+        }
+    }
+    if joints.is_empty() {
+        return Err(invalid(file, loc, "row", "a chain needs at least one joint row"));
+    }
+    finish_chain(rc, base, joints, hardware, pad_normal, "dh", file, loc)
+}
+
+// A `Fixed` phi with a joint name is rejected in an earlier arm; this keeps the
+// match exhaustive without a panic path.
+fn unreachable_fixed() -> (f64, f64) {
+    (0.0, 0.0)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn finish_chain(
+    rc: &RawChain,
+    base: DAffine3,
+    joints: Vec<Joint>,
+    hardware: Vec<Option<HardwareJoint>>,
+    pad_normal: DVec3,
+    convention: &str,
+    file: &str,
+    loc: &str,
+) -> Result<HandChain, HandError> {
+    let hardware = if hardware.iter().all(Option::is_some) {
+        Some(hardware.into_iter().flatten().collect::<Vec<_>>())
+    } else if hardware.iter().all(Option::is_none) {
+        None
+    } else {
+        return Err(invalid(file, loc, "hardware", "give a hardware joint for every joint of the chain or for none"));
+    };
+    let index = |name: &str, field: &str| {
+        joints
+            .iter()
+            .position(|j| j.name == name)
+            .ok_or_else(|| invalid(file, loc, field, format!("no joint `{name}` in this chain")))
+    };
+    let mut couplings = Vec::new();
+    for c in &rc.coupling {
+        couplings.push(Coupling {
+            joint: index(&c.joint, "coupling.joint")?,
+            at_most: index(&c.at_most, "coupling.at_most")?,
+        });
+    }
+    if let Some(g) = &rc.glove {
+        if g.len() != joints.len() {
+            return Err(invalid(file, loc, "glove", format!("names {} sensors for {} joints", g.len(), joints.len())));
+        }
+    }
+    Ok(HandChain {
+        chain: Chain {
+            name: rc.name.clone(),
+            base,
+            joints,
+            pad_normal,
+        },
+        convention: convention.to_string(),
+        hardware,
+        couplings,
+        glove: rc.glove.clone(),
+    })
+}
+
+fn build_urdf(
+    rc: &RawChain,
+    pad_normal: DVec3,
+    palm: DAffine3,
+    file: &str,
+    loc: &str,
+) -> Result<HandChain, HandError> {
+    if !rc.row.is_empty() {
+        return Err(invalid(file, loc, "row", "a `urdf` chain has [[chain.joint]]s, not DH rows"));
+    }
+    let mut base = match rc.frame.as_deref() {
+        None | Some("T0") => DAffine3::IDENTITY,
+        Some("palm") => palm,
+        Some(other) => {
+            return Err(invalid(file, loc, "frame", format!("is `{other}`, expected `T0` or `palm`")))
+        }
+    };
+    let mut joints: Vec<Joint> = Vec::new();
+    for (i, j) in rc.joint.iter().enumerate() {
+        let jloc = format!("{loc}, joint {} ({})", i + 1, j.name);
+        let o = urdf_pose(j.xyz, &j.rpy, file, &jloc)?;
+        match joints.last_mut() {
+            Some(prev) => prev.after = prev.after * o,
+            None => base = base * o,
+        }
+        let (lower, upper) = limits(&j.limits, file, &jloc, "limits")?;
+        joints.push(Joint {
+            name: j.name.clone(),
+            axis: unit(j.axis, file, &jloc, "axis")?,
+            lower,
+            upper,
+            after: DAffine3::IDENTITY,
+        });
+    }
+    let Some(last) = joints.last_mut() else {
+        return Err(invalid(file, loc, "joint", "a chain needs at least one joint"));
+    };
+    if let Some(tip) = rc.tip {
+        let tip = DVec3::from_array(tip);
+        if !tip.is_finite() {
+            return Err(invalid(file, loc, "tip", "must be finite"));
+        }
+        last.after = last.after * DAffine3::from_translation(tip);
+    }
+    let hardware = rc
+        .joint
+        .iter()
+        .map(|j| {
+            Some(HardwareJoint {
+                name: j.name.clone(),
+                sign: 1.0,
+                offset: 0.0,
+                lower: 0.0,
+                upper: 0.0,
+                velocity: j.velocity,
+            })
+        })
+        .collect::<Vec<_>>();
+    let mut hc = finish_chain(rc, base, joints, hardware, pad_normal, "urdf", file, loc)?;
+    // URDF joints are the robot's own: the hardware limits are the joint limits.
+    if let Some(hw) = hc.hardware.as_mut() {
+        for (h, j) in hw.iter_mut().zip(&hc.chain.joints) {
+            h.lower = j.lower;
+            h.upper = j.upper;
+        }
+    }
+    Ok(hc)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn angles_parse() {
+        let pi = std::f64::consts::PI;
+        assert_eq!(parse_angle("pi/2"), Ok(pi / 2.0));
+        assert_eq!(parse_angle("-pi/2"), Ok(-pi / 2.0));
+        assert_eq!(parse_angle("3pi/4"), Ok(3.0 * pi / 4.0));
+        assert_eq!(parse_angle("3*pi/2"), Ok(3.0 * pi / 2.0));
+        assert_eq!(parse_angle(" 1.04 "), Ok(1.04));
+        assert!(parse_angle("pie").is_err());
+        assert!(parse_angle("pi/0").is_err());
+    }
+
+    #[test]
+    fn every_bundled_hand_loads() {
+        for (name, _) in BUNDLED {
+            let h = Hand::load(name).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!(&h.name, name);
+        }
+    }
+
+    #[test]
+    fn syntax_errors_name_line_and_column() {
+        let text = "format = \"glovemap-hand/1\"\nname = \"x\"\n[[chain]]\nname = 3\n";
+        let e = Hand::parse(text, "bad.toml").unwrap_err().to_string();
+        assert!(e.starts_with("bad.toml:4:"), "{e}");
+    }
+
+    #[test]
+    fn bad_limits_name_the_field() {
+        let text = r#"
+format = "glovemap-hand/1"
+name = "x"
+[[chain]]
+name = "c"
+convention = "dh"
+pad_normal = [0, 0, 1]
+[[chain.row]]
+joint = "q"
+d = 0
+phi = [1, 0]
+a = 1
+delta = 0
+"#;
+        let e = Hand::parse(text, "bad.toml").unwrap_err().to_string();
+        assert!(e.contains("row 1") && e.contains("`phi`"), "{e}");
+    }
+}

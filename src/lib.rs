@@ -1,0 +1,8 @@
+//! glovemap: teleoperate the thumb of a Shadow Hand from a CyberGlove II.
+//!
+//! The core (kinematics, hands, glove, map, calibrator, contact, simulation) is
+//! pure: f64, no GPU, window or UI dependency. See `ARCHITECTURE.md`.
+#![warn(missing_docs)]
+
+pub mod hand;
+pub mod kinematics;
