@@ -4,5 +4,13 @@
 //! pure: f64, no GPU, window or UI dependency. See `ARCHITECTURE.md`.
 #![warn(missing_docs)]
 
+pub mod assets;
+pub mod calibrate;
+pub mod evaluate;
+pub mod glove;
 pub mod hand;
 pub mod kinematics;
+pub mod mapping;
+pub mod pinch;
+pub mod sim;
+pub mod workspace;

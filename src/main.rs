@@ -1,1 +1,16 @@
-fn main(){}
+//! The `glovemap` command line: a thin edge over the library.
+
+use std::process::ExitCode;
+
+mod cli;
+mod cli_calib;
+
+fn main() -> ExitCode {
+    match cli::run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("glovemap: error: {e:#}");
+            ExitCode::from(cli::exit_code(&e))
+        }
+    }
+}

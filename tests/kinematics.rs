@@ -133,3 +133,17 @@ fn frames_end_at_the_tip() {
     assert_eq!(p.frames.len(), 5);
     assert!((p.frames[4].translation - p.tip).length() < 1e-12);
 }
+
+#[test]
+fn every_object_of_10_to_90_mm_can_be_pinched_within_hardware_limits() {
+    let hand = Hand::load("shadow-e-2013").unwrap();
+    let th = &hand.chain("thumb").unwrap().chain;
+    let ff = &hand.chain("ff").unwrap().chain;
+    for l in (10..=90).step_by(5) {
+        let p = glovemap::pinch::solve_pinch(th, ff, l as f64, &Default::default());
+        assert!(th.within_limits(&p.thumb, 1e-12) && ff.within_limits(&p.finger, 1e-12));
+        assert!(p.distance_error < 0.5, "{l} mm: distance error {}", p.distance_error);
+        assert!(p.normal_angle_deg >= 120.0, "{l} mm: normals {}°", p.normal_angle_deg);
+        assert!((p.pad_distance - l as f64).abs() < 0.5, "{l} mm: pads {} apart", p.pad_distance);
+    }
+}

@@ -1,0 +1,320 @@
+//! Subcommands, argument parsing and exit codes (0 ok, 2 bad input, 1 internal).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use glam::{DAffine3, DVec3};
+use serde_json::json;
+
+use glovemap::glove::{self, Session};
+use glovemap::hand::{Hand, HandError};
+use glovemap::workspace::{Sampling, Workspace};
+
+/// Marks an error as the user's input (exit code 2).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct BadInput(pub String);
+
+fn bad(msg: impl Into<String>) -> anyhow::Error {
+    BadInput(msg.into()).into()
+}
+
+/// 2 for bad input (our typed input errors, clap's), 1 for everything else.
+pub fn exit_code(e: &anyhow::Error) -> u8 {
+    for cause in e.chain() {
+        if cause.is::<BadInput>()
+            || cause.is::<HandError>()
+            || cause.is::<glove::GloveError>()
+            || cause.is::<glovemap::calibrate::CalibError>()
+            || cause.is::<serde_json::Error>()
+        {
+            return 2;
+        }
+    }
+    1
+}
+
+#[derive(Parser, Debug)]
+#[command(name = "glovemap", version, about = "Data-glove teleoperation of a Shadow Hand thumb: kinematics, minimax calibration, contact checks, simulation, rendering")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Forward kinematics of one chain: tip, pad normal and every frame, as JSON.
+    Fk(FkArgs),
+    /// Sample a chain's workspace; print its volume and bounding box.
+    Workspace(WorkspaceArgs),
+    /// Validate a session file and print its grasps.
+    CheckSession(CheckSessionArgs),
+    /// Calibrate the thumb map from a session (minimax by default).
+    Calibrate(crate::cli_calib::CalibrateArgs),
+    /// Apply a calibration to a test session: the paper's Table 3 figures.
+    Evaluate(crate::cli_calib::EvaluateArgs),
+    /// Simulate operators wearing a CyberGlove II: sessions, profiles, truth.
+    Simulate(SimulateArgs),
+}
+
+#[derive(clap::Args, Debug)]
+struct SimulateArgs {
+    /// Number of subjects.
+    #[arg(long, default_value_t = 6)]
+    subjects: usize,
+    /// Seed of the study: the same seed gives byte-identical files.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Trials per test object.
+    #[arg(long, default_value_t = 5)]
+    trials: u32,
+    /// Output directory.
+    #[arg(long, default_value = "sim")]
+    out: PathBuf,
+}
+
+#[derive(clap::Args, Debug)]
+struct FkArgs {
+    /// Hand: a bundled name (human-thumb, shadow-thumb-paper, shadow-e-2013) or a .toml path.
+    #[arg(long)]
+    hand: String,
+    /// Chain of the hand (default: its first: `thumb`).
+    #[arg(long)]
+    chain: Option<String>,
+    /// Joint values in radians, base to tip, comma separated. For shadow-e-2013 in
+    /// the robot's convention (THJ5..THJ1, FFJ4..FFJ1) unless --dh.
+    #[arg(long, allow_hyphen_values = true)]
+    joints: String,
+    /// Take the model's (Table 2 DH) joints J1..J5 instead of the robot's.
+    #[arg(long)]
+    dh: bool,
+}
+
+#[derive(clap::Args, Debug)]
+struct WorkspaceArgs {
+    /// Hand: a bundled name or a .toml path.
+    #[arg(long)]
+    hand: String,
+    /// Chain of the hand (default: its first).
+    #[arg(long)]
+    chain: Option<String>,
+    /// Number of random samples.
+    #[arg(long, default_value_t = 100_000)]
+    samples: usize,
+    /// Sample a grid of this many values per joint instead of at random.
+    #[arg(long)]
+    grid: Option<usize>,
+    /// Seed of the random sampling.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Write the points (x_mm,y_mm,z_mm, joints) to this CSV file.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+#[derive(clap::Args, Debug)]
+struct CheckSessionArgs {
+    /// The session file (CSV).
+    file: PathBuf,
+}
+
+/// Parses and runs the command line.
+pub fn run() -> Result<()> {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Fk(a) => fk(a),
+        Command::Workspace(a) => workspace(a),
+        Command::CheckSession(a) => check_session(a),
+        Command::Calibrate(a) => crate::cli_calib::calibrate(a),
+        Command::Evaluate(a) => crate::cli_calib::evaluate(a),
+        Command::Simulate(a) => simulate(a),
+    }
+}
+
+/// Parses `"a,b,c"` into numbers, naming the bad one.
+pub fn parse_list(text: &str, what: &str) -> Result<Vec<f64>> {
+    text.split(',')
+        .map(|s| {
+            let s = s.trim();
+            let v: f64 = s
+                .parse()
+                .map_err(|_| bad(format!("{what}: `{s}` is not a number")))?;
+            if !v.is_finite() {
+                return Err(bad(format!("{what}: `{s}` is not finite")));
+            }
+            Ok(v)
+        })
+        .collect()
+}
+
+fn vec3(v: DVec3) -> serde_json::Value {
+    json!([round(v.x), round(v.y), round(v.z)])
+}
+
+fn round(v: f64) -> f64 {
+    (v * 1e6).round() / 1e6
+}
+
+fn frame_json(name: &str, t: &DAffine3) -> serde_json::Value {
+    json!({
+        "name": name,
+        "origin": vec3(t.translation),
+        "x": vec3(t.matrix3.x_axis),
+        "y": vec3(t.matrix3.y_axis),
+        "z": vec3(t.matrix3.z_axis),
+    })
+}
+
+fn fk(a: FkArgs) -> Result<()> {
+    let hand = Hand::load(&a.hand)?;
+    let hc = match &a.chain {
+        Some(c) => hand.chain(c)?,
+        None => hand
+            .first_chain()
+            .ok_or_else(|| bad(format!("hand `{}` has no chain", hand.name)))?,
+    };
+    let values = parse_list(&a.joints, "--joints")?;
+    let dof = hc.chain.dof();
+    if values.len() != dof {
+        let names = if a.dh { hc.chain.joints.iter().map(|j| j.name.clone()).collect() } else { hc.hardware_names() };
+        return Err(bad(format!(
+            "--joints: chain `{}` has {dof} joints ({}), got {} values",
+            hc.chain.name,
+            names.join(","),
+            values.len()
+        )));
+    }
+    let q = if a.dh { values.clone() } else { hc.from_hardware(&values) };
+    if !hc.chain.within_limits(&q, 1e-9) {
+        eprintln!("glovemap: warning: joints outside the chain's limits; computing anyway");
+    }
+    let pose = hc.chain.forward(&q);
+    let mut frames = vec![frame_json("base", &pose.frames[0])];
+    for (j, t) in hc.chain.joints.iter().zip(&pose.frames[1..]) {
+        frames.push(frame_json(&j.name, t));
+    }
+    let out = json!({
+        "hand": hand.name,
+        "chain": hc.chain.name,
+        "joints": hc.chain.joints.iter().zip(&q).map(|(j, v)| (j.name.clone(), json!(round(*v)))).collect::<serde_json::Map<_, _>>(),
+        "tip": vec3(pose.tip),
+        "normal": vec3(pose.normal),
+        "frames": frames,
+    });
+    println!("{}", serde_json::to_string(&out)?);
+    Ok(())
+}
+
+fn workspace(a: WorkspaceArgs) -> Result<()> {
+    let hand = Hand::load(&a.hand)?;
+    let hc = match &a.chain {
+        Some(c) => hand.chain(c)?,
+        None => hand
+            .first_chain()
+            .ok_or_else(|| bad(format!("hand `{}` has no chain", hand.name)))?,
+    };
+    let sampling = match a.grid {
+        Some(n) if n < 2 => return Err(bad("--grid needs at least 2 values per joint")),
+        Some(n) => {
+            let total = (n as f64).powi(hc.chain.dof() as i32);
+            if total > 5e7 {
+                return Err(bad(format!("--grid {n} gives {total:.0} points for {} joints; at most 5e7", hc.chain.dof())));
+            }
+            Sampling::Grid { per_joint: n }
+        }
+        None if a.samples == 0 => return Err(bad("--samples must be > 0")),
+        None => Sampling::Random {
+            samples: a.samples,
+            seed: a.seed,
+        },
+    };
+    let t0 = std::time::Instant::now();
+    let ws = Workspace::sample(&hc.chain, sampling);
+    let sample_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let volume = ws.hull_volume();
+    if let Some(out) = &a.out {
+        let names: Vec<String> = hc.chain.joints.iter().map(|j| format!("{}_rad", j.name)).collect();
+        glove::write_atomic(out, ws.to_csv(&names).as_bytes())
+            .with_context(|| format!("writing {}", out.display()))?;
+    }
+    println!("hand {} chain {}: {} points in {:.1} ms", hand.name, hc.chain.name, ws.len(), sample_ms);
+    println!("convex-hull volume: {:.1} mm^3 ({:.2} cm^3)", volume, volume / 1000.0);
+    println!(
+        "bounding box: x [{:.2}, {:.2}]  y [{:.2}, {:.2}]  z [{:.2}, {:.2}] mm",
+        ws.min.x, ws.max.x, ws.min.y, ws.max.y, ws.min.z, ws.max.z
+    );
+    if let Some(out) = &a.out {
+        println!("wrote {}", out.display());
+    }
+    Ok(())
+}
+
+fn check_session(a: CheckSessionArgs) -> Result<()> {
+    let s = load_session(&a.file)?;
+    let grasps = s.grasps();
+    println!(
+        "{}: {} samples, {} grasps, sensors: {}",
+        a.file.display(),
+        s.rows.len(),
+        grasps.len(),
+        s.sensors.join(",")
+    );
+    println!("{:>9} {:>5} {:>7}  {:>28}  {:>28}", "object_mm", "trial", "samples", "thumb RT/ABD/MPJ/IJ", "index ABD/MPJ/PIJ/DIJ");
+    for g in &grasps {
+        println!(
+            "{:>9} {:>5} {:>7}  {:>28}  {:>28}",
+            glove::fmt_num(g.object_mm),
+            g.trial,
+            g.samples,
+            g.thumb.iter().map(|v| format!("{v:.1}")).collect::<Vec<_>>().join(" "),
+            g.index.iter().map(|v| format!("{v:.1}")).collect::<Vec<_>>().join(" ")
+        );
+    }
+    Ok(())
+}
+
+/// Reads a session, as an input error when it is bad.
+pub fn load_session(path: &Path) -> Result<Session> {
+    Ok(Session::from_file(path)?)
+}
+
+fn simulate(a: SimulateArgs) -> Result<()> {
+    if a.subjects == 0 || a.subjects > 1000 {
+        return Err(bad("--subjects must be 1 to 1000"));
+    }
+    if a.trials == 0 {
+        return Err(bad("--trials must be at least 1"));
+    }
+    let bar = indicatif::ProgressBar::new(a.subjects as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("simulating {bar:30} {pos}/{len} subjects {elapsed}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let mut written = Vec::new();
+    for id in 1..=a.subjects {
+        let d = glovemap::sim::simulate_subject(id, a.seed, a.trials);
+        let dir = a.out.join(format!("subject-{id}"));
+        let files = [
+            ("calibration.csv", d.calibration.to_csv()),
+            ("test.csv", d.test.to_csv()),
+            ("glove.toml", d.subject.profile.to_toml()),
+            ("truth.json", serde_json::to_string_pretty(&glovemap::sim::truth_json(&d))? + "\n"),
+        ];
+        for (name, text) in files {
+            let path = dir.join(name);
+            glove::write_atomic(&path, text.as_bytes()).with_context(|| format!("writing {}", path.display()))?;
+            written.push(path);
+        }
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    println!(
+        "simulated {} subject(s), seed {}: {} files under {}",
+        a.subjects,
+        a.seed,
+        written.len(),
+        a.out.display()
+    );
+    Ok(())
+}
