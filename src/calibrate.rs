@@ -31,7 +31,7 @@ use rayon::prelude::*;
 
 use crate::glove::{Grasp, Profile, Session};
 use crate::hand::{Hand, HandChain};
-use crate::mapping::{index_joints, ThumbMap, N_PARAMS, NOMINAL};
+use crate::mapping::{index_joints, ThumbMap, NOMINAL, N_PARAMS};
 
 /// cos of the widest allowed angle between the pad normals (120°).
 pub const CONE_COS: f64 = -0.5;
@@ -173,9 +173,14 @@ struct Eval {
 
 impl Problem {
     /// Sets up the problem from a session's grasps.
-    pub fn new(hand: &Hand, profile: &Profile, grasps: &[Grasp], file: &str) -> Result<Problem, CalibError> {
+    pub fn new(
+        hand: &Hand,
+        profile: &Profile,
+        grasps: &[Grasp],
+        file: &str,
+    ) -> Result<Problem, CalibError> {
         let chain = |n: &str| {
-            hand.chain(n).map(Clone::clone).map_err(|_| CalibError::Hand {
+            hand.chain(n).cloned().map_err(|_| CalibError::Hand {
                 hand: hand.name.clone(),
                 chain: n.into(),
             })
@@ -212,7 +217,12 @@ impl Problem {
     }
 
     /// Sets up the problem from a whole session.
-    pub fn from_session(hand: &Hand, profile: &Profile, session: &Session, file: &str) -> Result<Problem, CalibError> {
+    pub fn from_session(
+        hand: &Hand,
+        profile: &Profile,
+        session: &Session,
+        file: &str,
+    ) -> Result<Problem, CalibError> {
         Problem::new(hand, profile, &session.grasps(), file)
     }
 
@@ -411,14 +421,27 @@ pub struct Calibration {
 impl Calibration {
     /// Grasps whose normals are outside the friction cone.
     pub fn outside_cone(&self) -> Vec<f64> {
-        self.grasps.iter().filter(|g| !g.in_friction_cone).map(|g| g.object_mm).collect()
+        self.grasps
+            .iter()
+            .filter(|g| !g.in_friction_cone)
+            .map(|g| g.object_mm)
+            .collect()
     }
 }
 
-fn summarize(p: &Problem, metric: Metric, map: ThumbMap, initial: ThumbMap, ms: f64, iters: usize) -> Calibration {
+fn summarize(
+    p: &Problem,
+    metric: Metric,
+    map: ThumbMap,
+    initial: ThumbMap,
+    ms: f64,
+    iters: usize,
+) -> Calibration {
     let grasps = p.report(&map);
     let worst = grasps.iter().map(|g| g.error_mm).fold(0.0, f64::max);
-    let rms = (grasps.iter().map(|g| g.error_mm * g.error_mm).sum::<f64>() / grasps.len().max(1) as f64).sqrt();
+    let rms = (grasps.iter().map(|g| g.error_mm * g.error_mm).sum::<f64>()
+        / grasps.len().max(1) as f64)
+        .sqrt();
     Calibration {
         metric,
         hand: p.hand.clone(),
@@ -436,7 +459,8 @@ fn summarize(p: &Problem, metric: Metric, map: ThumbMap, initial: ThumbMap, ms: 
 /// Parameter scales: A entries in 0.01 rad/count, b entries in 10 counts. The
 /// trust region lives in these units.
 const SCALE: [f64; N_PARAMS] = [
-    0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 10.0, 10.0, 10.0, 10.0,
+    0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 10.0, 10.0, 10.0,
+    10.0,
 ];
 
 fn merit(p: &Problem, map: &ThumbMap, metric: Metric, penalty: f64) -> f64 {
@@ -505,7 +529,8 @@ fn subproblem(
             let r = [e.r.x, e.r.y, e.r.z];
             for a in 0..ns {
                 for b in 0..ns {
-                    p_dense[a][b] += 2.0 * (j[0][a] * j[0][b] + j[1][a] * j[1][b] + j[2][a] * j[2][b]);
+                    p_dense[a][b] +=
+                        2.0 * (j[0][a] * j[0][b] + j[1][a] * j[1][b] + j[2][a] * j[2][b]);
                 }
                 q[a] += 2.0 * (j[0][a] * r[0] + j[1][a] * r[1] + j[2][a] * r[2]);
             }
@@ -528,7 +553,10 @@ fn subproblem(
     let mut rhs: Vec<f64> = Vec::new();
     // Nonnegative cone: cone linearisations, slack ≥ 0, trust region.
     for k in 0..m {
-        let mut row: Vec<(usize, f64)> = (0..ns).filter(|&i| jc[k][i] != 0.0).map(|i| (i, jc[k][i])).collect();
+        let mut row: Vec<(usize, f64)> = (0..ns)
+            .filter(|&i| jc[k][i] != 0.0)
+            .map(|i| (i, jc[k][i]))
+            .collect();
         row.push((iv + k, -1.0));
         rows.push(row);
         rhs.push(CONE_COS - evals[k].c);
@@ -552,7 +580,12 @@ fn subproblem(
             rhs.push(0.0);
             let r = [e.r.x, e.r.y, e.r.z];
             for c in 0..3 {
-                rows.push((0..ns).filter(|&i| j[c][i] != 0.0).map(|i| (i, -j[c][i])).collect());
+                rows.push(
+                    (0..ns)
+                        .filter(|&i| j[c][i] != 0.0)
+                        .map(|i| (i, -j[c][i]))
+                        .collect(),
+                );
                 rhs.push(r[c]);
             }
             cones.push(SupportedConeT::SecondOrderConeT(4));
@@ -710,7 +743,11 @@ pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Option
         iters += ls.iterations;
         candidates.insert(0, ls.map);
     }
-    let penalty = if metric == Metric::LeastSquares { o.penalty * 50.0 } else { o.penalty };
+    let penalty = if metric == Metric::LeastSquares {
+        o.penalty * 50.0
+    } else {
+        o.penalty
+    };
     // Starts are independent: solve them in parallel, pick deterministically
     // (lowest merit, then earliest start).
     let runs: Vec<(ThumbMap, usize, f64)> = candidates
@@ -799,13 +836,24 @@ impl Calibration {
             field: field.into(),
             message,
         };
-        let j: CalibrationJson = serde_json::from_str(text)
-            .map_err(|e| ferr("(json)", format!("line {} column {}: {e}", e.line(), e.column())))?;
+        let j: CalibrationJson = serde_json::from_str(text).map_err(|e| {
+            ferr(
+                "(json)",
+                format!("line {} column {}: {e}", e.line(), e.column()),
+            )
+        })?;
         if j.format != CALIBRATION_FORMAT {
-            return Err(ferr("format", format!("is `{}`, expected `{CALIBRATION_FORMAT}`", j.format)));
+            return Err(ferr(
+                "format",
+                format!("is `{}`, expected `{CALIBRATION_FORMAT}`", j.format),
+            ));
         }
-        let metric = Metric::parse(&j.metric)
-            .ok_or_else(|| ferr("metric", format!("`{}` is not minimax, least-squares or initial", j.metric)))?;
+        let metric = Metric::parse(&j.metric).ok_or_else(|| {
+            ferr(
+                "metric",
+                format!("`{}` is not minimax, least-squares or initial", j.metric),
+            )
+        })?;
         let map = ThumbMap { a: j.a, b: j.b };
         if !map.is_finite() {
             return Err(ferr("A/b", "every entry must be a finite number".into()));

@@ -36,7 +36,11 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
 }
 
 #[derive(Parser, Debug)]
-#[command(name = "glovemap", version, about = "Data-glove teleoperation of a Shadow Hand thumb: kinematics, minimax calibration, contact checks, simulation, rendering")]
+#[command(
+    name = "glovemap",
+    version,
+    about = "Data-glove teleoperation of a Shadow Hand thumb: kinematics, minimax calibration, contact checks, simulation, rendering"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -177,7 +181,11 @@ fn fk(a: FkArgs) -> Result<()> {
     let values = parse_list(&a.joints, "--joints")?;
     let dof = hc.chain.dof();
     if values.len() != dof {
-        let names = if a.dh { hc.chain.joints.iter().map(|j| j.name.clone()).collect() } else { hc.hardware_names() };
+        let names = if a.dh {
+            hc.chain.joints.iter().map(|j| j.name.clone()).collect()
+        } else {
+            hc.hardware_names()
+        };
         return Err(bad(format!(
             "--joints: chain `{}` has {dof} joints ({}), got {} values",
             hc.chain.name,
@@ -185,7 +193,11 @@ fn fk(a: FkArgs) -> Result<()> {
             values.len()
         )));
     }
-    let q = if a.dh { values.clone() } else { hc.from_hardware(&values) };
+    let q = if a.dh {
+        values.clone()
+    } else {
+        hc.from_hardware(&values)
+    };
     if !hc.chain.within_limits(&q, 1e-9) {
         eprintln!("glovemap: warning: joints outside the chain's limits; computing anyway");
     }
@@ -219,7 +231,10 @@ fn workspace(a: WorkspaceArgs) -> Result<()> {
         Some(n) => {
             let total = (n as f64).powi(hc.chain.dof() as i32);
             if total > 5e7 {
-                return Err(bad(format!("--grid {n} gives {total:.0} points for {} joints; at most 5e7", hc.chain.dof())));
+                return Err(bad(format!(
+                    "--grid {n} gives {total:.0} points for {} joints; at most 5e7",
+                    hc.chain.dof()
+                )));
             }
             Sampling::Grid { per_joint: n }
         }
@@ -234,12 +249,27 @@ fn workspace(a: WorkspaceArgs) -> Result<()> {
     let sample_ms = t0.elapsed().as_secs_f64() * 1e3;
     let volume = ws.hull_volume();
     if let Some(out) = &a.out {
-        let names: Vec<String> = hc.chain.joints.iter().map(|j| format!("{}_rad", j.name)).collect();
+        let names: Vec<String> = hc
+            .chain
+            .joints
+            .iter()
+            .map(|j| format!("{}_rad", j.name))
+            .collect();
         glove::write_atomic(out, ws.to_csv(&names).as_bytes())
             .with_context(|| format!("writing {}", out.display()))?;
     }
-    println!("hand {} chain {}: {} points in {:.1} ms", hand.name, hc.chain.name, ws.len(), sample_ms);
-    println!("convex-hull volume: {:.1} mm^3 ({:.2} cm^3)", volume, volume / 1000.0);
+    println!(
+        "hand {} chain {}: {} points in {:.1} ms",
+        hand.name,
+        hc.chain.name,
+        ws.len(),
+        sample_ms
+    );
+    println!(
+        "convex-hull volume: {:.1} mm^3 ({:.2} cm^3)",
+        volume,
+        volume / 1000.0
+    );
     println!(
         "bounding box: x [{:.2}, {:.2}]  y [{:.2}, {:.2}]  z [{:.2}, {:.2}] mm",
         ws.min.x, ws.max.x, ws.min.y, ws.max.y, ws.min.z, ws.max.z
@@ -260,15 +290,26 @@ fn check_session(a: CheckSessionArgs) -> Result<()> {
         grasps.len(),
         s.sensors.join(",")
     );
-    println!("{:>9} {:>5} {:>7}  {:>28}  {:>28}", "object_mm", "trial", "samples", "thumb RT/ABD/MPJ/IJ", "index ABD/MPJ/PIJ/DIJ");
+    println!(
+        "{:>9} {:>5} {:>7}  {:>28}  {:>28}",
+        "object_mm", "trial", "samples", "thumb RT/ABD/MPJ/IJ", "index ABD/MPJ/PIJ/DIJ"
+    );
     for g in &grasps {
         println!(
             "{:>9} {:>5} {:>7}  {:>28}  {:>28}",
             glove::fmt_num(g.object_mm),
             g.trial,
             g.samples,
-            g.thumb.iter().map(|v| format!("{v:.1}")).collect::<Vec<_>>().join(" "),
-            g.index.iter().map(|v| format!("{v:.1}")).collect::<Vec<_>>().join(" ")
+            g.thumb
+                .iter()
+                .map(|v| format!("{v:.1}"))
+                .collect::<Vec<_>>()
+                .join(" "),
+            g.index
+                .iter()
+                .map(|v| format!("{v:.1}"))
+                .collect::<Vec<_>>()
+                .join(" ")
         );
     }
     Ok(())
@@ -288,8 +329,10 @@ fn simulate(a: SimulateArgs) -> Result<()> {
     }
     let bar = indicatif::ProgressBar::new(a.subjects as u64);
     bar.set_style(
-        indicatif::ProgressStyle::with_template("simulating {bar:30} {pos}/{len} subjects {elapsed}")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        indicatif::ProgressStyle::with_template(
+            "simulating {bar:30} {pos}/{len} subjects {elapsed}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     let mut written = Vec::new();
     for id in 1..=a.subjects {
@@ -299,11 +342,15 @@ fn simulate(a: SimulateArgs) -> Result<()> {
             ("calibration.csv", d.calibration.to_csv()),
             ("test.csv", d.test.to_csv()),
             ("glove.toml", d.subject.profile.to_toml()),
-            ("truth.json", serde_json::to_string_pretty(&glovemap::sim::truth_json(&d))? + "\n"),
+            (
+                "truth.json",
+                serde_json::to_string_pretty(&glovemap::sim::truth_json(&d))? + "\n",
+            ),
         ];
         for (name, text) in files {
             let path = dir.join(name);
-            glove::write_atomic(&path, text.as_bytes()).with_context(|| format!("writing {}", path.display()))?;
+            glove::write_atomic(&path, text.as_bytes())
+                .with_context(|| format!("writing {}", path.display()))?;
             written.push(path);
         }
         bar.inc(1);

@@ -61,8 +61,12 @@ pub fn session_or(path: &Option<PathBuf>, bundled: (&str, &str)) -> Result<(Sess
 }
 
 pub fn calibrate(a: CalibrateArgs) -> Result<()> {
-    let metric = Metric::parse(&a.metric)
-        .ok_or_else(|| BadInput(format!("--metric `{}`: expected minimax, least-squares or initial", a.metric)))?;
+    let metric = Metric::parse(&a.metric).ok_or_else(|| {
+        BadInput(format!(
+            "--metric `{}`: expected minimax, least-squares or initial",
+            a.metric
+        ))
+    })?;
     let hand = Hand::load(&a.hand)?;
     let profile = Profile::load(a.glove.as_deref())?;
     let (session, file) = session_or(&a.session, assets::CALIBRATION_SESSION)?;
@@ -73,7 +77,8 @@ pub fn calibrate(a: CalibrateArgs) -> Result<()> {
     };
     let cal = calibrate::calibrate(&problem, &profile, metric, &options);
     print_calibration(&cal, &file);
-    glove::write_atomic(&a.out, cal.to_json().as_bytes()).with_context(|| format!("writing {}", a.out.display()))?;
+    glove::write_atomic(&a.out, cal.to_json().as_bytes())
+        .with_context(|| format!("writing {}", a.out.display()))?;
     println!("wrote {}", a.out.display());
     let outside = cal.outside_cone();
     if !outside.is_empty() {
@@ -86,8 +91,18 @@ pub fn calibrate(a: CalibrateArgs) -> Result<()> {
 }
 
 fn print_calibration(cal: &Calibration, file: &str) {
-    println!("{} calibration of {} ({} grasps), hand {}, glove \"{}\"", cal.metric.name(), file, cal.grasps.len(), cal.hand, cal.glove);
-    println!("{:>9}  {:>9}  {:>12}  {:>7}  {:>13}", "object_mm", "error_mm", "normal_angle", "in_cone", "at_joint_limit");
+    println!(
+        "{} calibration of {} ({} grasps), hand {}, glove \"{}\"",
+        cal.metric.name(),
+        file,
+        cal.grasps.len(),
+        cal.hand,
+        cal.glove
+    );
+    println!(
+        "{:>9}  {:>9}  {:>12}  {:>7}  {:>13}",
+        "object_mm", "error_mm", "normal_angle", "in_cone", "at_joint_limit"
+    );
     for g in &cal.grasps {
         println!(
             "{:>9}  {:>9.3}  {:>11.1}°  {:>7}  {:>13}",
@@ -122,8 +137,22 @@ pub fn evaluate(a: EvaluateArgs) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&out)?);
         return Ok(());
     }
-    println!("{} calibration {} on {} ({} grasps)", cal.metric.name(), a.calibration.display(), file, grasps.len());
-    println!("{:>9}  {:>6}  {:>22}  {:>20}  {:>9}  {:>7}", "object_mm", "grasps", "distance mm (mean±std)", "angle ° (mean±std)", "worst Δd", "in cone");
+    println!(
+        "{} calibration {} on {} ({} grasps)",
+        cal.metric.name(),
+        a.calibration.display(),
+        file,
+        grasps.len()
+    );
+    println!(
+        "{:>9}  {:>6}  {:>22}  {:>20}  {:>9}  {:>7}",
+        "object_mm",
+        "grasps",
+        "distance mm (mean±std)",
+        "angle ° (mean±std)",
+        "worst Δd",
+        "in cone"
+    );
     for r in &table {
         println!(
             "{:>9}  {:>6}  {:>22}  {:>20}  {:>9.2}  {:>6.0}%",

@@ -53,7 +53,10 @@ impl MeanStd {
         } else {
             0.0
         };
-        MeanStd { mean, std: var.sqrt() }
+        MeanStd {
+            mean,
+            std: var.sqrt(),
+        }
     }
 }
 
@@ -75,10 +78,21 @@ pub struct ObjectSummary {
 }
 
 /// Evaluates a thumb map on the grasps of a session.
-pub fn robot_grasps(hand: &Hand, profile: &Profile, map: &ThumbMap, grasps: &[Grasp]) -> Result<Vec<RobotGrasp>, CalibError> {
+pub fn robot_grasps(
+    hand: &Hand,
+    profile: &Profile,
+    map: &ThumbMap,
+    grasps: &[Grasp],
+) -> Result<Vec<RobotGrasp>, CalibError> {
     // The problem set-up gives targets without the grasp-count rule.
-    let thumb = hand.chain("thumb").map_err(|_| CalibError::Hand { hand: hand.name.clone(), chain: "thumb".into() })?;
-    let ff = hand.chain("ff").map_err(|_| CalibError::Hand { hand: hand.name.clone(), chain: "ff".into() })?;
+    let thumb = hand.chain("thumb").map_err(|_| CalibError::Hand {
+        hand: hand.name.clone(),
+        chain: "thumb".into(),
+    })?;
+    let ff = hand.chain("ff").map_err(|_| CalibError::Hand {
+        hand: hand.name.clone(),
+        chain: "ff".into(),
+    })?;
     let p = Problem {
         thumb: thumb.clone(),
         ff: ff.clone(),
@@ -90,7 +104,9 @@ pub fn robot_grasps(hand: &Hand, profile: &Profile, map: &ThumbMap, grasps: &[Gr
         .iter()
         .map(|g| {
             if !g.thumb.iter().chain(&g.index).all(|v| v.is_finite()) {
-                return Err(CalibError::NotFinite { what: format!("grasp of {} mm", g.object_mm) });
+                return Err(CalibError::NotFinite {
+                    what: format!("grasp of {} mm", g.object_mm),
+                });
             }
             let q = crate::mapping::index_joints(profile, ff, &g.index);
             let (f, zf) = ff.chain.tip_and_normal(&q);
@@ -129,7 +145,8 @@ pub fn summarize(grasps: &[RobotGrasp]) -> Vec<ObjectSummary> {
                 distance_mm: MeanStd::of(&d),
                 angle_deg: MeanStd::of(&a),
                 worst_error_mm: gs.iter().map(|g| g.error_mm).fold(0.0, f64::max),
-                in_cone: gs.iter().filter(|g| g.in_friction_cone).count() as f64 / gs.len().max(1) as f64,
+                in_cone: gs.iter().filter(|g| g.in_friction_cone).count() as f64
+                    / gs.len().max(1) as f64,
             }
         })
         .collect()
@@ -137,7 +154,37 @@ pub fn summarize(grasps: &[RobotGrasp]) -> Vec<ObjectSummary> {
 
 /// The paper's Table 3 (six subjects, real hardware): object, distance, angle.
 pub const PAPER_TABLE3: [(f64, MeanStd, MeanStd); 3] = [
-    (25.0, MeanStd { mean: 22.3, std: 3.2 }, MeanStd { mean: 168.7, std: 18.3 }),
-    (50.0, MeanStd { mean: 43.1, std: 6.7 }, MeanStd { mean: 157.4, std: 11.2 }),
-    (75.0, MeanStd { mean: 70.5, std: 7.8 }, MeanStd { mean: 145.5, std: 10.6 }),
+    (
+        25.0,
+        MeanStd {
+            mean: 22.3,
+            std: 3.2,
+        },
+        MeanStd {
+            mean: 168.7,
+            std: 18.3,
+        },
+    ),
+    (
+        50.0,
+        MeanStd {
+            mean: 43.1,
+            std: 6.7,
+        },
+        MeanStd {
+            mean: 157.4,
+            std: 11.2,
+        },
+    ),
+    (
+        75.0,
+        MeanStd {
+            mean: 70.5,
+            std: 7.8,
+        },
+        MeanStd {
+            mean: 145.5,
+            std: 10.6,
+        },
+    ),
 ];

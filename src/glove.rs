@@ -149,7 +149,10 @@ pub type Frame = [f64; 8];
 
 fn sensor_known(name: &str) -> bool {
     // Other CyberGlove sensors may be present: accept any lower-case identifier.
-    !name.is_empty() && name.chars().all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
+    !name.is_empty()
+        && name
+            .chars()
+            .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
 }
 
 impl Session {
@@ -171,11 +174,19 @@ impl Session {
             message,
         };
         let mut comments = Vec::new();
-        let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l.trim_end_matches('\r')));
+        let mut lines = text
+            .lines()
+            .enumerate()
+            .map(|(i, l)| (i + 1, l.trim_end_matches('\r')));
         // Comments, then the header.
         let (header_line, header) = loop {
             match lines.next() {
-                None => return Err(line_err(1, "no header row: the file is empty or only comments".into())),
+                None => {
+                    return Err(line_err(
+                        1,
+                        "no header row: the file is empty or only comments".into(),
+                    ))
+                }
                 Some((_, l)) if l.trim().is_empty() => continue,
                 Some((_, l)) if l.trim_start().starts_with('#') => {
                     comments.push(l.trim_start().trim_start_matches('#').trim().to_string());
@@ -207,17 +218,28 @@ impl Session {
         }
         let find = |n: &str| seen.get(n).copied();
         let Some(c_object) = find("object_mm") else {
-            return Err(line_err(header_line, "header has no `object_mm` column".into()));
+            return Err(line_err(
+                header_line,
+                "header has no `object_mm` column".into(),
+            ));
         };
         let c_trial = find("trial");
         let (c_time, time_in_seconds) = match (find("sample"), find("t_s")) {
             (Some(c), _) => (c, false),
             (None, Some(c)) => (c, true),
-            (None, None) => return Err(line_err(header_line, "header has neither a `sample` nor a `t_s` column".into())),
+            (None, None) => {
+                return Err(line_err(
+                    header_line,
+                    "header has neither a `sample` nor a `t_s` column".into(),
+                ))
+            }
         };
         for s in SENSORS {
             if find(s).is_none() {
-                return Err(line_err(header_line, format!("header has no `{s}` column (required sensor)")));
+                return Err(line_err(
+                    header_line,
+                    format!("header has no `{s}` column (required sensor)"),
+                ));
             }
         }
         let mut sensor_cols = Vec::new();
@@ -242,13 +264,20 @@ impl Session {
                 continue;
             }
             if l.trim_start().starts_with('#') {
-                return Err(line_err(n, "comment lines may only precede the header".into()));
+                return Err(line_err(
+                    n,
+                    "comment lines may only precede the header".into(),
+                ));
             }
             let cells: Vec<&str> = l.split(',').map(str::trim).collect();
             if cells.len() != names.len() {
                 return Err(line_err(
                     n,
-                    format!("has {} fields, the header names {}", cells.len(), names.len()),
+                    format!(
+                        "has {} fields, the header names {}",
+                        cells.len(),
+                        names.len()
+                    ),
                 ));
             }
             let num = |c: usize| -> Result<f64, GloveError> {
@@ -260,7 +289,9 @@ impl Session {
                     field: names[c].clone(),
                     message: m,
                 };
-                let v: f64 = cell.parse().map_err(|_| err(format!("`{cell}` is not a number")))?;
+                let v: f64 = cell
+                    .parse()
+                    .map_err(|_| err(format!("`{cell}` is not a number")))?;
                 if !v.is_finite() {
                     return Err(err(format!("`{cell}` is not a finite number")));
                 }
@@ -275,13 +306,19 @@ impl Session {
             };
             let object_mm = num(c_object)?;
             if object_mm <= 0.0 {
-                return Err(cell_err(c_object, format!("object length {object_mm} mm must be > 0")));
+                return Err(cell_err(
+                    c_object,
+                    format!("object length {object_mm} mm must be > 0"),
+                ));
             }
             let trial = match c_trial {
                 Some(c) => {
                     let v = num(c)?;
                     if v < 0.0 || v.fract() != 0.0 || v > f64::from(u32::MAX) {
-                        return Err(cell_err(c, format!("trial `{}` must be a whole number ≥ 0", cells[c])));
+                        return Err(cell_err(
+                            c,
+                            format!("trial `{}` must be a whole number ≥ 0", cells[c]),
+                        ));
                     }
                     v as u32
                 }
@@ -305,7 +342,10 @@ impl Session {
             });
         }
         if rows.is_empty() {
-            return Err(line_err(header_line, "the session has a header but no rows".into()));
+            return Err(line_err(
+                header_line,
+                "the session has a header but no rows".into(),
+            ));
         }
         Ok(Session {
             comments,
@@ -411,7 +451,11 @@ impl Session {
         if self.has_trial {
             s.push_str(",trial");
         }
-        s.push_str(if self.time_in_seconds { ",t_s" } else { ",sample" });
+        s.push_str(if self.time_in_seconds {
+            ",t_s"
+        } else {
+            ",sample"
+        });
         for n in &self.sensors {
             s.push(',');
             s.push_str(n);
@@ -451,7 +495,10 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), GloveError> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(io)?;
     }
-    let name = path.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_default();
     let tmp = path.with_file_name(format!(".{name}.tmp{}", std::process::id()));
     std::fs::write(&tmp, contents).map_err(io)?;
     std::fs::rename(&tmp, path).map_err(|e| {
@@ -540,14 +587,23 @@ impl Profile {
             message: m,
         };
         if raw.format != GLOVE_FORMAT {
-            return Err(field("format".into(), format!("is `{}`, expected `{GLOVE_FORMAT}`", raw.format)));
+            return Err(field(
+                "format".into(),
+                format!("is `{}`, expected `{GLOVE_FORMAT}`", raw.format),
+            ));
         }
         for s in SENSORS {
             let Some(c) = raw.sensor.get(s) else {
-                return Err(field(format!("sensor.{s}"), "missing: the profile must calibrate all eight sensors".into()));
+                return Err(field(
+                    format!("sensor.{s}"),
+                    "missing: the profile must calibrate all eight sensors".into(),
+                ));
             };
             if !c.gain.is_finite() || c.gain == 0.0 {
-                return Err(field(format!("sensor.{s}.gain"), format!("{} must be finite and non-zero", c.gain)));
+                return Err(field(
+                    format!("sensor.{s}.gain"),
+                    format!("{} must be finite and non-zero", c.gain),
+                ));
             }
             if !c.offset.is_finite() {
                 return Err(field(format!("sensor.{s}.offset"), "must be finite".into()));
@@ -561,7 +617,10 @@ impl Profile {
 
     /// The calibration of a sensor that [`Profile::parse`] guaranteed.
     pub fn cal(&self, sensor: &str) -> SensorCal {
-        self.sensors.get(sensor).copied().unwrap_or(SensorCal { gain: 1.0, offset: 0.0 })
+        self.sensors.get(sensor).copied().unwrap_or(SensorCal {
+            gain: 1.0,
+            offset: 0.0,
+        })
     }
 
     /// The four index-finger angles (FFJ4, FFJ3, FFJ2, FFJ1 in that order, before
@@ -585,9 +644,16 @@ impl Profile {
 
     /// The profile as TOML text.
     pub fn to_toml(&self) -> String {
-        let mut s = format!("format = \"{GLOVE_FORMAT}\"\nname = {}\n", toml_str(&self.name));
+        let mut s = format!(
+            "format = \"{GLOVE_FORMAT}\"\nname = {}\n",
+            toml_str(&self.name)
+        );
         for (n, c) in &self.sensors {
-            let _ = write!(s, "\n[sensor.{n}]\ngain = {:?}\noffset = {:?}\n", c.gain, c.offset);
+            let _ = write!(
+                s,
+                "\n[sensor.{n}]\ngain = {:?}\noffset = {:?}\n",
+                c.gain, c.offset
+            );
         }
         s
     }
@@ -625,7 +691,16 @@ mod tests {
         assert_eq!(g[1].first_line, 5);
         let again = Session::parse(&s.to_csv(), "t.csv").unwrap();
         assert_eq!(again.rows.len(), 3);
-        assert_eq!(again.grasps(), g.iter().cloned().map(|mut x| { x.first_line = if x.object_mm == 10.0 { 3 } else { 5 }; x }).collect::<Vec<_>>());
+        assert_eq!(
+            again.grasps(),
+            g.iter()
+                .cloned()
+                .map(|mut x| {
+                    x.first_line = if x.object_mm == 10.0 { 3 } else { 5 };
+                    x
+                })
+                .collect::<Vec<_>>()
+        );
     }
 
     fn err(text: &str) -> String {
@@ -636,23 +711,39 @@ mod tests {
     fn every_bad_input_names_line_and_column() {
         let e = err(&format!("{HEADER}\n10,0,0,131,97,x,102,120,141,133,127\n"));
         assert!(e.starts_with("s.csv:2: column 6 (`thumb_mpj`)"), "{e}");
-        let e = err(&format!("{HEADER}\n10,0,0,131,97,NaN,102,120,141,133,127\n"));
+        let e = err(&format!(
+            "{HEADER}\n10,0,0,131,97,NaN,102,120,141,133,127\n"
+        ));
         assert!(e.contains("column 6") && e.contains("finite"), "{e}");
-        let e = err(&format!("{HEADER}\n10,0,0,131,97,inf,102,120,141,133,127\n"));
+        let e = err(&format!(
+            "{HEADER}\n10,0,0,131,97,inf,102,120,141,133,127\n"
+        ));
         assert!(e.contains("finite"), "{e}");
-        let e = err(&format!("{HEADER}\n10,0,0,131,97,256,102,120,141,133,127\n"));
+        let e = err(&format!(
+            "{HEADER}\n10,0,0,131,97,256,102,120,141,133,127\n"
+        ));
         assert!(e.contains("outside 0–255"), "{e}");
         let e = err(&format!("{HEADER}\n0,0,0,131,97,25,102,120,141,133,127\n"));
-        assert!(e.contains("column 1 (`object_mm`)") && e.contains("> 0"), "{e}");
+        assert!(
+            e.contains("column 1 (`object_mm`)") && e.contains("> 0"),
+            "{e}"
+        );
         let e = err(&format!("{HEADER}\n"));
         assert!(e.contains("no rows"), "{e}");
         let e = err("object_mm,sample,thumb_rotation\n1,0,3\n");
-        assert!(e.starts_with("s.csv:1:") && e.contains("thumb_abduction"), "{e}");
+        assert!(
+            e.starts_with("s.csv:1:") && e.contains("thumb_abduction"),
+            "{e}"
+        );
         let e = err(&format!("{HEADER}\n10,0,0,131\n"));
         assert!(e.starts_with("s.csv:2:") && e.contains("fields"), "{e}");
-        let e = err(&format!("{HEADER}\n10,0,0,131,97,25,102,120,141,133,127\n# late\n"));
+        let e = err(&format!(
+            "{HEADER}\n10,0,0,131,97,25,102,120,141,133,127\n# late\n"
+        ));
         assert!(e.starts_with("s.csv:3:"), "{e}");
-        let e = err(&format!("{HEADER}\n10,-1,0,131,97,25,102,120,141,133,127\n"));
+        let e = err(&format!(
+            "{HEADER}\n10,-1,0,131,97,25,102,120,141,133,127\n"
+        ));
         assert!(e.contains("(`trial`)"), "{e}");
         let e = err("");
         assert!(e.contains("no header"), "{e}");
@@ -660,7 +751,10 @@ mod tests {
 
     #[test]
     fn extra_sensor_columns_are_carried() {
-        let text = format!("object_mm,t_s,middle_mpj,{}\n30,0.05,17,1,2,3,4,5,6,7,8\n", SENSORS.join(","));
+        let text = format!(
+            "object_mm,t_s,middle_mpj,{}\n30,0.05,17,1,2,3,4,5,6,7,8\n",
+            SENSORS.join(",")
+        );
         let s = Session::parse(&text, "s.csv").unwrap();
         assert!(s.time_in_seconds && !s.has_trial);
         assert_eq!(s.sensors[0], "middle_mpj");
@@ -680,9 +774,16 @@ mod tests {
         let p = Profile::bundled().unwrap();
         let mut q = p.clone();
         q.sensors.remove("index_pij");
-        let e = Profile::parse(&q.to_toml(), "g.toml").unwrap_err().to_string();
-        assert!(e.contains("sensor.index_pij") && e.starts_with("g.toml"), "{e}");
-        let e = Profile::parse("format = 3", "g.toml").unwrap_err().to_string();
+        let e = Profile::parse(&q.to_toml(), "g.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("sensor.index_pij") && e.starts_with("g.toml"),
+            "{e}"
+        );
+        let e = Profile::parse("format = 3", "g.toml")
+            .unwrap_err()
+            .to_string();
         assert!(e.starts_with("g.toml:1:"), "{e}");
     }
 }

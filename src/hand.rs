@@ -17,12 +17,18 @@ pub const HAND_FORMAT: &str = "glovemap-hand/1";
 
 /// The hands shipped with glovemap, by name, with their file text.
 pub const BUNDLED: &[(&str, &str)] = &[
-    ("human-thumb", include_str!("../assets/hands/human-thumb.toml")),
+    (
+        "human-thumb",
+        include_str!("../assets/hands/human-thumb.toml"),
+    ),
     (
         "shadow-thumb-paper",
         include_str!("../assets/hands/shadow-thumb-paper.toml"),
     ),
-    ("shadow-e-2013", include_str!("../assets/hands/shadow-e-2013.toml")),
+    (
+        "shadow-e-2013",
+        include_str!("../assets/hands/shadow-e-2013.toml"),
+    ),
 ];
 
 /// What can go wrong loading a hand model.
@@ -357,10 +363,7 @@ impl Hand {
     /// Parses and validates the text of a hand file; `file` names it in errors.
     pub fn parse(text: &str, file: &str) -> Result<Hand, HandError> {
         let raw: RawHand = toml::from_str(text).map_err(|e| {
-            let (line, column) = e
-                .span()
-                .map(|s| line_col(text, s.start))
-                .unwrap_or((1, 1));
+            let (line, column) = e.span().map(|s| line_col(text, s.start)).unwrap_or((1, 1));
             HandError::Syntax {
                 file: file.to_string(),
                 line,
@@ -434,7 +437,12 @@ fn unit(v: [f64; 3], file: &str, loc: &str, field: &str) -> Result<DVec3, HandEr
     let v = DVec3::from_array(v);
     let n = v.length();
     if !n.is_finite() || n < 1e-9 {
-        return Err(invalid(file, loc, field, "must be a non-zero finite vector"));
+        return Err(invalid(
+            file,
+            loc,
+            field,
+            "must be a non-zero finite vector",
+        ));
     }
     Ok(v / n)
 }
@@ -477,7 +485,12 @@ fn build_hand(raw: RawHand, file: &str) -> Result<Hand, HandError> {
         ));
     }
     if raw.chain.is_empty() {
-        return Err(invalid(file, "top level", "chain", "a hand needs at least one [[chain]]"));
+        return Err(invalid(
+            file,
+            "top level",
+            "chain",
+            "a hand needs at least one [[chain]]",
+        ));
     }
     let palm = origin(&raw.palm, file, "[palm]")?;
     let mut chains = Vec::new();
@@ -509,9 +522,19 @@ fn build_hand(raw: RawHand, file: &str) -> Result<Hand, HandError> {
     })
 }
 
-fn build_dh(rc: &RawChain, pad_normal: DVec3, file: &str, loc: &str) -> Result<HandChain, HandError> {
+fn build_dh(
+    rc: &RawChain,
+    pad_normal: DVec3,
+    file: &str,
+    loc: &str,
+) -> Result<HandChain, HandError> {
     if !rc.joint.is_empty() || rc.tip.is_some() {
-        return Err(invalid(file, loc, "joint", "a `dh` chain has [[chain.row]]s, not joints or a tip"));
+        return Err(invalid(
+            file,
+            loc,
+            "joint",
+            "a `dh` chain has [[chain.row]]s, not joints or a tip",
+        ));
     }
     let mut base = DAffine3::IDENTITY;
     let mut joints: Vec<Joint> = Vec::new();
@@ -551,17 +574,27 @@ fn build_dh(rc: &RawChain, pad_normal: DVec3, file: &str, loc: &str) -> Result<H
         match (&row.phi, &row.joint) {
             (Some(RawPhi::Fixed(phi)), None) => {
                 if hw.is_some() {
-                    return Err(invalid(file, &rloc, "hardware", "a fixed row has no hardware joint"));
+                    return Err(invalid(
+                        file,
+                        &rloc,
+                        "hardware",
+                        "a fixed row has no hardware joint",
+                    ));
                 }
                 let phi = angle(phi, file, &rloc, "phi")?;
                 let t = dh_transform(row.d, phi, row.a, delta);
                 match joints.last_mut() {
-                    Some(j) => j.after = j.after * t,
-                    None => base = base * t,
+                    Some(j) => j.after *= t,
+                    None => base *= t,
                 }
             }
             (Some(RawPhi::Fixed(_)), Some(_)) => {
-                return Err(invalid(file, &rloc, "phi", "a joint row needs a range [lower, upper]"));
+                return Err(invalid(
+                    file,
+                    &rloc,
+                    "phi",
+                    "a joint row needs a range [lower, upper]",
+                ));
             }
             (phi, Some(name)) => {
                 let (lower, upper) = match (phi, model_limits) {
@@ -580,7 +613,12 @@ fn build_dh(rc: &RawChain, pad_normal: DVec3, file: &str, loc: &str) -> Result<H
                     (Some(RawPhi::Range(r)), None) => limits(r, file, &rloc, "phi")?,
                     (None, Some(l)) => l,
                     (None, None) => {
-                        return Err(invalid(file, &rloc, "phi", "a joint row needs a range or hardware limits"));
+                        return Err(invalid(
+                            file,
+                            &rloc,
+                            "phi",
+                            "a joint row needs a range or hardware limits",
+                        ));
                     }
                     (Some(RawPhi::Fixed(_)), _) => unreachable_fixed(),
                 };
@@ -594,12 +632,22 @@ fn build_dh(rc: &RawChain, pad_normal: DVec3, file: &str, loc: &str) -> Result<H
                 hardware.push(hw);
             }
             (_, None) => {
-                return Err(invalid(file, &rloc, "phi", "a fixed row needs a number; a joint row needs a range and `joint = \"name\"`"));
+                return Err(invalid(
+                    file,
+                    &rloc,
+                    "phi",
+                    "a fixed row needs a number; a joint row needs a range and `joint = \"name\"`",
+                ));
             }
         }
     }
     if joints.is_empty() {
-        return Err(invalid(file, loc, "row", "a chain needs at least one joint row"));
+        return Err(invalid(
+            file,
+            loc,
+            "row",
+            "a chain needs at least one joint row",
+        ));
     }
     finish_chain(rc, base, joints, hardware, pad_normal, "dh", file, loc)
 }
@@ -626,7 +674,12 @@ fn finish_chain(
     } else if hardware.iter().all(Option::is_none) {
         None
     } else {
-        return Err(invalid(file, loc, "hardware", "give a hardware joint for every joint of the chain or for none"));
+        return Err(invalid(
+            file,
+            loc,
+            "hardware",
+            "give a hardware joint for every joint of the chain or for none",
+        ));
     };
     let index = |name: &str, field: &str| {
         joints
@@ -643,7 +696,12 @@ fn finish_chain(
     }
     if let Some(g) = &rc.glove {
         if g.len() != joints.len() {
-            return Err(invalid(file, loc, "glove", format!("names {} sensors for {} joints", g.len(), joints.len())));
+            return Err(invalid(
+                file,
+                loc,
+                "glove",
+                format!("names {} sensors for {} joints", g.len(), joints.len()),
+            ));
         }
     }
     Ok(HandChain {
@@ -668,13 +726,23 @@ fn build_urdf(
     loc: &str,
 ) -> Result<HandChain, HandError> {
     if !rc.row.is_empty() {
-        return Err(invalid(file, loc, "row", "a `urdf` chain has [[chain.joint]]s, not DH rows"));
+        return Err(invalid(
+            file,
+            loc,
+            "row",
+            "a `urdf` chain has [[chain.joint]]s, not DH rows",
+        ));
     }
     let mut base = match rc.frame.as_deref() {
         None | Some("T0") => DAffine3::IDENTITY,
         Some("palm") => palm,
         Some(other) => {
-            return Err(invalid(file, loc, "frame", format!("is `{other}`, expected `T0` or `palm`")))
+            return Err(invalid(
+                file,
+                loc,
+                "frame",
+                format!("is `{other}`, expected `T0` or `palm`"),
+            ))
         }
     };
     let mut joints: Vec<Joint> = Vec::new();
@@ -682,8 +750,8 @@ fn build_urdf(
         let jloc = format!("{loc}, joint {} ({})", i + 1, j.name);
         let o = urdf_pose(j.xyz, &j.rpy, file, &jloc)?;
         match joints.last_mut() {
-            Some(prev) => prev.after = prev.after * o,
-            None => base = base * o,
+            Some(prev) => prev.after *= o,
+            None => base *= o,
         }
         let (lower, upper) = limits(&j.limits, file, &jloc, "limits")?;
         joints.push(Joint {
@@ -695,14 +763,19 @@ fn build_urdf(
         });
     }
     let Some(last) = joints.last_mut() else {
-        return Err(invalid(file, loc, "joint", "a chain needs at least one joint"));
+        return Err(invalid(
+            file,
+            loc,
+            "joint",
+            "a chain needs at least one joint",
+        ));
     };
     if let Some(tip) = rc.tip {
         let tip = DVec3::from_array(tip);
         if !tip.is_finite() {
             return Err(invalid(file, loc, "tip", "must be finite"));
         }
-        last.after = last.after * DAffine3::from_translation(tip);
+        last.after *= DAffine3::from_translation(tip);
     }
     let hardware = rc
         .joint

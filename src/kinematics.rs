@@ -109,7 +109,11 @@ impl Chain {
 
     /// Clamps every joint into its limits.
     pub fn clamp(&self, q: &[f64]) -> Vec<f64> {
-        self.joints.iter().zip(q).map(|(j, &v)| j.clamp(v)).collect()
+        self.joints
+            .iter()
+            .zip(q)
+            .map(|(j, &v)| j.clamp(v))
+            .collect()
     }
 
     /// Whether every joint value lies within its limits (with `tol` radians).
@@ -205,7 +209,9 @@ pub fn dh_after(d: f64, a: f64, delta: f64) -> DAffine3 {
 /// A URDF origin: translation `xyz`, then fixed-axis roll-pitch-yaw
 /// (`R = Rz(yaw) · Ry(pitch) · Rx(roll)`).
 pub fn urdf_origin(xyz: DVec3, rpy: DVec3) -> DAffine3 {
-    let r = DMat3::from_rotation_z(rpy.z) * DMat3::from_rotation_y(rpy.y) * DMat3::from_rotation_x(rpy.x);
+    let r = DMat3::from_rotation_z(rpy.z)
+        * DMat3::from_rotation_y(rpy.y)
+        * DMat3::from_rotation_x(rpy.x);
     DAffine3::from_mat3_translation(r, xyz)
 }
 

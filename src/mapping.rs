@@ -59,7 +59,12 @@ impl ThumbMap {
     /// θ = A (β − b), unclamped.
     #[inline]
     pub fn apply(&self, beta: &[f64; 4]) -> [f64; 5] {
-        let d = [beta[0] - self.b[0], beta[1] - self.b[1], beta[2] - self.b[2], beta[3] - self.b[3]];
+        let d = [
+            beta[0] - self.b[0],
+            beta[1] - self.b[1],
+            beta[2] - self.b[2],
+            beta[3] - self.b[3],
+        ];
         let mut t = [0.0; 5];
         for (r, row) in self.a.iter().enumerate() {
             t[r] = row[0] * d[0] + row[1] * d[1] + row[2] * d[2] + row[3] * d[3];
@@ -69,7 +74,11 @@ impl ThumbMap {
 
     /// Every value finite.
     pub fn is_finite(&self) -> bool {
-        self.a.iter().flatten().chain(self.b.iter()).all(|v| v.is_finite())
+        self.a
+            .iter()
+            .flatten()
+            .chain(self.b.iter())
+            .all(|v| v.is_finite())
     }
 }
 
@@ -216,7 +225,11 @@ mod tests {
     #[test]
     fn eq8_maps_onto_eq9() {
         let e = Eq8 {
-            g: [[0.011, 0.002, -0.001], [0.003, -0.012, 0.001], [0.0015, 0.001, 0.010]],
+            g: [
+                [0.011, 0.002, -0.001],
+                [0.003, -0.012, 0.001],
+                [0.0015, 0.001, 0.010],
+            ],
             g4: 0.011,
             k: [[0.6, -0.4], [0.1, 0.7], [0.05, 0.02]],
             k12: [0.8, -0.9],

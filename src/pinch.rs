@@ -51,7 +51,14 @@ pub struct Pinch {
     pub pad_distance: f64,
 }
 
-fn residual(t: &Chain, f: &Chain, q: &[f64], l: f64, o: &PinchOptions, jac: Option<&mut DMatrix<f64>>) -> DVector<f64> {
+fn residual(
+    t: &Chain,
+    f: &Chain,
+    q: &[f64],
+    l: f64,
+    o: &PinchOptions,
+    jac: Option<&mut DMatrix<f64>>,
+) -> DVector<f64> {
     let nt = t.dof();
     let nf = f.dof();
     let n = nt + nf;
@@ -156,7 +163,12 @@ pub fn solve_pinch(thumb: &Chain, finger: &Chain, l: f64, o: &PinchOptions) -> P
         starts.push(p.clone());
     }
     for frac in [0.5, 0.25, 0.75, 0.1, 0.9] {
-        starts.push(joints.iter().map(|j| j.lower + frac * (j.upper - j.lower)).collect());
+        starts.push(
+            joints
+                .iter()
+                .map(|j| j.lower + frac * (j.upper - j.lower))
+                .collect(),
+        );
     }
     // Mixed starts: thumb and finger at different fractions.
     for (a, b) in [(0.25, 0.6), (0.75, 0.3), (0.5, 0.8)] {

@@ -184,7 +184,10 @@ fn average_index_base() -> DAffine3 {
     let z = (-xt + xt.dot(n) * n).normalize();
     let y = n;
     let x = y.cross(z);
-    let target = DAffine3::from_mat3_translation(glam::DMat3::from_cols(x, y, z), tip.translation + 50.0 * n);
+    let target = DAffine3::from_mat3_translation(
+        glam::DMat3::from_cols(x, y, z),
+        tip.translation + 50.0 * n,
+    );
     let lengths = INDEX_FRACTIONS.map(|f| f * HAND_LENGTH_MEAN);
     let local = index_local(lengths).tip_frame(&INDEX_MID);
     target * local.inverse()
@@ -207,7 +210,8 @@ fn build_hand(hand_length: f64, thumb_scale: &[f64; 4], index_scale: &[f64; 3]) 
 /// The synergy prior for an object of length `l`: thumb then index joints.
 pub fn posture_prior(l: f64) -> Vec<f64> {
     let u = ((l - 10.0) / 80.0).clamp(-0.2, 1.2);
-    let mix = |a: &[f64; 4], b: &[f64; 4]| (0..4).map(|k| a[k] + u * (b[k] - a[k])).collect::<Vec<_>>();
+    let mix =
+        |a: &[f64; 4], b: &[f64; 4]| (0..4).map(|k| a[k] + u * (b[k] - a[k])).collect::<Vec<_>>();
     let mut q = mix(&THUMB_SMALL, &THUMB_LARGE);
     q.extend(mix(&INDEX_SMALL, &INDEX_LARGE));
     q
@@ -288,6 +292,15 @@ impl Subject {
             normal_weight: 20.0,
             iterations: 100,
         };
+        let first = solve_pinch(&self.thumb, &self.index, l, &o);
+        // Close the pinch: the chosen posture, held lightly, with the pads exact.
+        let mut held = first.thumb.clone();
+        held.extend(first.finger.iter().copied());
+        let o = PinchOptions {
+            prior: Some(held),
+            prior_weight: 0.5,
+            ..o
+        };
         let p = solve_pinch(&self.thumb, &self.index, l, &o);
         let t = std::array::from_fn(|k| p.thumb[k]);
         let i = std::array::from_fn(|k| p.finger[k]);
@@ -296,7 +309,13 @@ impl Subject {
 
     /// The samples of one grasp: a per-trial repeatability error, tremor per
     /// sample, slip if `slipped`, quantisation to counts.
-    pub fn record(&self, thumb: &[f64; 4], index: &[f64; 4], slipped: bool, rng: &mut ChaCha8Rng) -> Vec<Frame> {
+    pub fn record(
+        &self,
+        thumb: &[f64; 4],
+        index: &[f64; 4],
+        slipped: bool,
+        rng: &mut ChaCha8Rng,
+    ) -> Vec<Frame> {
         let trial: [f64; 8] = std::array::from_fn(|_| normal(rng, 1.5f64.to_radians()));
         let mut frames = Vec::with_capacity(SAMPLES_PER_GRASP);
         for _ in 0..SAMPLES_PER_GRASP {
@@ -323,7 +342,13 @@ fn round_to(v: f64, q: f64) -> f64 {
 fn fallback_profile() -> Profile {
     let mut sensors = std::collections::BTreeMap::new();
     for s in SENSORS {
-        sensors.insert(s.to_string(), SensorCal { gain: 0.011, offset: 60.0 });
+        sensors.insert(
+            s.to_string(),
+            SensorCal {
+                gain: 0.011,
+                offset: 60.0,
+            },
+        );
     }
     Profile {
         name: "fallback".into(),
@@ -366,7 +391,7 @@ pub struct SubjectData {
 /// Simulates one subject's calibration and test sessions.
 pub fn simulate_subject(id: usize, seed: u64, test_trials: u32) -> SubjectData {
     let subject = Subject::draw(id, seed);
-    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_0f_91a5);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x005e_ed0f_91a5);
     rng.set_stream(id as u64);
     let mut run = |objects: &[f64], trials: u32, slipped: bool| {
         let mut grasps = Vec::new();
@@ -392,8 +417,14 @@ pub fn simulate_subject(id: usize, seed: u64, test_trials: u32) -> SubjectData {
     let header = |kind: &str| {
         vec![
             "glovemap session v1".to_string(),
-            format!("simulated subject {id} (seed {seed}), hand length {:.1} mm, {kind}", subject.hand_length),
-            format!("{SAMPLES_PER_GRASP} samples at {:.0} Hz per grasp", 1.0 / SAMPLE_PERIOD_S),
+            format!(
+                "simulated subject {id} (seed {seed}), hand length {:.1} mm, {kind}",
+                subject.hand_length
+            ),
+            format!(
+                "{SAMPLES_PER_GRASP} samples at {:.0} Hz per grasp",
+                1.0 / SAMPLE_PERIOD_S
+            ),
         ]
     };
     SubjectData {
@@ -441,12 +472,30 @@ pub fn fit_nominal(robot: &Hand) -> Option<crate::mapping::Nominal> {
         for v in prior.iter_mut() {
             *v += normal(&mut rng, 6f64.to_radians());
         }
-        let hp = solve_pinch(&thumb, &index, l, &PinchOptions { prior: Some(prior), prior_weight: PRIOR_WEIGHT, ..Default::default() });
+        let hp = solve_pinch(
+            &thumb,
+            &index,
+            l,
+            &PinchOptions {
+                prior: Some(prior),
+                prior_weight: PRIOR_WEIGHT,
+                ..Default::default()
+            },
+        );
         let ff = rf.make_safe(&hp.finger);
         // Robot thumb only: hold the FF with a strong prior.
         let mut prior = rt.joints.iter().map(Joint::mid).collect::<Vec<_>>();
         prior.extend(ff.iter().copied());
-        let rp = solve_pinch(rt, &rf.chain, l, &PinchOptions { prior: Some(prior), prior_weight: 0.05, ..Default::default() });
+        let rp = solve_pinch(
+            rt,
+            &rf.chain,
+            l,
+            &PinchOptions {
+                prior: Some(prior),
+                prior_weight: 0.05,
+                ..Default::default()
+            },
+        );
         phis.push(hp.thumb.clone());
         thetas.push(rp.thumb.clone());
     }
@@ -455,7 +504,13 @@ pub fn fit_nominal(robot: &Hand) -> Option<crate::mapping::Nominal> {
     let mut c = [0.0; 5];
     for r in 0..5 {
         let cols: Vec<usize> = if r < 4 { vec![0, 1, 2] } else { vec![3] };
-        let x = nalgebra::DMatrix::from_fn(n, cols.len() + 1, |i, j| if j < cols.len() { phis[i][cols[j]] } else { 1.0 });
+        let x = nalgebra::DMatrix::from_fn(n, cols.len() + 1, |i, j| {
+            if j < cols.len() {
+                phis[i][cols[j]]
+            } else {
+                1.0
+            }
+        });
         let y = nalgebra::DVector::from_fn(n, |i, _| thetas[i][r]);
         let sol = x.svd(true, true).solve(&y, 1e-9).ok()?;
         for (j, &col) in cols.iter().enumerate() {

@@ -147,14 +147,16 @@ pub fn bounds(points: &[DVec3]) -> (DVec3, DVec3) {
     if points.is_empty() {
         return (DVec3::ZERO, DVec3::ZERO);
     }
-    points.par_iter().fold(
-        || (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
-    )
-    .reduce(
-        || (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-        |a, b| (a.0.min(b.0), a.1.max(b.1)),
-    )
+    points
+        .par_iter()
+        .fold(
+            || (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+            |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+        )
+        .reduce(
+            || (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+            |a, b| (a.0.min(b.0), a.1.max(b.1)),
+        )
 }
 
 /// Volume of the convex hull of a point set (parry3d's quickhull), mm³.

@@ -1,5 +1,8 @@
 //! Reference values of MODEL.md §1–2, Jacobians against finite differences, and
 //! the URDF-style Shadow thumb against the Table 2 chain.
+#![allow(clippy::unwrap_used)]
+// The reference values are MODEL.md's printed decimals, on purpose.
+#![allow(clippy::approx_constant)]
 
 use glam::DVec3;
 use glovemap::hand::Hand;
@@ -65,11 +68,23 @@ fn hardware_limits_map_to_the_documented_dh_limits() {
         (-1.571, 0.0),
     ];
     for (j, (lo, hi)) in th.chain.joints.iter().zip(want) {
-        assert!((j.lower - lo).abs() < 1e-4 && (j.upper - hi).abs() < 1e-4, "{}: [{}, {}]", j.name, j.lower, j.upper);
+        assert!(
+            (j.lower - lo).abs() < 1e-4 && (j.upper - hi).abs() < 1e-4,
+            "{}: [{}, {}]",
+            j.name,
+            j.lower,
+            j.upper
+        );
     }
-    assert_eq!(th.hardware_names(), ["THJ5", "THJ4", "THJ3", "THJ2", "THJ1"]);
+    assert_eq!(
+        th.hardware_names(),
+        ["THJ5", "THJ4", "THJ3", "THJ2", "THJ1"]
+    );
     let paper = chain("shadow-thumb-paper", "thumb");
-    assert_eq!(paper.upper(), vec![1.04, 0.0, 0.70, 0.26, std::f64::consts::FRAC_PI_2]);
+    assert_eq!(
+        paper.upper(),
+        vec![1.04, 0.0, 0.70, 0.26, std::f64::consts::FRAC_PI_2]
+    );
 }
 
 #[test]
@@ -97,7 +112,11 @@ fn urdf_thumb_equals_table2_under_the_correspondence() {
 fn check_jacobian(c: &Chain, seed: u64) {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     for _ in 0..50 {
-        let q: Vec<f64> = c.joints.iter().map(|j| rng.random_range(j.lower..=j.upper)).collect();
+        let q: Vec<f64> = c
+            .joints
+            .iter()
+            .map(|j| rng.random_range(j.lower..=j.upper))
+            .collect();
         let jac = c.jacobian(&q);
         let h = 1e-6;
         for k in 0..q.len() {
@@ -111,8 +130,16 @@ fn check_jacobian(c: &Chain, seed: u64) {
             let fd_n = (np - nm) / (2.0 * h);
             let scale_p = fd_p.length().max(1.0);
             let scale_n = fd_n.length().max(1.0);
-            assert!((jac.dtip[k] - fd_p).length() / scale_p < 1e-6, "{} dtip[{k}]", c.name);
-            assert!((jac.dnormal[k] - fd_n).length() / scale_n < 1e-6, "{} dnormal[{k}]", c.name);
+            assert!(
+                (jac.dtip[k] - fd_p).length() / scale_p < 1e-6,
+                "{} dtip[{k}]",
+                c.name
+            );
+            assert!(
+                (jac.dnormal[k] - fd_n).length() / scale_n < 1e-6,
+                "{} dnormal[{k}]",
+                c.name
+            );
         }
     }
 }
@@ -142,8 +169,20 @@ fn every_object_of_10_to_90_mm_can_be_pinched_within_hardware_limits() {
     for l in (10..=90).step_by(5) {
         let p = glovemap::pinch::solve_pinch(th, ff, l as f64, &Default::default());
         assert!(th.within_limits(&p.thumb, 1e-12) && ff.within_limits(&p.finger, 1e-12));
-        assert!(p.distance_error < 0.5, "{l} mm: distance error {}", p.distance_error);
-        assert!(p.normal_angle_deg >= 120.0, "{l} mm: normals {}°", p.normal_angle_deg);
-        assert!((p.pad_distance - l as f64).abs() < 0.5, "{l} mm: pads {} apart", p.pad_distance);
+        assert!(
+            p.distance_error < 0.5,
+            "{l} mm: distance error {}",
+            p.distance_error
+        );
+        assert!(
+            p.normal_angle_deg >= 120.0,
+            "{l} mm: normals {}°",
+            p.normal_angle_deg
+        );
+        assert!(
+            (p.pad_distance - l as f64).abs() < 0.5,
+            "{l} mm: pads {} apart",
+            p.pad_distance
+        );
     }
 }

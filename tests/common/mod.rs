@@ -1,4 +1,5 @@
 //! Shared test fixtures: calibration problems built from a known map.
+#![allow(clippy::unwrap_used)]
 #![allow(dead_code)]
 
 use glovemap::calibrate::{Problem, Target};

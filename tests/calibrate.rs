@@ -1,0 +1,238 @@
+//! The calibrator of paper §5.2: derivatives, recovery of a known map, minimax
+//! against least squares, the written file against an independent evaluation.
+#![allow(clippy::unwrap_used)]
+
+mod common;
+
+use glovemap::calibrate::{
+    calibrate_from, CalibError, Calibration, Metric, Options, Problem, CONE_COS,
+};
+use glovemap::glove::{Profile, Session};
+use glovemap::hand::Hand;
+use glovemap::mapping::ThumbMap;
+
+fn initial() -> ThumbMap {
+    Problem::initial_map(&Profile::bundled().unwrap())
+}
+
+#[test]
+fn distance_and_cone_gradients_match_central_differences() {
+    let (mut p, truth) = common::known_map_problem(11, 1.0);
+    // Readings whose poses lie inside the joint limits, where the map is smooth.
+    let a = nalgebra::DMatrix::from_fn(5, 4, |r, c| truth.a[r][c]);
+    let pinv = a.pseudo_inverse(1e-12).unwrap();
+    for (i, t) in p.targets.iter_mut().enumerate() {
+        let th: Vec<f64> = p
+            .thumb
+            .chain
+            .joints
+            .iter()
+            .enumerate()
+            .map(|(k, j)| j.lower + (j.upper - j.lower) * (0.3 + 0.05 * ((i + k) % 5) as f64))
+            .collect();
+        let d = &pinv * nalgebra::DVector::from_vec(th);
+        t.beta = std::array::from_fn(|c| truth.b[c] + d[c]);
+    }
+    let mut x = truth.params();
+    x[0] *= 1.01;
+    x[14] += 0.5;
+    let map = ThumbMap::from_params(&x);
+    let analytic = p.gradients(&map);
+    let mut checked = 0;
+    for (i, (_, gd, _, gc)) in analytic.iter().enumerate() {
+        let th = map.apply(&p.targets[i].beta);
+        if !p.thumb.chain.within_limits(&th, -1e-3) {
+            continue; // a clamped joint has a one-sided derivative
+        }
+        for k in 0..17 {
+            let h = if k < 13 { 1e-7 } else { 1e-4 };
+            let mut xp = x;
+            let mut xm = x;
+            xp[k] += h;
+            xm[k] -= h;
+            let (dp, cp) = p.residuals(&ThumbMap::from_params(&xp));
+            let (dm, cm) = p.residuals(&ThumbMap::from_params(&xm));
+            for (what, fd, an) in [
+                ("dΔd", (dp[i] - dm[i]) / (2.0 * h), gd[k]),
+                ("dc", (cp[i] - cm[i]) / (2.0 * h), gc[k]),
+            ] {
+                let err = (fd - an).abs() / an.abs().max(1.0);
+                assert!(
+                    err < 1e-6,
+                    "grasp {i} {what}/dx{k}: analytic {an}, central difference {fd}"
+                );
+            }
+        }
+        checked += 1;
+    }
+    assert!(
+        checked >= 5,
+        "only {checked} grasps away from the joint limits"
+    );
+}
+
+#[test]
+fn minimax_recovers_a_known_map_to_the_noise_level() {
+    for seed in 0..3 {
+        let (p, truth) = common::known_map_problem(seed, 1.0);
+        let o = Options::default();
+        let truth_fit = calibrate_from(&p, Metric::Initial, truth, &o);
+        let init = calibrate_from(&p, Metric::Initial, initial(), &o);
+        let mm = calibrate_from(&p, Metric::Minimax, initial(), &o);
+        // The true map's own worst error on the noisy readings is the noise level;
+        // the minimax optimum can only be at or below it.
+        assert!(
+            mm.worst_error_mm <= truth_fit.worst_error_mm + 0.05,
+            "seed {seed}: minimax {} vs truth {}",
+            mm.worst_error_mm,
+            truth_fit.worst_error_mm
+        );
+        assert!(
+            init.worst_error_mm > 5.0 * mm.worst_error_mm,
+            "seed {seed}: initial {} vs minimax {}",
+            init.worst_error_mm,
+            mm.worst_error_mm
+        );
+        assert!(
+            mm.grasps.iter().all(|g| g.in_friction_cone),
+            "seed {seed}: cone"
+        );
+    }
+}
+
+#[test]
+fn minimax_worst_and_least_squares_rms_each_win_their_own_metric() {
+    for seed in 20..25 {
+        let (p, _) = common::known_map_problem(seed, 2.0);
+        let o = Options::default();
+        let mm = calibrate_from(&p, Metric::Minimax, initial(), &o);
+        let ls = calibrate_from(&p, Metric::LeastSquares, initial(), &o);
+        assert!(
+            mm.worst_error_mm <= ls.worst_error_mm + 1e-9,
+            "seed {seed}: worst {} > {}",
+            mm.worst_error_mm,
+            ls.worst_error_mm
+        );
+        assert!(
+            ls.rms_error_mm <= mm.rms_error_mm + 1e-9,
+            "seed {seed}: rms {} > {}",
+            ls.rms_error_mm,
+            mm.rms_error_mm
+        );
+    }
+}
+
+#[test]
+fn calibration_is_deterministic() {
+    let (p, _) = common::known_map_problem(3, 1.5);
+    let a = calibrate_from(&p, Metric::Minimax, initial(), &Options::default());
+    let b = calibrate_from(&p, Metric::Minimax, initial(), &Options::default());
+    assert_eq!(a.map, b.map);
+}
+
+/// Δd and the normal angle recomputed from scratch: the written A and b, the
+/// profile, the kinematics; nothing of the calibrator.
+fn independent(
+    hand: &Hand,
+    profile: &Profile,
+    session: &Session,
+    map: &ThumbMap,
+) -> Vec<(f64, f64)> {
+    let th = &hand.chain("thumb").unwrap().chain;
+    let ff = hand.chain("ff").unwrap();
+    session
+        .grasps()
+        .iter()
+        .map(|g| {
+            let mut theta = [0.0; 5];
+            for r in 0..5 {
+                let v: f64 = (0..4).map(|c| map.a[r][c] * (g.thumb[c] - map.b[c])).sum();
+                theta[r] = v.clamp(th.joints[r].lower, th.joints[r].upper);
+            }
+            let q: Vec<f64> = (0..4)
+                .map(|k| {
+                    profile
+                        .cal(glovemap::glove::INDEX_SENSORS[k])
+                        .angle(g.index[k])
+                })
+                .collect();
+            let q = ff.make_safe(&q);
+            let (f, zf) = ff.chain.tip_and_normal(&q);
+            let (t, zt) = th.tip_and_normal(&theta);
+            (
+                (t - (f + g.object_mm * zf)).length(),
+                zt.dot(zf).acos().to_degrees(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn written_file_agrees_with_an_independent_evaluation() {
+    let hand = Hand::load("shadow-e-2013").unwrap();
+    let profile = Profile::bundled().unwrap();
+    let (path, text) = glovemap::assets::CALIBRATION_SESSION;
+    let session = Session::parse(text, path).unwrap();
+    let p = Problem::from_session(&hand, &profile, &session, path).unwrap();
+    for metric in [Metric::Minimax, Metric::LeastSquares, Metric::Initial] {
+        let cal = calibrate_from(&p, metric, initial(), &Options::default());
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("c.json");
+        glovemap::glove::write_atomic(&file, cal.to_json().as_bytes()).unwrap();
+        let back = Calibration::from_file(&file).unwrap();
+        assert_eq!(back.map, cal.map);
+        assert_eq!(back.metric, metric);
+        let ind = independent(&hand, &profile, &session, &back.map);
+        for (g, (d, ang)) in back.grasps.iter().zip(ind) {
+            assert!(
+                (g.error_mm - d).abs() < 1e-9,
+                "{metric:?} {} mm: {} vs {d}",
+                g.object_mm,
+                g.error_mm
+            );
+            assert!((g.normal_angle_deg - ang).abs() < 1e-7);
+            assert_eq!(
+                g.in_friction_cone,
+                ang.to_radians().cos() <= CONE_COS + 1e-9
+            );
+        }
+        let worst = back.grasps.iter().map(|g| g.error_mm).fold(0.0, f64::max);
+        assert!((worst - back.worst_error_mm).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn bad_cases_get_clear_answers() {
+    let hand = Hand::load("shadow-e-2013").unwrap();
+    let profile = Profile::bundled().unwrap();
+    let (path, text) = glovemap::assets::CALIBRATION_SESSION;
+    let session = Session::parse(text, path).unwrap();
+    let few: Vec<_> = session.grasps().into_iter().take(4).collect();
+    let e = Problem::new(&hand, &profile, &few, "few.csv").unwrap_err();
+    assert!(
+        matches!(e, CalibError::TooFewGrasps { found: 4, .. }),
+        "{e}"
+    );
+    assert!(e.to_string().contains("few.csv"));
+    let no_ff = Hand::load("shadow-thumb-paper").unwrap();
+    assert!(matches!(
+        Problem::from_session(&no_ff, &profile, &session, path),
+        Err(CalibError::Hand { .. })
+    ));
+    let e = Calibration::from_json("{\"format\": \"nope\"}", "c.json")
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("c.json"), "{e}");
+}
+
+#[test]
+fn an_unreachable_cone_is_reported_and_the_best_map_still_returned() {
+    let (mut p, _) = common::known_map_problem(5, 1.0);
+    // Turn one grasp's index normal so that no thumb pose can oppose it.
+    p.targets[4].ff_normal = -p.targets[4].ff_normal;
+    let cal = calibrate_from(&p, Metric::Minimax, initial(), &Options::default());
+    let outside = cal.outside_cone();
+    assert!(outside.contains(&p.targets[4].object_mm), "{outside:?}");
+    assert!(cal.map.is_finite());
+    assert!(cal.to_json().contains("\"cone_satisfied\": false"));
+}

@@ -1,0 +1,159 @@
+//! The command line end to end: outputs, exit codes, files written whole.
+#![allow(clippy::unwrap_used)]
+
+use std::process::Command;
+
+fn glovemap(args: &[&str], dir: &std::path::Path) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_glovemap"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run glovemap");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn fk_prints_tip_normal_and_frames() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, out, _) = glovemap(
+        &[
+            "fk",
+            "--hand",
+            "human-thumb",
+            "--joints",
+            "0.5,-0.5,0.7,0.3",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let tip: Vec<f64> = serde_json::from_value(v["tip"].clone()).unwrap();
+    assert!(
+        (tip[0] + 3.270).abs() < 1e-3
+            && (tip[1] - 114.021).abs() < 1e-3
+            && (tip[2] - 48.091).abs() < 1e-3
+    );
+    assert_eq!(v["frames"].as_array().unwrap().len(), 5);
+    // Robot convention for the real hand: THJ4 = J2 + pi/2 etc.
+    let (code, out, _) = glovemap(
+        &[
+            "fk",
+            "--hand",
+            "shadow-e-2013",
+            "--chain",
+            "ff",
+            "--joints",
+            "0.1,0.8,0.6,0.4",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let n: Vec<f64> = serde_json::from_value(v["normal"].clone()).unwrap();
+    assert!((n[2] + 0.9690).abs() < 1e-4);
+    let (code, _, err) = glovemap(
+        &["fk", "--hand", "shadow-e-2013", "--joints", "1,2"],
+        dir.path(),
+    );
+    assert_eq!(code, 2);
+    assert!(err.contains("THJ5,THJ4,THJ3,THJ2,THJ1"), "{err}");
+}
+
+#[test]
+fn bad_session_exits_2_names_line_and_column_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, text) = glovemap::assets::CALIBRATION_SESSION;
+    let bad = text.replacen("\n10,0,3,", "\n10,0,3,NaN?", 1);
+    let path = dir.path().join("bad.csv");
+    std::fs::write(&path, &bad).unwrap();
+    let line = bad.lines().position(|l| l.contains("NaN?")).unwrap() + 1;
+    let (code, _, err) = glovemap(&["calibrate", "bad.csv", "--out", "c.json"], dir.path());
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains(&format!("bad.csv:{line}: column 4 (`thumb_rotation`)")),
+        "{err}"
+    );
+    assert!(!dir.path().join("c.json").exists());
+    let (code, _, err) = glovemap(&["check-session", "missing.csv"], dir.path());
+    assert_eq!(code, 2, "{err}");
+}
+
+#[test]
+fn calibrate_then_evaluate_on_the_bundled_defaults() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, out, err) = glovemap(&["calibrate"], dir.path());
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("worst error") && out.contains("wrote calibration.json"),
+        "{out}"
+    );
+    let (code, out, err) = glovemap(&["evaluate", "--json"], dir.path());
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let objects: Vec<f64> = v["objects"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|o| o["object_mm"].as_f64().unwrap())
+        .collect();
+    assert_eq!(objects, vec![25.0, 50.0, 75.0]);
+    let (code, _, err) = glovemap(&["calibrate", "--metric", "median"], dir.path());
+    assert_eq!(code, 2, "{err}");
+}
+
+#[test]
+fn simulate_is_byte_identical_for_a_seed() {
+    let dir = tempfile::tempdir().unwrap();
+    for out in ["a", "b"] {
+        let (code, _, err) = glovemap(
+            &["simulate", "--subjects", "2", "--seed", "9", "--out", out],
+            dir.path(),
+        );
+        assert_eq!(code, 0, "{err}");
+    }
+    for f in [
+        "subject-1/calibration.csv",
+        "subject-2/test.csv",
+        "subject-2/glove.toml",
+        "subject-1/truth.json",
+    ] {
+        let a = std::fs::read(dir.path().join("a").join(f)).unwrap();
+        let b = std::fs::read(dir.path().join("b").join(f)).unwrap();
+        assert_eq!(a, b, "{f}");
+    }
+    let (code, out, _) = glovemap(
+        &["check-session", "a/subject-1/calibration.csv"],
+        dir.path(),
+    );
+    assert_eq!(code, 0);
+    assert!(out.contains("9 grasps"), "{out}");
+}
+
+#[test]
+fn workspace_reports_volume_and_writes_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, out, err) = glovemap(
+        &[
+            "workspace",
+            "--hand",
+            "shadow-thumb-paper",
+            "--samples",
+            "20000",
+            "--out",
+            "w.csv",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("convex-hull volume") && out.contains("bounding box"),
+        "{out}"
+    );
+    let csv = std::fs::read_to_string(dir.path().join("w.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 20001);
+    assert!(csv.starts_with("x_mm,y_mm,z_mm,J1_rad"));
+}

@@ -1,0 +1,52 @@
+//! Simulated operators: readings round-trip through the true sensor model, and
+//! every generated grasp is a valid pinch of the right length.
+#![allow(clippy::unwrap_used)]
+
+use glovemap::sim::{simulate_subject, Subject, CALIBRATION_OBJECTS};
+
+#[test]
+fn readings_round_trip_through_the_true_sensor_model() {
+    let s = Subject::draw(1, 42);
+    let thumb = [0.4, -0.6, 0.5, 0.45];
+    let index = [0.05, 0.6, 0.7, 0.3];
+    let raw = s.glove.ideal_readings(&thumb, &index);
+    let (t, i) = s.glove.angles(&raw);
+    for k in 0..4 {
+        assert!(
+            (t[k] - thumb[k]).abs() < 1e-9 && (i[k] - index[k]).abs() < 1e-9,
+            "{t:?} {i:?}"
+        );
+    }
+}
+
+#[test]
+fn every_generated_grasp_is_a_pinch_of_the_right_length() {
+    for id in 1..=3 {
+        let d = simulate_subject(id, 7, 3);
+        let objects: Vec<f64> = d.calibration.grasps().iter().map(|g| g.object_mm).collect();
+        assert_eq!(objects, CALIBRATION_OBJECTS.to_vec());
+        for g in d.calibration_truth.iter().chain(&d.test_truth) {
+            assert!(
+                g.pinch_error_mm < 1.0,
+                "subject {id}, {} mm: pads miss by {}",
+                g.object_mm,
+                g.pinch_error_mm
+            );
+            assert!(
+                g.pinch_angle_deg > 150.0,
+                "subject {id}, {} mm: normals {}",
+                g.object_mm,
+                g.pinch_angle_deg
+            );
+            assert!(
+                d.subject.thumb.within_limits(&g.thumb, 1e-9)
+                    && d.subject.index.within_limits(&g.index, 1e-9)
+            );
+        }
+        assert!(d.calibration.rows.iter().all(|r| r
+            .readings
+            .iter()
+            .all(|v| v.fract() == 0.0 && (0.0..=255.0).contains(v))));
+        assert_eq!(d.test.grasps().len(), 9);
+    }
+}
