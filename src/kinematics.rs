@@ -91,6 +91,22 @@ fn rotation(axis: DVec3, q: f64) -> DMat3 {
     }
 }
 
+/// `t · R(axis, q)`: for a z axis (every DH joint) only two columns change.
+#[inline]
+fn rotate_local(t: DAffine3, axis: DVec3, q: f64) -> DAffine3 {
+    if axis == DVec3::Z {
+        let (s, c) = q.sin_cos();
+        let x = t.matrix3.x_axis;
+        let y = t.matrix3.y_axis;
+        DAffine3::from_mat3_translation(
+            DMat3::from_cols(x * c + y * s, y * c - x * s, t.matrix3.z_axis),
+            t.translation,
+        )
+    } else {
+        t * DAffine3::from_mat3(rotation(axis, q))
+    }
+}
+
 impl Chain {
     /// Number of joints.
     pub fn dof(&self) -> usize {
@@ -133,8 +149,7 @@ impl Chain {
         let mut t = self.base;
         for (i, j) in self.joints.iter().enumerate() {
             let qi = q.get(i).copied().unwrap_or(0.0);
-            let r = DAffine3::from_mat3(rotation(j.axis, qi));
-            t = t * r * j.after;
+            t = rotate_local(t, j.axis, qi) * j.after;
         }
         t
     }
@@ -153,7 +168,7 @@ impl Chain {
         frames.push(t);
         for (i, j) in self.joints.iter().enumerate() {
             let qi = q.get(i).copied().unwrap_or(0.0);
-            t = t * DAffine3::from_mat3(rotation(j.axis, qi)) * j.after;
+            t = rotate_local(t, j.axis, qi) * j.after;
             frames.push(t);
         }
         Pose {
@@ -177,7 +192,7 @@ impl Chain {
             axes.push(t.matrix3 * j.axis);
             origins.push(t.translation);
             let qi = q.get(i).copied().unwrap_or(0.0);
-            t = t * DAffine3::from_mat3(rotation(j.axis, qi)) * j.after;
+            t = rotate_local(t, j.axis, qi) * j.after;
         }
         let tip = t.translation;
         let normal = t.matrix3 * self.pad_normal;

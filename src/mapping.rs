@@ -89,9 +89,12 @@ impl ThumbMap {
 /// starts.
 ///
 /// J1..J3 are driven by RT and ABD, J4 by MPJ and J5 by IJ, the pairing of paper
-/// Eq. 4–7; the numbers were fitted once (by least squares, see
-/// `glovemap::sim::fit_nominal`) to natural pinches of an average simulated hand,
-/// so that the initial map is what a careful manual set-up would give.
+/// Eq. 4–7. The numbers are a hand-set nominal (signs from the joint conventions:
+/// IJ flexion is −J5, MPJ flexion is +J4; magnitudes below one because the robot's
+/// ranges are narrower than the human's), not a fit: `glovemap::sim::fit_nominal`
+/// fits them on simulated pinches, but on the current simulated hand that fit is
+/// ill-conditioned (RT and ABD barely change across a natural pinch series), so it
+/// is not used yet.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Nominal {
     /// 5×4 correspondence (rad/rad), with the structure of Eq. 9.

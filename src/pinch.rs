@@ -10,6 +10,7 @@
 use glam::DVec3;
 use nalgebra::{DMatrix, DVector};
 
+use crate::hand::Coupling;
 use crate::kinematics::Chain;
 
 /// Options of [`solve_pinch`].
@@ -23,6 +24,9 @@ pub struct PinchOptions {
     pub prior: Option<Vec<f64>>,
     /// Iterations per start.
     pub iterations: usize,
+    /// Couplings of the finger's joints (`q[joint] ≤ q[at_most]`, e.g. FFJ1 ≤ FFJ2),
+    /// kept by projection after every step.
+    pub finger_couplings: Vec<Coupling>,
 }
 
 impl Default for PinchOptions {
@@ -32,6 +36,7 @@ impl Default for PinchOptions {
             prior_weight: 0.5,
             prior: None,
             iterations: 200,
+            finger_couplings: Vec::new(),
         }
     }
 }
@@ -104,15 +109,25 @@ fn residual(
     r
 }
 
-fn project(t: &Chain, f: &Chain, q: &mut [f64]) {
+fn project(t: &Chain, f: &Chain, q: &mut [f64], couplings: &[Coupling]) {
     for (v, j) in q.iter_mut().zip(t.joints.iter().chain(f.joints.iter())) {
         *v = j.clamp(*v);
+    }
+    let nt = t.dof();
+    for c in couplings {
+        let (a, b) = (nt + c.joint, nt + c.at_most);
+        if a < q.len() && b < q.len() && q[a] > q[b] {
+            // Meet in the middle, then respect the limits again.
+            let m = 0.5 * (q[a] + q[b]);
+            q[a] = f.joints[c.joint].clamp(m);
+            q[b] = f.joints[c.at_most].clamp(m.max(q[a]));
+        }
     }
 }
 
 fn lm(t: &Chain, f: &Chain, l: f64, q0: Vec<f64>, o: &PinchOptions) -> (Vec<f64>, f64) {
     let mut q = q0;
-    project(t, f, &mut q);
+    project(t, f, &mut q, &o.finger_couplings);
     let mut jac = DMatrix::zeros(0, 0);
     let mut r = residual(t, f, &q, l, o, Some(&mut jac));
     let mut cost = r.norm_squared();
@@ -131,7 +146,7 @@ fn lm(t: &Chain, f: &Chain, l: f64, q0: Vec<f64>, o: &PinchOptions) -> (Vec<f64>
         };
         let step = chol.solve(&(-g));
         let mut qn: Vec<f64> = q.iter().zip(step.iter()).map(|(a, b)| a + b).collect();
-        project(t, f, &mut qn);
+        project(t, f, &mut qn, &o.finger_couplings);
         let rn = residual(t, f, &qn, l, o, None);
         let cn = rn.norm_squared();
         if cn < cost {

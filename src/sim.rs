@@ -291,6 +291,7 @@ impl Subject {
             prior_weight: PRIOR_WEIGHT,
             normal_weight: 20.0,
             iterations: 100,
+            ..PinchOptions::default()
         };
         let first = solve_pinch(&self.thumb, &self.index, l, &o);
         // Close the pinch: the chosen posture, held lightly, with the pads exact.

@@ -165,10 +165,21 @@ fn frames_end_at_the_tip() {
 fn every_object_of_10_to_90_mm_can_be_pinched_within_hardware_limits() {
     let hand = Hand::load("shadow-e-2013").unwrap();
     let th = &hand.chain("thumb").unwrap().chain;
-    let ff = &hand.chain("ff").unwrap().chain;
+    let ffc = hand.chain("ff").unwrap();
+    let ff = &ffc.chain;
+    let o = glovemap::pinch::PinchOptions {
+        finger_couplings: ffc.couplings.clone(),
+        ..Default::default()
+    };
     for l in (10..=90).step_by(5) {
-        let p = glovemap::pinch::solve_pinch(th, ff, l as f64, &Default::default());
+        let p = glovemap::pinch::solve_pinch(th, ff, l as f64, &o);
         assert!(th.within_limits(&p.thumb, 1e-12) && ff.within_limits(&p.finger, 1e-12));
+        assert!(
+            p.finger[3] <= p.finger[2] + 1e-9,
+            "{l} mm: FFJ1 {} > FFJ2 {}",
+            p.finger[3],
+            p.finger[2]
+        );
         assert!(
             p.distance_error < 0.5,
             "{l} mm: distance error {}",
