@@ -152,6 +152,16 @@ pub fn parse_list(text: &str, what: &str) -> Result<Vec<f64>> {
         .collect()
 }
 
+/// The named chain of a hand, or its first.
+fn pick_chain<'h>(hand: &'h Hand, chain: Option<&str>) -> Result<&'h glovemap::hand::HandChain> {
+    match chain {
+        Some(c) => Ok(hand.chain(c)?),
+        None => hand
+            .first_chain()
+            .ok_or_else(|| bad(format!("hand `{}` has no chain", hand.name))),
+    }
+}
+
 fn vec3(v: DVec3) -> serde_json::Value {
     json!([round(v.x), round(v.y), round(v.z)])
 }
@@ -172,12 +182,7 @@ fn frame_json(name: &str, t: &DAffine3) -> serde_json::Value {
 
 fn fk(a: FkArgs) -> Result<()> {
     let hand = Hand::load(&a.hand)?;
-    let hc = match &a.chain {
-        Some(c) => hand.chain(c)?,
-        None => hand
-            .first_chain()
-            .ok_or_else(|| bad(format!("hand `{}` has no chain", hand.name)))?,
-    };
+    let hc = pick_chain(&hand, a.chain.as_deref())?;
     let values = parse_list(&a.joints, "--joints")?;
     let dof = hc.chain.dof();
     if values.len() != dof {
@@ -220,12 +225,7 @@ fn fk(a: FkArgs) -> Result<()> {
 
 fn workspace(a: WorkspaceArgs) -> Result<()> {
     let hand = Hand::load(&a.hand)?;
-    let hc = match &a.chain {
-        Some(c) => hand.chain(c)?,
-        None => hand
-            .first_chain()
-            .ok_or_else(|| bad(format!("hand `{}` has no chain", hand.name)))?,
-    };
+    let hc = pick_chain(&hand, a.chain.as_deref())?;
     let sampling = match a.grid {
         Some(n) if n < 2 => return Err(bad("--grid needs at least 2 values per joint")),
         Some(n) => {
