@@ -228,12 +228,7 @@ impl Problem {
 
     /// The robot's thumb joints (model convention) for thumb readings.
     pub fn theta(&self, map: &ThumbMap, beta: &[f64; 4]) -> [f64; 5] {
-        let t = map.apply(beta);
-        let mut out = [0.0; 5];
-        for (k, j) in self.thumb.chain.joints.iter().enumerate() {
-            out[k] = j.clamp(t[k]);
-        }
-        out
+        robot_theta(&self.thumb.chain, map, beta)
     }
 
     /// Figures of every grasp under a map.
@@ -349,6 +344,16 @@ impl Problem {
     }
 }
 
+/// `clamp(A (β − b))`: the Table 2 joints the robot takes for thumb readings.
+pub fn robot_theta(thumb: &crate::kinematics::Chain, map: &ThumbMap, beta: &[f64; 4]) -> [f64; 5] {
+    let t = map.apply(beta);
+    let mut out = [0.0; 5];
+    for (k, j) in thumb.joints.iter().enumerate() {
+        out[k] = j.clamp(t[k]);
+    }
+    out
+}
+
 fn target_of(profile: &Profile, ff: &HandChain, g: &Grasp) -> Result<Target, CalibError> {
     if !(g.object_mm.is_finite() && g.thumb.iter().chain(&g.index).all(|v| v.is_finite())) {
         return Err(CalibError::NotFinite {
@@ -462,6 +467,16 @@ const SCALE: [f64; N_PARAMS] = [
     0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 10.0, 10.0, 10.0,
     10.0,
 ];
+
+/// The cone penalty a metric's merit uses: least squares works in mm², so its
+/// penalty is larger by the typical squared-to-plain ratio.
+fn penalty_for(metric: Metric, o: &Options) -> f64 {
+    if metric == Metric::LeastSquares {
+        o.penalty * 50.0
+    } else {
+        o.penalty
+    }
+}
 
 fn merit(p: &Problem, map: &ThumbMap, metric: Metric, penalty: f64) -> f64 {
     let (d, c) = p.residuals(map);
@@ -661,10 +676,7 @@ fn csc_from_cols(cols: &[Vec<(usize, f64)>], nrows: usize) -> CscMatrix<f64> {
 /// One trust-region run from a start; returns the map and the iterations used.
 fn run(p: &Problem, start: ThumbMap, metric: Metric, o: &Options) -> (ThumbMap, usize) {
     let mut map = start;
-    let mut penalty = o.penalty;
-    if metric == Metric::LeastSquares {
-        penalty *= 50.0;
-    }
+    let penalty = penalty_for(metric, o);
     let mut phi = merit(p, &map, metric, penalty);
     let mut radius = 1.0;
     let mut iters = 0;
@@ -743,11 +755,7 @@ pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Option
         iters += ls.iterations;
         candidates.insert(0, ls.map);
     }
-    let penalty = if metric == Metric::LeastSquares {
-        o.penalty * 50.0
-    } else {
-        o.penalty
-    };
+    let penalty = penalty_for(metric, o);
     // Starts are independent: solve them in parallel, pick deterministically
     // (lowest merit, then earliest start).
     let runs: Vec<(ThumbMap, usize, f64)> = candidates

@@ -27,7 +27,6 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
             || cause.is::<HandError>()
             || cause.is::<glove::GloveError>()
             || cause.is::<glovemap::calibrate::CalibError>()
-            || cause.is::<serde_json::Error>()
         {
             return 2;
         }
@@ -255,7 +254,7 @@ fn workspace(a: WorkspaceArgs) -> Result<()> {
             .iter()
             .map(|j| format!("{}_rad", j.name))
             .collect();
-        glove::write_atomic(out, ws.to_csv(&names).as_bytes())
+        glovemap::files::write_atomic(out, ws.to_csv(&names).as_bytes())
             .with_context(|| format!("writing {}", out.display()))?;
     }
     println!(
@@ -349,7 +348,7 @@ fn simulate(a: SimulateArgs) -> Result<()> {
         ];
         for (name, text) in files {
             let path = dir.join(name);
-            glove::write_atomic(&path, text.as_bytes())
+            glovemap::files::write_atomic(&path, text.as_bytes())
                 .with_context(|| format!("writing {}", path.display()))?;
             written.push(path);
         }

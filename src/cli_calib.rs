@@ -77,7 +77,7 @@ pub fn calibrate(a: CalibrateArgs) -> Result<()> {
     };
     let cal = calibrate::calibrate(&problem, &profile, metric, &options);
     print_calibration(&cal, &file);
-    glove::write_atomic(&a.out, cal.to_json().as_bytes())
+    glovemap::files::write_atomic(&a.out, cal.to_json().as_bytes())
         .with_context(|| format!("writing {}", a.out.display()))?;
     println!("wrote {}", a.out.display());
     let outside = cal.outside_cone();

@@ -3,7 +3,7 @@
 
 use glam::DVec3;
 
-use crate::calibrate::{CalibError, Problem, CONE_COS};
+use crate::calibrate::{robot_theta, CalibError, CONE_COS};
 use crate::glove::{Grasp, Profile};
 use crate::hand::Hand;
 use crate::mapping::ThumbMap;
@@ -84,22 +84,14 @@ pub fn robot_grasps(
     map: &ThumbMap,
     grasps: &[Grasp],
 ) -> Result<Vec<RobotGrasp>, CalibError> {
-    // The problem set-up gives targets without the grasp-count rule.
-    let thumb = hand.chain("thumb").map_err(|_| CalibError::Hand {
-        hand: hand.name.clone(),
-        chain: "thumb".into(),
-    })?;
-    let ff = hand.chain("ff").map_err(|_| CalibError::Hand {
-        hand: hand.name.clone(),
-        chain: "ff".into(),
-    })?;
-    let p = Problem {
-        thumb: thumb.clone(),
-        ff: ff.clone(),
-        targets: Vec::new(),
-        hand: hand.name.clone(),
-        glove: profile.name.clone(),
+    let chain = |n: &str| {
+        hand.chain(n).map_err(|_| CalibError::Hand {
+            hand: hand.name.clone(),
+            chain: n.into(),
+        })
     };
+    let thumb = chain("thumb")?;
+    let ff = chain("ff")?;
     grasps
         .iter()
         .map(|g| {
@@ -110,7 +102,7 @@ pub fn robot_grasps(
             }
             let q = crate::mapping::index_joints(profile, ff, &g.index);
             let (f, zf) = ff.chain.tip_and_normal(&q);
-            let th = p.theta(map, &g.thumb);
+            let th = robot_theta(&thumb.chain, map, &g.thumb);
             let (t, zt) = thumb.chain.tip_and_normal(&th);
             let cos = zt.dot(zf).clamp(-1.0, 1.0);
             Ok(RobotGrasp {

@@ -8,7 +8,7 @@ use std::path::Path;
 
 use serde::Deserialize;
 
-use crate::hand::line_col;
+use crate::files::{read_text, toml_position};
 
 /// The thumb sensors, in the paper's order β1..β4.
 pub const THUMB_SENSORS: [&str; 4] = ["thumb_rotation", "thumb_abduction", "thumb_mpj", "thumb_ij"];
@@ -158,11 +158,8 @@ fn sensor_known(name: &str) -> bool {
 impl Session {
     /// Reads a session file.
     pub fn from_file(path: &Path) -> Result<Session, GloveError> {
-        let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| GloveError::Io {
-            file: file.clone(),
-            source,
-        })?;
+        let (text, file) =
+            read_text(path).map_err(|(file, source)| GloveError::Io { file, source })?;
         Session::parse(&text, &file)
     }
 
@@ -485,28 +482,6 @@ pub fn fmt_num(v: f64) -> String {
     }
 }
 
-/// Writes a file whole or not at all: a temporary file beside it, then a rename.
-pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), GloveError> {
-    let file = path.display().to_string();
-    let io = |source| GloveError::Io {
-        file: file.clone(),
-        source,
-    };
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(io)?;
-    }
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().to_string())
-        .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.tmp{}", std::process::id()));
-    std::fs::write(&tmp, contents).map_err(io)?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        io(e)
-    })
-}
-
 /// Linear calibration of one sensor: `angle = gain · (raw − offset)`.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -562,23 +537,20 @@ impl Profile {
 
     /// Reads a profile file.
     pub fn from_file(path: &Path) -> Result<Profile, GloveError> {
-        let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| GloveError::Io {
-            file: file.clone(),
-            source,
-        })?;
+        let (text, file) =
+            read_text(path).map_err(|(file, source)| GloveError::Io { file, source })?;
         Profile::parse(&text, &file)
     }
 
     /// Parses a profile; `file` names it in errors.
     pub fn parse(text: &str, file: &str) -> Result<Profile, GloveError> {
         let raw: RawProfile = toml::from_str(text).map_err(|e| {
-            let (line, column) = e.span().map(|s| line_col(text, s.start)).unwrap_or((1, 1));
+            let (line, column, message) = toml_position(text, &e);
             GloveError::Syntax {
                 file: file.into(),
                 line,
                 column,
-                message: e.message().to_string(),
+                message,
             }
         })?;
         let field = |f: String, m: String| GloveError::Field {

@@ -10,6 +10,7 @@ use std::path::Path;
 use glam::{DAffine3, DVec3};
 use serde::Deserialize;
 
+use crate::files::{read_text, toml_position};
 use crate::kinematics::{dh_after, dh_transform, urdf_origin, Chain, Joint};
 
 /// The format tag every hand file carries.
@@ -352,23 +353,20 @@ impl Hand {
 
     /// Reads and validates a hand file.
     pub fn from_file(path: &Path) -> Result<Hand, HandError> {
-        let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| HandError::Io {
-            file: file.clone(),
-            source,
-        })?;
+        let (text, file) =
+            read_text(path).map_err(|(file, source)| HandError::Io { file, source })?;
         Hand::parse(&text, &file)
     }
 
     /// Parses and validates the text of a hand file; `file` names it in errors.
     pub fn parse(text: &str, file: &str) -> Result<Hand, HandError> {
         let raw: RawHand = toml::from_str(text).map_err(|e| {
-            let (line, column) = e.span().map(|s| line_col(text, s.start)).unwrap_or((1, 1));
+            let (line, column, message) = toml_position(text, &e);
             HandError::Syntax {
                 file: file.to_string(),
                 line,
                 column,
-                message: e.message().to_string(),
+                message,
             }
         })?;
         build_hand(raw, file)
@@ -395,15 +393,6 @@ impl Hand {
     pub fn first_chain(&self) -> Option<&HandChain> {
         self.chains.first()
     }
-}
-
-/// 1-based line and column of a byte offset.
-pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
-    let offset = offset.min(text.len());
-    let before = &text[..offset];
-    let line = before.matches('\n').count() + 1;
-    let column = before.rfind('\n').map_or(offset, |p| offset - p - 1) + 1;
-    (line, column)
 }
 
 fn invalid(file: &str, location: &str, field: &str, message: impl Into<String>) -> HandError {
@@ -571,24 +560,34 @@ fn build_dh(
             let b = h.to_model(h.upper);
             (a.min(b), a.max(b))
         });
-        match (&row.phi, &row.joint) {
-            (Some(RawPhi::Fixed(phi)), None) => {
-                if hw.is_some() {
-                    return Err(invalid(
-                        file,
-                        &rloc,
-                        "hardware",
-                        "a fixed row has no hardware joint",
-                    ));
-                }
-                let phi = angle(phi, file, &rloc, "phi")?;
-                let t = dh_transform(row.d, phi, row.a, delta);
-                match joints.last_mut() {
-                    Some(j) => j.after *= t,
-                    None => base *= t,
-                }
+        let Some(name) = &row.joint else {
+            // A fixed row: a number for phi, no hardware joint.
+            let Some(RawPhi::Fixed(phi)) = &row.phi else {
+                return Err(invalid(
+                    file,
+                    &rloc,
+                    "phi",
+                    "a fixed row needs a number; a joint row needs a range and `joint = \"name\"`",
+                ));
+            };
+            if hw.is_some() {
+                return Err(invalid(
+                    file,
+                    &rloc,
+                    "hardware",
+                    "a fixed row has no hardware joint",
+                ));
             }
-            (Some(RawPhi::Fixed(_)), Some(_)) => {
+            let phi = angle(phi, file, &rloc, "phi")?;
+            let t = dh_transform(row.d, phi, row.a, delta);
+            match joints.last_mut() {
+                Some(j) => j.after *= t,
+                None => base *= t,
+            }
+            continue;
+        };
+        let range = match &row.phi {
+            Some(RawPhi::Fixed(_)) => {
                 return Err(invalid(
                     file,
                     &rloc,
@@ -596,50 +595,39 @@ fn build_dh(
                     "a joint row needs a range [lower, upper]",
                 ));
             }
-            (phi, Some(name)) => {
-                let (lower, upper) = match (phi, model_limits) {
-                    (Some(RawPhi::Range(r)), Some((hl, hu))) => {
-                        let (lo, hi) = limits(r, file, &rloc, "phi")?;
-                        if (lo - hl).abs() > 1e-3 || (hi - hu).abs() > 1e-3 {
-                            return Err(invalid(
-                                file,
-                                &rloc,
-                                "phi",
-                                format!("range [{lo}, {hi}] disagrees with the hardware limits mapped to the model, [{hl:.4}, {hu:.4}]"),
-                            ));
-                        }
-                        (lo, hi)
-                    }
-                    (Some(RawPhi::Range(r)), None) => limits(r, file, &rloc, "phi")?,
-                    (None, Some(l)) => l,
-                    (None, None) => {
-                        return Err(invalid(
-                            file,
-                            &rloc,
-                            "phi",
-                            "a joint row needs a range or hardware limits",
-                        ));
-                    }
-                    (Some(RawPhi::Fixed(_)), _) => unreachable_fixed(),
-                };
-                joints.push(Joint {
-                    name: name.clone(),
-                    axis: DVec3::Z,
-                    lower,
-                    upper,
-                    after: dh_after(row.d, row.a, delta),
-                });
-                hardware.push(hw);
+            Some(RawPhi::Range(r)) => Some(limits(r, file, &rloc, "phi")?),
+            None => None,
+        };
+        let (lower, upper) = match (range, model_limits) {
+            (Some((lo, hi)), Some((hl, hu))) => {
+                if (lo - hl).abs() > 1e-3 || (hi - hu).abs() > 1e-3 {
+                    return Err(invalid(
+                        file,
+                        &rloc,
+                        "phi",
+                        format!("range [{lo}, {hi}] disagrees with the hardware limits mapped to the model, [{hl:.4}, {hu:.4}]"),
+                    ));
+                }
+                (lo, hi)
             }
-            (_, None) => {
+            (Some(l), None) | (None, Some(l)) => l,
+            (None, None) => {
                 return Err(invalid(
                     file,
                     &rloc,
                     "phi",
-                    "a fixed row needs a number; a joint row needs a range and `joint = \"name\"`",
+                    "a joint row needs a range or hardware limits",
                 ));
             }
-        }
+        };
+        joints.push(Joint {
+            name: name.clone(),
+            axis: DVec3::Z,
+            lower,
+            upper,
+            after: dh_after(row.d, row.a, delta),
+        });
+        hardware.push(hw);
     }
     if joints.is_empty() {
         return Err(invalid(
@@ -650,12 +638,6 @@ fn build_dh(
         ));
     }
     finish_chain(rc, base, joints, hardware, pad_normal, "dh", file, loc)
-}
-
-// A `Fixed` phi with a joint name is rejected in an earlier arm; this keeps the
-// match exhaustive without a panic path.
-fn unreachable_fixed() -> (f64, f64) {
-    (0.0, 0.0)
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -831,6 +813,29 @@ mod tests {
         let text = "format = \"glovemap-hand/1\"\nname = \"x\"\n[[chain]]\nname = 3\n";
         let e = Hand::parse(text, "bad.toml").unwrap_err().to_string();
         assert!(e.starts_with("bad.toml:4:"), "{e}");
+    }
+
+    fn one_row(row: &str) -> String {
+        let text = format!(
+            "format = \"glovemap-hand/1\"\nname = \"x\"\n[[chain]]\nname = \"c\"\nconvention = \"dh\"\npad_normal = [0, 0, 1]\n[[chain.row]]\n{row}\n"
+        );
+        Hand::parse(&text, "bad.toml").unwrap_err().to_string()
+    }
+
+    #[test]
+    fn row_kinds_are_checked() {
+        let e = one_row("joint = \"q\"\nd = 0\nphi = 1.0\na = 1\ndelta = 0");
+        assert!(e.contains("needs a range [lower, upper]"), "{e}");
+        let e = one_row("d = 0\nphi = [0, 1]\na = 1\ndelta = 0");
+        assert!(e.contains("a fixed row needs a number"), "{e}");
+        let e = one_row(
+            "d = 0\nphi = 1\na = 1\ndelta = 0\nhardware = { name = \"H\", limits = [0, 1] }",
+        );
+        assert!(e.contains("a fixed row has no hardware joint"), "{e}");
+        let e = one_row("joint = \"q\"\nd = 0\na = 1\ndelta = 0");
+        assert!(e.contains("needs a range or hardware limits"), "{e}");
+        let e = one_row("joint = \"q\"\nd = 0\na = 1\ndelta = 0\nphi = [0, 2]\nhardware = { name = \"H\", limits = [0, 1] }");
+        assert!(e.contains("disagrees with the hardware limits"), "{e}");
     }
 
     #[test]

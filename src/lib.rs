@@ -7,6 +7,7 @@
 pub mod assets;
 pub mod calibrate;
 pub mod evaluate;
+pub mod files;
 pub mod glove;
 pub mod hand;
 pub mod kinematics;

@@ -208,11 +208,6 @@ pub fn index_joints(profile: &Profile, ff: &HandChain, index: &[f64; 4]) -> Vec<
     ff.make_safe(&raw)
 }
 
-/// The index finger's joints before clamping (what the glove says).
-pub fn index_joints_raw(profile: &Profile, index: &[f64; 4]) -> [f64; 4] {
-    profile.index_angles(index)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

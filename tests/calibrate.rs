@@ -178,7 +178,7 @@ fn written_file_agrees_with_an_independent_evaluation() {
         let cal = calibrate_from(&p, metric, initial(), &Options::default());
         let dir = tempfile::tempdir().unwrap();
         let file = dir.path().join("c.json");
-        glovemap::glove::write_atomic(&file, cal.to_json().as_bytes()).unwrap();
+        glovemap::files::write_atomic(&file, cal.to_json().as_bytes()).unwrap();
         let back = Calibration::from_file(&file).unwrap();
         assert_eq!(back.map, cal.map);
         assert_eq!(back.metric, metric);

@@ -1,0 +1,59 @@
+//! File plumbing shared by every reader and writer: positions in text, TOML
+//! syntax errors as (line, column, message), whole-or-nothing writes.
+
+use std::path::Path;
+
+/// 1-based line and column of a byte offset.
+pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let offset = offset.min(text.len());
+    let before = &text[..offset];
+    let line = before.matches('\n').count() + 1;
+    let column = before.rfind('\n').map_or(offset, |p| offset - p - 1) + 1;
+    (line, column)
+}
+
+/// Where a TOML error is (1-based line, column) and what it says.
+pub fn toml_position(text: &str, e: &toml::de::Error) -> (usize, usize, String) {
+    let (line, column) = e.span().map(|s| line_col(text, s.start)).unwrap_or((1, 1));
+    (line, column, e.message().to_string())
+}
+
+/// Reads a whole text file; returns the path as text (for error messages) too.
+pub fn read_text(path: &Path) -> Result<(String, String), (String, std::io::Error)> {
+    let file = path.display().to_string();
+    match std::fs::read_to_string(path) {
+        Ok(text) => Ok((text, file)),
+        Err(e) => Err((file, e)),
+    }
+}
+
+/// A file that could not be written.
+#[derive(Debug, thiserror::Error)]
+#[error("{file}: cannot write: {source}")]
+pub struct WriteError {
+    /// The file.
+    pub file: String,
+    /// The OS error.
+    pub source: std::io::Error,
+}
+
+/// Writes a file whole or not at all: a temporary file beside it, then a rename.
+pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), WriteError> {
+    let io = |source| WriteError {
+        file: path.display().to_string(),
+        source,
+    };
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(io)?;
+    }
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.tmp{}", std::process::id()));
+    std::fs::write(&tmp, contents).map_err(io)?;
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        io(e)
+    })
+}
