@@ -12,7 +12,12 @@
 //!   that opens thumb and index linearly from a 10 mm posture to a 90 mm posture,
 //!   jittered per trial (3° 1σ per joint), and is completed by the pinch solver
 //!   (pads opposed, object between them) pulled towards the prior: the posture
-//!   a person chooses, not an arbitrary IK solution.
+//!   a person chooses, not an arbitrary IK solution. The index end postures
+//!   (slight abduction towards the thumb, MCP opening from 1.50 to 0.30 rad, PIP
+//!   and DIP nearly straight) are the smooth family of the Shadow Hand's own
+//!   pinches, because the protocol maps the index joint for joint: an index
+//!   posture the robot's FF cannot pinch from would put the thumb's target out of
+//!   the robot's reach whatever the calibration.
 //! - **Glove.** Each subject's glove has its own gains (±8 %) and offsets (±6
 //!   counts) around the manual's, RT/ABD/MPJ cross-coupling (paper Eq. 3:
 //!   off-diagonals 0.05–0.2), 0.6 % nonlinearity, a per-trial repeatability error
@@ -52,13 +57,13 @@ const INDEX_FRACTIONS: [f64; 3] = [0.245, 0.143, 0.097];
 const THUMB_SMALL: [f64; 4] = [0.55, -0.45, 0.75, 0.75];
 const THUMB_LARGE: [f64; 4] = [0.30, -0.80, 0.25, 0.15];
 /// Index synergy end points (abduction, MCP, PIP, DIP).
-const INDEX_SMALL: [f64; 4] = [0.0, 0.85, 0.95, 0.6];
-const INDEX_LARGE: [f64; 4] = [0.0, 0.25, 0.30, 0.15];
+const INDEX_SMALL: [f64; 4] = [0.25, 1.50, 0.35, 0.05];
+const INDEX_LARGE: [f64; 4] = [0.25, 0.30, 0.50, 0.39];
 /// The middle postures the index base is placed from.
 /// How strongly a pinch holds to the synergy prior, mm per radian.
 const PRIOR_WEIGHT: f64 = 15.0;
 const THUMB_MID: [f64; 4] = [0.4, -0.6, 0.5, 0.5];
-const INDEX_MID: [f64; 4] = [0.0, 0.55, 0.6, 0.4];
+const INDEX_MID: [f64; 4] = [0.25, 0.90, 0.42, 0.22];
 
 /// A subject's glove: how joint angles become raw readings.
 #[derive(Debug, Clone, PartialEq)]

@@ -50,3 +50,36 @@ fn every_generated_grasp_is_a_pinch_of_the_right_length() {
         assert_eq!(d.test.grasps().len(), 9);
     }
 }
+
+#[test]
+fn simulated_operators_calibrate_to_a_few_millimetres() {
+    use glovemap::calibrate::{calibrate, Metric, Options, Problem};
+    let hand = glovemap::hand::Hand::load("shadow-e-2013").unwrap();
+    for id in 1..=3 {
+        let d = simulate_subject(id, 1, 1);
+        let p = Problem::from_session(&hand, &d.subject.profile, &d.calibration, "sim").unwrap();
+        let o = Options::default();
+        let init = calibrate(&p, &d.subject.profile, Metric::Initial, &o);
+        let ls = calibrate(&p, &d.subject.profile, Metric::LeastSquares, &o);
+        let mm = calibrate(&p, &d.subject.profile, Metric::Minimax, &o);
+        assert!(
+            mm.worst_error_mm < 12.0,
+            "subject {id}: minimax worst {}",
+            mm.worst_error_mm
+        );
+        assert!(
+            mm.worst_error_mm <= ls.worst_error_mm + 1e-9,
+            "subject {id}"
+        );
+        assert!(
+            init.worst_error_mm > 3.0 * mm.worst_error_mm,
+            "subject {id}: initial {}",
+            init.worst_error_mm
+        );
+        assert!(
+            mm.outside_cone().is_empty(),
+            "subject {id}: {:?}",
+            mm.outside_cone()
+        );
+    }
+}
