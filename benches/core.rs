@@ -62,5 +62,34 @@ fn calibration(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, kinematics, calibration);
+fn contact(c: &mut Criterion) {
+    use glovemap::contact::{grasp_report, ContactOptions, GraspGeometry};
+    let hand = Hand::load("shadow-e-2013").unwrap();
+    let th = hand.chain("thumb").unwrap();
+    let ff = hand.chain("ff").unwrap();
+    let geo = GraspGeometry::of_hand(&hand).unwrap();
+    let names = (th.hardware_names(), ff.hardware_names());
+    let qt = th.from_hardware(&[0.14, 1.2, -0.2, 0.37, 0.1]);
+    let qf = [0.27, 0.87, 0.37, 0.36];
+    let o = ContactOptions::default();
+    c.bench_function("contact report, one grasp frame", |b| {
+        b.iter(|| {
+            black_box(
+                grasp_report(
+                    &th.chain,
+                    black_box(&qt),
+                    &ff.chain,
+                    black_box(&qf),
+                    50.0,
+                    &geo,
+                    (&names.0, &names.1),
+                    &o,
+                )
+                .outcome,
+            )
+        })
+    });
+}
+
+criterion_group!(benches, kinematics, calibration, contact);
 criterion_main!(benches);

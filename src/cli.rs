@@ -57,6 +57,8 @@ enum Command {
     Calibrate(crate::cli_calib::CalibrateArgs),
     /// Apply a calibration to a test session: the paper's Table 3 figures.
     Evaluate(crate::cli_calib::EvaluateArgs),
+    /// Full contact report (parry3d) of one grasp under a calibration.
+    Grasp(crate::cli_calib::GraspArgs),
     /// Simulate operators wearing a CyberGlove II: sessions, profiles, truth.
     Simulate(SimulateArgs),
 }
@@ -131,6 +133,7 @@ pub fn run() -> Result<()> {
         Command::CheckSession(a) => check_session(a),
         Command::Calibrate(a) => crate::cli_calib::calibrate(a),
         Command::Evaluate(a) => crate::cli_calib::evaluate(a),
+        Command::Grasp(a) => crate::cli_calib::grasp(a),
         Command::Simulate(a) => simulate(a),
     }
 }

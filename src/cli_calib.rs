@@ -6,8 +6,10 @@ use anyhow::{Context, Result};
 use serde_json::json;
 
 use glovemap::assets;
-use glovemap::calibrate::{self, Calibration, Metric, Options, Problem};
+use glovemap::calibrate::{self, robot_theta, Calibration, Metric, Options, Problem};
+use glovemap::contact::{grasp_report, ContactOptions, GraspGeometry};
 use glovemap::evaluate::{robot_grasps, summarize};
+use glovemap::glove::Grasp;
 use glovemap::glove::{self, Profile, Session};
 use glovemap::hand::Hand;
 
@@ -32,6 +34,39 @@ pub struct CalibrateArgs {
     /// Deterministic restarts besides the initial map.
     #[arg(long, default_value_t = Options::default().restarts)]
     pub restarts: usize,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct GraspArgs {
+    /// Calibration file (JSON).
+    #[arg(long, default_value = "calibration.json")]
+    pub calibration: PathBuf,
+    /// Session to take the grasp from. Default: the bundled test session.
+    #[arg(long)]
+    pub session: Option<PathBuf>,
+    /// Object length, mm: picks the grasp of this object from the session, or is
+    /// the object held when --readings is given.
+    #[arg(long)]
+    pub object_mm: f64,
+    /// Trial of that object in the session.
+    #[arg(long, default_value_t = 0)]
+    pub trial: u32,
+    /// Raw readings instead of a session: the eight sensors, comma separated,
+    /// thumb_rotation,thumb_abduction,thumb_mpj,thumb_ij,index_abduction,index_mpj,index_pij,index_dij.
+    #[arg(long)]
+    pub readings: Option<String>,
+    /// Glove profile (TOML). Default: the bundled profile.
+    #[arg(long)]
+    pub glove: Option<PathBuf>,
+    /// Robot hand model (needs collision geometry).
+    #[arg(long, default_value = "shadow-e-2013")]
+    pub hand: String,
+    /// Friction coefficient μ (cone half-angle atan μ).
+    #[arg(long, default_value_t = ContactOptions::default().friction)]
+    pub friction: f64,
+    /// Print the report as JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(clap::Args, Debug)]
@@ -145,7 +180,7 @@ pub fn evaluate(a: EvaluateArgs) -> Result<()> {
         grasps.len()
     );
     println!(
-        "{:>9}  {:>6}  {:>22}  {:>20}  {:>9}  {:>7}",
+        "{:>9}  {:>6}  {:>22}  {:>20}  {:>9}  {:>7}  contact outcomes",
         "object_mm",
         "grasps",
         "distance mm (mean±std)",
@@ -154,14 +189,157 @@ pub fn evaluate(a: EvaluateArgs) -> Result<()> {
         "in cone"
     );
     for r in &table {
+        let outcomes: Vec<String> = r
+            .outcomes
+            .iter()
+            .filter(|(_, n)| *n > 0)
+            .map(|(o, n)| format!("{o} {n}"))
+            .collect();
         println!(
-            "{:>9}  {:>6}  {:>22}  {:>20}  {:>9.2}  {:>6.0}%",
+            "{:>9}  {:>6}  {:>22}  {:>20}  {:>9.2}  {:>6.0}%  {}",
             glove::fmt_num(r.object_mm),
             r.grasps,
             format!("{:.1} ± {:.1}", r.distance_mm.mean, r.distance_mm.std),
             format!("{:.1} ± {:.1}", r.angle_deg.mean, r.angle_deg.std),
             r.worst_error_mm,
-            r.in_cone * 100.0
+            r.in_cone * 100.0,
+            outcomes.join(", ")
+        );
+    }
+    Ok(())
+}
+
+pub fn grasp(a: GraspArgs) -> Result<()> {
+    if !(a.object_mm.is_finite() && a.object_mm > 0.0) {
+        return Err(BadInput(format!(
+            "--object-mm {}: must be a positive length",
+            a.object_mm
+        ))
+        .into());
+    }
+    if !(a.friction.is_finite() && a.friction > 0.0) {
+        return Err(BadInput(format!("--friction {}: must be positive", a.friction)).into());
+    }
+    let cal = Calibration::from_file(&a.calibration)?;
+    let hand = Hand::load(&a.hand)?;
+    let profile = Profile::load(a.glove.as_deref())?;
+    let geo = GraspGeometry::of_hand(&hand).ok_or_else(|| {
+        BadInput(format!(
+            "hand `{}` has no collision geometry for `thumb` and `ff`",
+            hand.name
+        ))
+    })?;
+    let (grasp, source) = match &a.readings {
+        Some(text) => {
+            let v = crate::cli::parse_list(text, "--readings")?;
+            if v.len() != 8 || v.iter().any(|x| !(0.0..=255.0).contains(x)) {
+                return Err(
+                    BadInput("--readings: give eight raw readings of 0–255 counts".into()).into(),
+                );
+            }
+            let g = Grasp {
+                object_mm: a.object_mm,
+                trial: 0,
+                samples: 1,
+                thumb: [v[0], v[1], v[2], v[3]],
+                index: [v[4], v[5], v[6], v[7]],
+                first_line: 0,
+            };
+            (g, "--readings".to_string())
+        }
+        None => {
+            let (session, file) = session_or(&a.session, assets::TEST_SESSION)?;
+            let g = session
+                .grasps()
+                .into_iter()
+                .find(|g| g.object_mm == a.object_mm && g.trial == a.trial)
+                .ok_or_else(|| {
+                    BadInput(format!(
+                        "{file}: no grasp of {} mm, trial {}",
+                        a.object_mm, a.trial
+                    ))
+                })?;
+            let source = format!("{file}, line {}", g.first_line);
+            (g, source)
+        }
+    };
+    let thumb = hand.chain("thumb")?;
+    let ff = hand.chain("ff")?;
+    let qf = glovemap::mapping::index_joints(&profile, ff, &grasp.index);
+    let qt = robot_theta(&thumb.chain, &cal.map, &grasp.thumb);
+    let options = ContactOptions {
+        friction: a.friction,
+        ..ContactOptions::default()
+    };
+    let names = (thumb.hardware_names(), ff.hardware_names());
+    let r = grasp_report(
+        &thumb.chain,
+        &qt,
+        &ff.chain,
+        &qf,
+        a.object_mm,
+        &geo,
+        (&names.0, &names.1),
+        &options,
+    );
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&r)?);
+        return Ok(());
+    }
+    let hw = thumb.to_hardware(&qt);
+    println!(
+        "grasp of {} mm from {source}, {} calibration",
+        glove::fmt_num(a.object_mm),
+        cal.metric.name()
+    );
+    println!(
+        "thumb  {}",
+        names
+            .0
+            .iter()
+            .zip(&hw)
+            .map(|(n, v)| format!("{n} {v:+.3}"))
+            .collect::<Vec<_>>()
+            .join("  ")
+    );
+    println!(
+        "ff     {}",
+        names
+            .1
+            .iter()
+            .zip(&qf)
+            .map(|(n, v)| format!("{n} {v:+.3}"))
+            .collect::<Vec<_>>()
+            .join("  ")
+    );
+    println!("outcome: {}", r.outcome.name());
+    println!(
+        "tip distance {:.2} mm, pad distance {:.2} mm, normals {:.1}° apart",
+        r.tip_distance_mm, r.pad_distance_mm, r.normal_angle_deg
+    );
+    for (who, c) in [("thumb", &r.thumb), ("ff", &r.finger)] {
+        println!(
+            "{who:>5} contact: {} ({:+.2} mm {}), pad angle {:.1}°, squeeze line {:.1}° from the normal ({} the {:.1}° cone)",
+            match c.side {
+                glovemap::contact::Side::Pad => "pad",
+                glovemap::contact::Side::Side => "side",
+                glovemap::contact::Side::Nail => "NAIL",
+            },
+            c.distance_mm,
+            if c.distance_mm >= 0.0 { "gap" } else { "into the object" },
+            c.pad_angle_deg,
+            c.cone_angle_deg,
+            if c.in_cone { "inside" } else { "OUTSIDE" },
+            options.friction.atan().to_degrees()
+        );
+    }
+    if r.collisions.is_empty() {
+        println!("collisions: none");
+    }
+    for c in &r.collisions {
+        println!(
+            "collision: thumb {} with {}, {:.2} mm deep",
+            c.thumb_link, c.other, c.depth_mm
         );
     }
     Ok(())

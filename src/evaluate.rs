@@ -4,6 +4,7 @@
 use glam::DVec3;
 
 use crate::calibrate::{robot_theta, CalibError, CONE_COS};
+use crate::contact::{grasp_report, ContactOptions, ContactReport, GraspGeometry, Outcome};
 use crate::glove::{Grasp, Profile};
 use crate::hand::Hand;
 use crate::mapping::ThumbMap;
@@ -32,6 +33,8 @@ pub struct RobotGrasp {
     /// Thumb tip and normal, FF tip and normal.
     #[serde(skip)]
     pub tips: (DVec3, DVec3, DVec3, DVec3),
+    /// The contact report (when the hand has collision geometry).
+    pub contact: Option<ContactReport>,
 }
 
 /// Mean and sample standard deviation.
@@ -75,6 +78,8 @@ pub struct ObjectSummary {
     pub worst_error_mm: f64,
     /// Share of grasps with the normals in the cone.
     pub in_cone: f64,
+    /// Contact-based outcomes: (name, count), every outcome listed.
+    pub outcomes: Vec<(String, usize)>,
 }
 
 /// Evaluates a thumb map on the grasps of a session.
@@ -92,6 +97,9 @@ pub fn robot_grasps(
     };
     let thumb = chain("thumb")?;
     let ff = chain("ff")?;
+    let geometry = GraspGeometry::of_hand(hand);
+    let names = (thumb.hardware_names(), ff.hardware_names());
+    let options = ContactOptions::default();
     grasps
         .iter()
         .map(|g| {
@@ -105,6 +113,18 @@ pub fn robot_grasps(
             let th = robot_theta(&thumb.chain, map, &g.thumb);
             let (t, zt) = thumb.chain.tip_and_normal(&th);
             let cos = zt.dot(zf).clamp(-1.0, 1.0);
+            let contact = geometry.as_ref().map(|geo| {
+                grasp_report(
+                    &thumb.chain,
+                    &th,
+                    &ff.chain,
+                    &q,
+                    g.object_mm,
+                    geo,
+                    (&names.0, &names.1),
+                    &options,
+                )
+            });
             Ok(RobotGrasp {
                 object_mm: g.object_mm,
                 trial: g.trial,
@@ -115,6 +135,7 @@ pub fn robot_grasps(
                 thumb: th,
                 ff: q,
                 tips: (t, zt, f, zf),
+                contact,
             })
         })
         .collect()
@@ -139,6 +160,16 @@ pub fn summarize(grasps: &[RobotGrasp]) -> Vec<ObjectSummary> {
                 worst_error_mm: gs.iter().map(|g| g.error_mm).fold(0.0, f64::max),
                 in_cone: gs.iter().filter(|g| g.in_friction_cone).count() as f64
                     / gs.len().max(1) as f64,
+                outcomes: Outcome::ALL
+                    .iter()
+                    .map(|o| {
+                        let n = gs
+                            .iter()
+                            .filter(|g| g.contact.as_ref().is_some_and(|c| c.outcome == *o))
+                            .count();
+                        (o.name().to_string(), n)
+                    })
+                    .collect(),
             }
         })
         .collect()

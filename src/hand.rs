@@ -146,6 +146,22 @@ struct RawHand {
     palm: Option<RawOrigin>,
     #[serde(default)]
     chain: Vec<RawChain>,
+    #[serde(default)]
+    palm_box: Option<RawBox>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawBox {
+    xyz: [f64; 3],
+    half_extents: [f64; 3],
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawGeometry {
+    link_radius: Vec<f64>,
+    pad_radius: f64,
 }
 
 #[derive(Debug, Deserialize)]
@@ -175,6 +191,8 @@ struct RawChain {
     coupling: Vec<RawCoupling>,
     #[serde(default)]
     glove: Option<Vec<String>>,
+    #[serde(default)]
+    geometry: Option<RawGeometry>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -260,7 +278,8 @@ impl HardwareJoint {
     }
     /// Model joint value → robot convention.
     pub fn to_hardware(&self, model: f64) -> f64 {
-        (model - self.offset) / self.sign
+        // `+ 0.0` turns the −0.0 of a sign flip into 0.0.
+        (model - self.offset) / self.sign + 0.0
     }
 }
 
@@ -271,6 +290,30 @@ pub struct Coupling {
     pub joint: usize,
     /// The joint that bounds it.
     pub at_most: usize,
+}
+
+/// Collision geometry of a chain: a capsule of `link_radius[j]` around the
+/// segment from the frame before joint j to the frame after it (segments shorter
+/// than 0.5 mm are skipped), and the pad, a ball of `pad_radius` centred at
+/// `tip − pad_radius · n`, so that the kinematic tip (the paper's contact point)
+/// is the pad's outermost point along the pad normal n. The distal capsule is
+/// moved by `−link_radius · n` (towards the nail) so that its volar surface runs
+/// through the tip too.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChainGeometry {
+    /// One radius per joint's link, mm.
+    pub link_radius: Vec<f64>,
+    /// Pad ball radius, mm.
+    pub pad_radius: f64,
+}
+
+/// The palm as a box: its centre and axes in the hand frame T0, half extents mm.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PalmBox {
+    /// Pose of the box (centre, axes) in T0.
+    pub pose: DAffine3,
+    /// Half extents along the box axes, mm.
+    pub half_extents: DVec3,
 }
 
 /// A chain of a hand, with what the hand file says about the hardware.
@@ -286,6 +329,8 @@ pub struct HandChain {
     pub couplings: Vec<Coupling>,
     /// Glove sensors that drive the joints one for one, if the file says so.
     pub glove: Option<Vec<String>>,
+    /// Collision geometry, if the file gives it.
+    pub geometry: Option<ChainGeometry>,
 }
 
 impl HandChain {
@@ -336,6 +381,8 @@ pub struct Hand {
     pub palm: DAffine3,
     /// The chains, in file order.
     pub chains: Vec<HandChain>,
+    /// The palm's collision box, if the file gives one.
+    pub palm_box: Option<PalmBox>,
 }
 
 impl Hand {
@@ -503,11 +550,31 @@ fn build_hand(raw: RawHand, file: &str) -> Result<Hand, HandError> {
         };
         chains.push(hc);
     }
+    let palm_box = match &raw.palm_box {
+        None => None,
+        Some(b) => {
+            let c = DVec3::from_array(b.xyz);
+            let h = DVec3::from_array(b.half_extents);
+            if !c.is_finite() || !h.is_finite() || h.min_element() <= 0.0 {
+                return Err(invalid(
+                    file,
+                    "[palm_box]",
+                    "half_extents",
+                    "must be finite and positive (xyz finite)",
+                ));
+            }
+            Some(PalmBox {
+                pose: palm * DAffine3::from_translation(c),
+                half_extents: h,
+            })
+        }
+    };
     Ok(Hand {
         name: raw.name,
         description: raw.description,
         palm,
         chains,
+        palm_box,
     })
 }
 
@@ -676,6 +743,39 @@ fn finish_chain(
             at_most: index(&c.at_most, "coupling.at_most")?,
         });
     }
+    let geometry = match &rc.geometry {
+        None => None,
+        Some(g) => {
+            if g.link_radius.len() != joints.len() {
+                return Err(invalid(
+                    file,
+                    loc,
+                    "geometry.link_radius",
+                    format!(
+                        "gives {} radii for {} joints",
+                        g.link_radius.len(),
+                        joints.len()
+                    ),
+                ));
+            }
+            if g.link_radius
+                .iter()
+                .chain([&g.pad_radius])
+                .any(|r| !r.is_finite() || *r <= 0.0)
+            {
+                return Err(invalid(
+                    file,
+                    loc,
+                    "geometry",
+                    "radii must be finite and positive",
+                ));
+            }
+            Some(ChainGeometry {
+                link_radius: g.link_radius.clone(),
+                pad_radius: g.pad_radius,
+            })
+        }
+    };
     if let Some(g) = &rc.glove {
         if g.len() != joints.len() {
             return Err(invalid(
@@ -697,6 +797,7 @@ fn finish_chain(
         hardware,
         couplings,
         glove: rc.glove.clone(),
+        geometry,
     })
 }
 

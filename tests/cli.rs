@@ -157,3 +157,41 @@ fn workspace_reports_volume_and_writes_csv() {
     assert_eq!(csv.lines().count(), 20001);
     assert!(csv.starts_with("x_mm,y_mm,z_mm,J1_rad"));
 }
+
+#[test]
+fn grasp_prints_the_contact_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, _, err) = glovemap(&["calibrate"], dir.path());
+    assert_eq!(code, 0, "{err}");
+    let (code, out, err) = glovemap(&["grasp", "--object-mm", "50", "--json"], dir.path());
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["object_mm"].as_f64(), Some(50.0));
+    assert!(v["outcome"].is_string() && v["thumb"]["side"].is_string());
+    assert!(
+        v["pad_distance_mm"].as_f64().unwrap() <= v["tip_distance_mm"].as_f64().unwrap() + 1e-9
+    );
+    let (code, out, _) = glovemap(
+        &[
+            "grasp",
+            "--object-mm",
+            "30",
+            "--readings",
+            "90,115,110,120,130,110,100,80",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 0);
+    assert!(
+        out.contains("outcome:") && out.contains("thumb contact:"),
+        "{out}"
+    );
+    let (code, _, err) = glovemap(&["grasp", "--object-mm", "51"], dir.path());
+    assert_eq!(code, 2);
+    assert!(err.contains("no grasp of 51 mm"), "{err}");
+    let (code, _, _) = glovemap(
+        &["grasp", "--object-mm", "30", "--readings", "1,2,3"],
+        dir.path(),
+    );
+    assert_eq!(code, 2);
+}
