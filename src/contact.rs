@@ -265,10 +265,7 @@ pub fn grasp_report(
     let ball_f = Ball::new(geo.finger.pad_radius);
     let c_t = Pose::from_translation(tip_t - geo.thumb.pad_radius * n_t);
     let c_f = Pose::from_translation(tip_f - geo.finger.pad_radius * n_f);
-    let pad_distance = query::distance(&c_t, &ball_t, &c_f, &ball_f)
-        .map(|d| d.distance)
-        .unwrap_or(f64::NAN);
-    let pad_signed = contact_of(&c_t, &ball_t, &c_f, &ball_f).map_or(pad_distance, |c| c.dist);
+    let pad_signed = contact_of(&c_t, &ball_t, &c_f, &ball_f).map_or(f64::NAN, |c| c.dist);
 
     // The object: from the finger's pad point along its normal.
     let axis = n_f;
@@ -321,6 +318,13 @@ pub fn grasp_report(
     for (ti, tl) in t_links.iter().enumerate() {
         let cap_t = Capsule::new(tl.a, tl.b, tl.radius);
         for fl in &f_links {
+            // Most pairs of a pinch are far apart: skip them by the exact axis
+            // distance before asking parry for the contact.
+            if segment_distance(tl.a, tl.b, fl.a, fl.b)
+                >= tl.radius + fl.radius - o.collision_tolerance
+            {
+                continue;
+            }
             let cap_f = Capsule::new(fl.a, fl.b, fl.radius);
             if let Some(c) = contact_of(&Pose::IDENTITY, &cap_t, &Pose::IDENTITY, &cap_f) {
                 if c.dist < -o.collision_tolerance {
@@ -430,5 +434,89 @@ impl GraspGeometry {
             finger,
             palm: hand.palm_box,
         })
+    }
+}
+
+/// Distance between segments [p1, q1] and [p2, q2] (Ericson, Real-Time Collision
+/// Detection, §5.1.9).
+pub fn segment_distance(p1: DVec3, q1: DVec3, p2: DVec3, q2: DVec3) -> f64 {
+    let d1 = q1 - p1;
+    let d2 = q2 - p2;
+    let r = p1 - p2;
+    let a = d1.dot(d1);
+    let e = d2.dot(d2);
+    let f = d2.dot(r);
+    let eps = 1e-12;
+    let (s, t) = if a <= eps && e <= eps {
+        (0.0, 0.0)
+    } else if a <= eps {
+        (0.0, (f / e).clamp(0.0, 1.0))
+    } else {
+        let c = d1.dot(r);
+        if e <= eps {
+            ((-c / a).clamp(0.0, 1.0), 0.0)
+        } else {
+            let b = d1.dot(d2);
+            let denom = a * e - b * b;
+            let mut s = if denom > eps {
+                ((b * f - c * e) / denom).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let mut t = (b * s + f) / e;
+            if t < 0.0 {
+                t = 0.0;
+                s = (-c / a).clamp(0.0, 1.0);
+            } else if t > 1.0 {
+                t = 1.0;
+                s = ((b - c) / a).clamp(0.0, 1.0);
+            }
+            (s, t)
+        }
+    };
+    ((p1 + d1 * s) - (p2 + d2 * t)).length()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn segment_distance_matches_parry() {
+        let cases = [
+            (
+                DVec3::ZERO,
+                DVec3::X * 10.0,
+                DVec3::new(5.0, 3.0, -5.0),
+                DVec3::new(5.0, 3.0, 5.0),
+            ),
+            (
+                DVec3::ZERO,
+                DVec3::X * 10.0,
+                DVec3::new(12.0, 1.0, 0.0),
+                DVec3::new(20.0, 4.0, 2.0),
+            ),
+            (
+                DVec3::ZERO,
+                DVec3::X * 10.0,
+                DVec3::new(0.0, 2.0, 0.0),
+                DVec3::new(10.0, 2.0, 0.0),
+            ),
+            (
+                DVec3::ONE,
+                DVec3::ONE,
+                DVec3::new(3.0, 1.0, 1.0),
+                DVec3::new(3.0, 5.0, 1.0),
+            ),
+        ];
+        for (p1, q1, p2, q2) in cases {
+            let a = Capsule::new(p1, q1, 0.1);
+            let b = Capsule::new(p2, q2, 0.1);
+            let d = query::distance(&Pose::IDENTITY, &a, &Pose::IDENTITY, &b)
+                .map(|d| d.distance)
+                .unwrap_or(f64::NAN)
+                + 0.2;
+            assert!((segment_distance(p1, q1, p2, q2) - d).abs() < 1e-6, "{d}");
+        }
     }
 }

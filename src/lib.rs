@@ -14,5 +14,6 @@ pub mod hand;
 pub mod kinematics;
 pub mod mapping;
 pub mod pinch;
+pub mod scene;
 pub mod sim;
 pub mod workspace;

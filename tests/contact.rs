@@ -219,3 +219,51 @@ fn pad_distances_agree_with_the_papers_point_distances_within_the_pad_geometry()
         );
     }
 }
+
+#[test]
+fn the_scene_shows_contacts_cones_and_colliding_links() {
+    use glovemap::scene::{grasp_primitives, Primitive, Role};
+    let f = bar("F", DVec3::new(-40.0, 0.0, 0.0), 2, DVec3::Z);
+    let mut t = bar("T", DVec3::ZERO, 2, DVec3::X);
+    t.base = DAffine3::from_translation(DVec3::new(-10.0, 0.0, 30.0))
+        * DAffine3::from_rotation_y(std::f64::consts::FRAC_PI_2);
+    let g = geometry(2, 2, None);
+    let r = report(&t, &f, 20.0, &g);
+    let (nt, nf) = (names(&t), names(&f));
+    let o = ContactOptions::default();
+    let prims = grasp_primitives(&t, &[0.0; 2], &f, &[0.0; 2], &g, (&nt, &nf), &r, &o);
+    let cones: Vec<f64> = prims
+        .iter()
+        .filter_map(|p| match p {
+            Primitive::Cone { half_angle, .. } => Some(*half_angle),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(cones.len(), 2);
+    assert!(cones.iter().all(|a| (a - 0.8f64.atan()).abs() < 1e-12));
+    let colliding: Vec<&String> = prims
+        .iter()
+        .filter_map(|p| match p {
+            Primitive::Capsule {
+                role: Role::Colliding,
+                label,
+                ..
+            } => Some(label),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(colliding, vec!["T T2"], "{colliding:?}");
+    assert_eq!(
+        prims
+            .iter()
+            .filter(|p| matches!(
+                p,
+                Primitive::Block {
+                    role: Role::Object,
+                    ..
+                }
+            ))
+            .count(),
+        1
+    );
+}
