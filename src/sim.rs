@@ -341,6 +341,28 @@ impl Subject {
     }
 }
 
+impl Subject {
+    /// Collision geometry of this hand, scaled from hand length: link radii of
+    /// 0.049 (thumb metacarpal and proximal), 0.045 and 0.040 hand lengths (thumb
+    /// distal), index 0.046 / 0.042 / 0.037, pads as large as the distal links. At
+    /// the mean hand (204 mm) that is a 10 mm thumb and an 8.6 mm index middle
+    /// phalanx. No palm box: the human palm is not modelled.
+    pub fn geometry(&self) -> crate::contact::GraspGeometry {
+        let s = self.hand_length;
+        crate::contact::GraspGeometry {
+            thumb: crate::hand::ChainGeometry {
+                link_radius: vec![0.049 * s, 0.049 * s, 0.045 * s, 0.040 * s],
+                pad_radius: 0.040 * s,
+            },
+            finger: crate::hand::ChainGeometry {
+                link_radius: vec![0.046 * s, 0.046 * s, 0.042 * s, 0.037 * s],
+                pad_radius: 0.037 * s,
+            },
+            palm: None,
+        }
+    }
+}
+
 fn round_to(v: f64, q: f64) -> f64 {
     (v / q).round() * q
 }

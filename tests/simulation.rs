@@ -43,6 +43,31 @@ fn every_generated_grasp_is_a_pinch_of_the_right_length() {
                     && d.subject.index.within_limits(&g.index, 1e-9)
             );
         }
+        // The contact checks agree: pads on the object, in the friction cones, no
+        // collisions, whatever the object.
+        let geo = d.subject.geometry();
+        let names = |c: &glovemap::kinematics::Chain| {
+            c.joints.iter().map(|j| j.name.clone()).collect::<Vec<_>>()
+        };
+        let (nt, ni) = (names(&d.subject.thumb), names(&d.subject.index));
+        for g in d.calibration_truth.iter().chain(&d.test_truth) {
+            let r = glovemap::contact::grasp_report(
+                &d.subject.thumb,
+                &g.thumb,
+                &d.subject.index,
+                &g.index,
+                g.object_mm,
+                &geo,
+                (&nt, &ni),
+                &glovemap::contact::ContactOptions::default(),
+            );
+            assert_eq!(
+                r.outcome,
+                glovemap::contact::Outcome::Held,
+                "subject {id}, {} mm: {r:?}",
+                g.object_mm
+            );
+        }
         assert!(d.calibration.rows.iter().all(|r| r
             .readings
             .iter()
