@@ -61,6 +61,24 @@ enum Command {
     Grasp(crate::cli_calib::GraspArgs),
     /// Simulate operators wearing a CyberGlove II: sessions, profiles, truth.
     Simulate(SimulateArgs),
+    /// Rerun the paper's whole study on simulated operators; write DIR/report.md and charts.
+    Reproduce(ReproduceArgs),
+}
+
+#[derive(clap::Args, Debug)]
+struct ReproduceArgs {
+    /// Number of subjects (the paper: 6).
+    #[arg(long, default_value_t = 6)]
+    subjects: usize,
+    /// Seed of the study.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Trials per test object.
+    #[arg(long, default_value_t = 5)]
+    trials: u32,
+    /// Output directory.
+    #[arg(long, default_value = "study")]
+    out: PathBuf,
 }
 
 #[derive(clap::Args, Debug)]
@@ -135,6 +153,7 @@ pub fn run() -> Result<()> {
         Command::Evaluate(a) => crate::cli_calib::evaluate(a),
         Command::Grasp(a) => crate::cli_calib::grasp(a),
         Command::Simulate(a) => simulate(a),
+        Command::Reproduce(a) => reproduce(a),
     }
 }
 
@@ -365,5 +384,164 @@ fn simulate(a: SimulateArgs) -> Result<()> {
         written.len(),
         a.out.display()
     );
+    Ok(())
+}
+
+fn reproduce(a: ReproduceArgs) -> Result<()> {
+    use glovemap::plot::{bar_chart, line_chart, Series};
+    use glovemap::study::{run_study, StudyOptions, METHODS};
+    if a.subjects == 0 || a.subjects > 1000 {
+        return Err(bad("--subjects must be 1 to 1000"));
+    }
+    if a.trials == 0 {
+        return Err(bad("--trials must be at least 1"));
+    }
+    let hand = Hand::load("shadow-e-2013")?;
+    let options = StudyOptions {
+        subjects: a.subjects,
+        seed: a.seed,
+        trials: a.trials,
+    };
+    let bar = indicatif::ProgressBar::new(a.subjects as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "reproducing {bar:30} {pos}/{len} subjects {elapsed}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let t0 = std::time::Instant::now();
+    let study = run_study(&hand, &options, &|| bar.inc(1))?;
+    bar.finish_and_clear();
+
+    // Charts.
+    let paper = glovemap::evaluate::PAPER_TABLE3;
+    let groups: Vec<String> = paper.iter().map(|p| format!("{:.0} MM", p.0)).collect();
+    let mut dist = vec![Series {
+        name: "PAPER".into(),
+        values: paper.iter().map(|p| (p.1.mean, p.1.std)).collect(),
+    }];
+    let mut ang = vec![Series {
+        name: "PAPER".into(),
+        values: paper.iter().map(|p| (p.2.mean, p.2.std)).collect(),
+    }];
+    for m in METHODS {
+        let t = study.table3(m);
+        let pick = |l: f64, f: &dyn Fn(&glovemap::study::Table3Row) -> (f64, f64)| {
+            t.iter()
+                .find(|r| r.object_mm == l)
+                .map_or((f64::NAN, 0.0), f)
+        };
+        dist.push(Series {
+            name: m.name().to_uppercase(),
+            values: paper
+                .iter()
+                .map(|p| pick(p.0, &|r| (r.distance.mean, r.distance.std)))
+                .collect(),
+        });
+        ang.push(Series {
+            name: m.name().to_uppercase(),
+            values: paper
+                .iter()
+                .map(|p| pick(p.0, &|r| (r.angle.mean, r.angle.std)))
+                .collect(),
+        });
+    }
+    let lengths: Vec<f64> = paper.iter().map(|p| p.0).collect();
+    let c1 = bar_chart(
+        "ROBOT FINGERTIP DISTANCE (DASHES: OBJECT LENGTH)",
+        "OBJECT",
+        "DISTANCE (MM)",
+        &groups,
+        &dist,
+        Some(&lengths),
+        &[],
+        true,
+    );
+    let c2 = bar_chart(
+        "ANGLE BETWEEN PAD NORMALS (DASHES: 150 AND 120 DEG)",
+        "OBJECT",
+        "ANGLE (DEG)",
+        &groups,
+        &ang,
+        None,
+        &[150.0, 120.0],
+        false,
+    );
+    let xs: Vec<f64> = glovemap::sim::CALIBRATION_OBJECTS.to_vec();
+    let cal_series: Vec<Series> = METHODS
+        .iter()
+        .map(|m| Series {
+            name: m.name().to_uppercase(),
+            values: study
+                .calibration_grasp_errors(*m)
+                .iter()
+                .map(|(_, e)| (e.mean, e.std))
+                .collect(),
+        })
+        .collect();
+    let c3 = line_chart(
+        "ERROR PER CALIBRATION GRASP (MEAN ± STD OVER SUBJECTS)",
+        "OBJECT (MM)",
+        "ERROR (MM)",
+        &xs,
+        &cal_series,
+    );
+    let figures = [
+        ("table3-distance.png", "Robot fingertip distance per test object, mean ± std over subjects and trials; dashes mark the object length."),
+        ("table3-angle.png", "Angle between the robot's pad normals per test object; dashes mark 150° and the 120° cone limit."),
+        ("calibration-errors.png", "Distance error Δd of each calibration grasp, mean ± std over subjects."),
+    ];
+    let report = study.report_markdown(&figures);
+    let files: Vec<(PathBuf, Vec<u8>)> = vec![
+        (a.out.join("report.md"), report.into_bytes()),
+        (a.out.join(figures[0].0), c1.to_png()),
+        (a.out.join(figures[1].0), c2.to_png()),
+        (a.out.join(figures[2].0), c3.to_png()),
+    ];
+    for (path, bytes) in &files {
+        glovemap::files::write_atomic(path, bytes)
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    println!(
+        "reproduced the study on {} subjects (seed {}) in {:.2} s",
+        a.subjects,
+        a.seed,
+        t0.elapsed().as_secs_f64()
+    );
+    println!(
+        "{:>9}  {:>13}  {:>20}  {:>20}  {:>20}",
+        "object_mm", "paper", "minimax", "least-squares", "initial"
+    );
+    let tables: Vec<_> = METHODS.iter().map(|m| study.table3(*m)).collect();
+    for p in paper {
+        let cell = |t: &Vec<glovemap::study::Table3Row>| {
+            t.iter()
+                .find(|r| r.object_mm == p.0)
+                .map_or("-".to_string(), |r| {
+                    format!(
+                        "{:.1}±{:.1} {:.0}°",
+                        r.distance.mean, r.distance.std, r.angle.mean
+                    )
+                })
+        };
+        println!(
+            "{:>9}  {:>13}  {:>20}  {:>20}  {:>20}",
+            p.0,
+            format!("{:.1}±{:.1} {:.0}°", p.1.mean, p.1.std, p.2.mean),
+            cell(&tables[0]),
+            cell(&tables[1]),
+            cell(&tables[2])
+        );
+    }
+    for m in METHODS {
+        let w = study.worst_errors(m);
+        println!(
+            "{:>14}: worst calibration error {:.2} mm mean, {:.2} mm max over subjects",
+            m.name(),
+            w.iter().sum::<f64>() / w.len().max(1) as f64,
+            w.iter().copied().fold(0.0, f64::max)
+        );
+    }
+    println!("wrote {} (report.md and 3 charts)", a.out.display());
     Ok(())
 }

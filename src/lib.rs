@@ -14,6 +14,8 @@ pub mod hand;
 pub mod kinematics;
 pub mod mapping;
 pub mod pinch;
+pub mod plot;
 pub mod scene;
 pub mod sim;
+pub mod study;
 pub mod workspace;

@@ -195,3 +195,52 @@ fn grasp_prints_the_contact_report() {
     );
     assert_eq!(code, 2);
 }
+
+#[test]
+fn reproduce_writes_the_report_and_charts() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, out, err) = glovemap(
+        &[
+            "reproduce",
+            "--subjects",
+            "2",
+            "--trials",
+            "1",
+            "--out",
+            "s",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("minimax: worst calibration error"), "{out}");
+    let md = std::fs::read_to_string(dir.path().join("s/report.md")).unwrap();
+    for png in [
+        "table3-distance.png",
+        "table3-angle.png",
+        "calibration-errors.png",
+    ] {
+        assert!(md.contains(png));
+        let bytes = std::fs::read(dir.path().join("s").join(png)).unwrap();
+        assert_eq!(&bytes[1..4], b"PNG", "{png}");
+    }
+    // Charts depend only on the seed.
+    let (code, _, _) = glovemap(
+        &[
+            "reproduce",
+            "--subjects",
+            "2",
+            "--trials",
+            "1",
+            "--out",
+            "t",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 0);
+    for png in ["table3-distance.png", "calibration-errors.png"] {
+        assert_eq!(
+            std::fs::read(dir.path().join("s").join(png)).unwrap(),
+            std::fs::read(dir.path().join("t").join(png)).unwrap()
+        );
+    }
+}

@@ -1,0 +1,344 @@
+//! The paper's study, rerun on virtual operators: simulate each subject,
+//! calibrate with minimax, least squares and the initial map, evaluate every
+//! calibration on the subject's test session with the contact checks, and
+//! summarise in the form of the paper's Table 3.
+
+use std::fmt::Write as _;
+
+use rayon::prelude::*;
+
+use crate::calibrate::{calibrate, CalibError, Calibration, Metric, Options, Problem};
+use crate::contact::Outcome;
+use crate::evaluate::{robot_grasps, MeanStd, RobotGrasp, PAPER_TABLE3};
+use crate::hand::Hand;
+use crate::sim::{simulate_subject, SubjectData};
+
+/// The methods compared, in report order.
+pub const METHODS: [Metric; 3] = [Metric::Minimax, Metric::LeastSquares, Metric::Initial];
+
+/// What to run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StudyOptions {
+    /// Number of subjects (the paper: 6).
+    pub subjects: usize,
+    /// Seed of the study.
+    pub seed: u64,
+    /// Trials per test object.
+    pub trials: u32,
+}
+
+impl Default for StudyOptions {
+    fn default() -> Self {
+        StudyOptions {
+            subjects: 6,
+            seed: 1,
+            trials: 5,
+        }
+    }
+}
+
+/// One method's results for one subject.
+#[derive(Debug, Clone)]
+pub struct MethodRun {
+    /// The method.
+    pub metric: Metric,
+    /// Its calibration.
+    pub calibration: Calibration,
+    /// The test grasps under it.
+    pub test: Vec<RobotGrasp>,
+}
+
+/// One subject of the study.
+#[derive(Debug, Clone)]
+pub struct SubjectRun {
+    /// The simulated data.
+    pub data: SubjectData,
+    /// One run per method of [`METHODS`].
+    pub runs: Vec<MethodRun>,
+}
+
+/// The whole study.
+#[derive(Debug, Clone)]
+pub struct Study {
+    /// What was run.
+    pub options: StudyOptions,
+    /// Per subject.
+    pub subjects: Vec<SubjectRun>,
+}
+
+/// Table 3 row of one method.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Table3Row {
+    /// Object length, mm.
+    pub object_mm: f64,
+    /// Robot fingertip distance over all subjects and trials.
+    pub distance: MeanStd,
+    /// Robot normal angle.
+    pub angle: MeanStd,
+}
+
+/// Runs the study; `progress` is called once per finished subject.
+pub fn run_study(
+    hand: &Hand,
+    o: &StudyOptions,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Study, CalibError> {
+    let subjects = (1..=o.subjects)
+        .into_par_iter()
+        .map(|id| {
+            let data = simulate_subject(id, o.seed, o.trials);
+            let profile = &data.subject.profile;
+            let problem =
+                Problem::from_session(hand, profile, &data.calibration, &format!("subject {id}"))?;
+            let mut runs = Vec::new();
+            for metric in METHODS {
+                let calibration = calibrate(&problem, profile, metric, &Options::default());
+                let test = robot_grasps(hand, profile, &calibration.map, &data.test.grasps())?;
+                runs.push(MethodRun {
+                    metric,
+                    calibration,
+                    test,
+                });
+            }
+            progress();
+            Ok(SubjectRun { data, runs })
+        })
+        .collect::<Result<Vec<_>, CalibError>>()?;
+    Ok(Study {
+        options: *o,
+        subjects,
+    })
+}
+
+impl Study {
+    fn runs(&self, metric: Metric) -> impl Iterator<Item = &MethodRun> {
+        self.subjects
+            .iter()
+            .flat_map(move |s| s.runs.iter().filter(move |r| r.metric == metric))
+    }
+
+    /// Table 3 of one method: every subject's test grasps pooled per object.
+    pub fn table3(&self, metric: Metric) -> Vec<Table3Row> {
+        let all: Vec<&RobotGrasp> = self.runs(metric).flat_map(|r| r.test.iter()).collect();
+        let mut objects: Vec<f64> = all.iter().map(|g| g.object_mm).collect();
+        objects.sort_by(f64::total_cmp);
+        objects.dedup();
+        objects
+            .into_iter()
+            .map(|l| {
+                let gs: Vec<&&RobotGrasp> = all.iter().filter(|g| g.object_mm == l).collect();
+                let d: Vec<f64> = gs.iter().map(|g| g.distance_mm).collect();
+                let a: Vec<f64> = gs.iter().map(|g| g.normal_angle_deg).collect();
+                Table3Row {
+                    object_mm: l,
+                    distance: MeanStd::of(&d),
+                    angle: MeanStd::of(&a),
+                }
+            })
+            .collect()
+    }
+
+    /// Each subject's worst calibration error under a method, mm.
+    pub fn worst_errors(&self, metric: Metric) -> Vec<f64> {
+        self.runs(metric)
+            .map(|r| r.calibration.worst_error_mm)
+            .collect()
+    }
+
+    /// Each subject's RMS calibration error under a method, mm.
+    pub fn rms_errors(&self, metric: Metric) -> Vec<f64> {
+        self.runs(metric)
+            .map(|r| r.calibration.rms_error_mm)
+            .collect()
+    }
+
+    /// Mean and std over subjects of the error of each calibration grasp.
+    pub fn calibration_grasp_errors(&self, metric: Metric) -> Vec<(f64, MeanStd)> {
+        let runs: Vec<&MethodRun> = self.runs(metric).collect();
+        let Some(first) = runs.first() else {
+            return Vec::new();
+        };
+        first
+            .calibration
+            .grasps
+            .iter()
+            .map(|g| {
+                let e: Vec<f64> = runs
+                    .iter()
+                    .filter_map(|r| {
+                        r.calibration
+                            .grasps
+                            .iter()
+                            .find(|h| h.object_mm == g.object_mm)
+                    })
+                    .map(|h| h.error_mm)
+                    .collect();
+                (g.object_mm, MeanStd::of(&e))
+            })
+            .collect()
+    }
+
+    /// Contact outcomes of the test grasps under a method, per object.
+    pub fn outcomes(&self, metric: Metric) -> Vec<(f64, Vec<(Outcome, usize)>)> {
+        let all: Vec<&RobotGrasp> = self.runs(metric).flat_map(|r| r.test.iter()).collect();
+        let mut objects: Vec<f64> = all.iter().map(|g| g.object_mm).collect();
+        objects.sort_by(f64::total_cmp);
+        objects.dedup();
+        objects
+            .into_iter()
+            .map(|l| {
+                let counts = Outcome::ALL
+                    .iter()
+                    .map(|o| {
+                        let n = all
+                            .iter()
+                            .filter(|g| {
+                                g.object_mm == l
+                                    && g.contact.as_ref().is_some_and(|c| c.outcome == *o)
+                            })
+                            .count();
+                        (*o, n)
+                    })
+                    .collect();
+                (l, counts)
+            })
+            .collect()
+    }
+
+    /// Calibration wall times under a method, ms.
+    pub fn solve_ms(&self, metric: Metric) -> Vec<f64> {
+        self.runs(metric).map(|r| r.calibration.solve_ms).collect()
+    }
+
+    /// The report, as Markdown. `figures` are the PNG names to embed, with captions.
+    pub fn report_markdown(&self, figures: &[(&str, &str)]) -> String {
+        let o = &self.options;
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "# glovemap: the study of Cui, Cupcic & Dai (2014), rerun on virtual operators\n"
+        );
+        let lengths: Vec<f64> = self
+            .subjects
+            .iter()
+            .map(|x| x.data.subject.hand_length)
+            .collect();
+        let hl = MeanStd::of(&lengths);
+        let _ = writeln!(
+            s,
+            "{} simulated subjects (seed {}), hand length {:.1} ± {:.1} mm (paper: 204.2 ± 8.7 mm, n = 6). \
+             Each calibrated on nine objects (10–90 mm), then tested on 25, 50 and 75 mm, {} trials each, \
+             after the glove slipped. Regenerate with `glovemap reproduce --subjects {} --seed {}`.\n",
+            o.subjects, o.seed, hl.mean, hl.std, o.trials, o.subjects, o.seed
+        );
+        let _ = writeln!(
+            s,
+            "## Table 3: robot fingertip distance and normal angle (mean ± std)\n"
+        );
+        let _ = write!(s, "| object (mm) | paper: distance | paper: angle |");
+        for m in METHODS {
+            let _ = write!(s, " {}: distance | {}: angle |", m.name(), m.name());
+        }
+        let _ = writeln!(s);
+        let _ = write!(s, "|---|---|---|");
+        for _ in METHODS {
+            let _ = write!(s, "---|---|");
+        }
+        let _ = writeln!(s);
+        let tables: Vec<Vec<Table3Row>> = METHODS.iter().map(|m| self.table3(*m)).collect();
+        for (l, pd, pa) in PAPER_TABLE3 {
+            let _ = write!(
+                s,
+                "| {l:.0} | {:.1} ± {:.1} | {:.1} ± {:.1} |",
+                pd.mean, pd.std, pa.mean, pa.std
+            );
+            for t in &tables {
+                match t.iter().find(|r| r.object_mm == l) {
+                    Some(r) => {
+                        let _ = write!(
+                            s,
+                            " {:.1} ± {:.1} | {:.1} ± {:.1} |",
+                            r.distance.mean, r.distance.std, r.angle.mean, r.angle.std
+                        );
+                    }
+                    None => {
+                        let _ = write!(s, " – | – |");
+                    }
+                }
+            }
+            let _ = writeln!(s);
+        }
+        let _ = writeln!(s, "\n## Calibration errors (nine grasps per subject)\n");
+        let _ = writeln!(s, "| method | worst Δd, mean over subjects (mm) | worst Δd, max (mm) | RMS Δd, mean (mm) | solve time, mean (ms) |");
+        let _ = writeln!(s, "|---|---|---|---|---|");
+        for m in METHODS {
+            let w = self.worst_errors(m);
+            let r = self.rms_errors(m);
+            let t = self.solve_ms(m);
+            let _ = writeln!(
+                s,
+                "| {} | {:.2} | {:.2} | {:.2} | {:.1} |",
+                m.name(),
+                MeanStd::of(&w).mean,
+                w.iter().copied().fold(0.0, f64::max),
+                MeanStd::of(&r).mean,
+                MeanStd::of(&t).mean
+            );
+        }
+        let _ = writeln!(s, "\nPer subject, worst Δd (mm):\n");
+        let _ = write!(s, "| subject | hand length (mm) |");
+        for m in METHODS {
+            let _ = write!(s, " {} |", m.name());
+        }
+        let _ = writeln!(s);
+        let _ = writeln!(s, "|---|---|{}", "---|".repeat(METHODS.len()));
+        for (k, sub) in self.subjects.iter().enumerate() {
+            let _ = write!(
+                s,
+                "| {} | {:.1} |",
+                sub.data.subject.id, sub.data.subject.hand_length
+            );
+            for m in METHODS {
+                let _ = write!(s, " {:.2} |", self.worst_errors(m)[k]);
+            }
+            let _ = writeln!(s);
+        }
+        let _ = writeln!(
+            s,
+            "\n## Grasp success on the test objects (contact checks)\n"
+        );
+        let _ = write!(s, "| method | object (mm) |");
+        for oc in Outcome::ALL {
+            let _ = write!(s, " {} |", oc.name());
+        }
+        let _ = writeln!(s);
+        let _ = writeln!(s, "|---|---|{}", "---|".repeat(Outcome::ALL.len()));
+        for m in METHODS {
+            for (l, counts) in self.outcomes(m) {
+                let total: usize = counts.iter().map(|c| c.1).sum();
+                let _ = write!(s, "| {} | {l:.0} |", m.name());
+                for (_, n) in counts {
+                    let _ = write!(s, " {n}/{total} |");
+                }
+                let _ = writeln!(s);
+            }
+        }
+        if !figures.is_empty() {
+            let _ = writeln!(s, "\n## Figures\n");
+            for (file, caption) in figures {
+                let _ = writeln!(s, "![{caption}]({file})\n\n*{caption}*\n");
+            }
+        }
+        let _ = writeln!(
+            s,
+            "## How to read this\n\n\
+             The subjects, their gloves and their postures are simulated (`glovemap simulate`, \
+             `src/sim.rs`): hand length N(204.2, 8.7) mm, glove gains ±8 % and offsets ±6 counts off \
+             the manual's, RT/ABD/MPJ cross-coupling, 8-bit quantisation, ±3° repeatability, tremor, \
+             slip between calibration and test. *Distance* is between the robot's kinematic fingertips, \
+             as in the paper; *angle* between the pad normals (180° = opposed). Contact outcomes use \
+             parry3d on the Shadow Hand's collision geometry (μ = 0.8)."
+        );
+        s
+    }
+}

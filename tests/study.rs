@@ -1,0 +1,60 @@
+//! The paper's study on virtual operators, end to end.
+#![allow(clippy::unwrap_used)]
+
+use glovemap::calibrate::Metric;
+use glovemap::study::{run_study, StudyOptions};
+
+#[test]
+fn minimax_leads_least_squares_and_both_lead_the_initial_map() {
+    let hand = glovemap::hand::Hand::load("shadow-e-2013").unwrap();
+    let o = StudyOptions {
+        subjects: 3,
+        seed: 1,
+        trials: 2,
+    };
+    let count = std::sync::atomic::AtomicUsize::new(0);
+    let s = run_study(&hand, &o, &|| {
+        count.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    })
+    .unwrap();
+    assert_eq!(count.into_inner(), 3);
+    let mm = s.worst_errors(Metric::Minimax);
+    let ls = s.worst_errors(Metric::LeastSquares);
+    let init = s.worst_errors(Metric::Initial);
+    for k in 0..3 {
+        assert!(
+            mm[k] <= ls[k] + 1e-9,
+            "subject {}: {} > {}",
+            k + 1,
+            mm[k],
+            ls[k]
+        );
+        assert!(init[k] > 3.0 * mm[k], "subject {}", k + 1);
+    }
+    // Table 3: three objects, each trial of each subject counted.
+    let t = s.table3(Metric::Minimax);
+    assert_eq!(
+        t.iter().map(|r| r.object_mm).collect::<Vec<_>>(),
+        vec![25.0, 50.0, 75.0]
+    );
+    for r in &t {
+        assert!((r.distance.mean - r.object_mm).abs() < 10.0, "{r:?}");
+        assert!(r.angle.mean >= 120.0, "{r:?}");
+    }
+    let outcomes = s.outcomes(Metric::Minimax);
+    assert!(outcomes
+        .iter()
+        .all(|(_, c)| c.iter().map(|x| x.1).sum::<usize>() == 3 * 2));
+    let md = s.report_markdown(&[("a.png", "caption")]);
+    for needle in [
+        "## Table 3",
+        "| 25 | 22.3 ± 3.2 | 168.7 ± 18.3 |",
+        "minimax",
+        "least-squares",
+        "initial",
+        "![caption](a.png)",
+        "held",
+    ] {
+        assert!(md.contains(needle), "report lacks {needle}");
+    }
+}
