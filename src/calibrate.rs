@@ -385,6 +385,18 @@ pub struct Options {
     pub restarts: usize,
     /// Stop when the predicted decrease of the merit falls below this (mm).
     pub tolerance: f64,
+    /// The smallest angle between the pad normals the solver accepts, degrees:
+    /// 120° is the paper's friction cone (Eq. 10–11); a larger value asks for
+    /// better-opposed pads at some cost in distance. Reports still flag the
+    /// paper's 120° cone.
+    pub min_normal_angle_deg: f64,
+}
+
+impl Options {
+    /// cos of [`Options::min_normal_angle_deg`]: the bound on `z_T · z_I`.
+    pub fn cone_cos(&self) -> f64 {
+        self.min_normal_angle_deg.to_radians().cos()
+    }
 }
 
 impl Default for Options {
@@ -394,6 +406,7 @@ impl Default for Options {
             penalty: 200.0,
             restarts: 2,
             tolerance: 1e-6,
+            min_normal_angle_deg: 120.0,
         }
     }
 }
@@ -478,9 +491,11 @@ fn penalty_for(metric: Metric, o: &Options) -> f64 {
     }
 }
 
-fn merit(p: &Problem, map: &ThumbMap, metric: Metric, penalty: f64) -> f64 {
+fn merit(p: &Problem, map: &ThumbMap, metric: Metric, o: &Options) -> f64 {
+    let penalty = penalty_for(metric, o);
+    let cone = o.cone_cos();
     let (d, c) = p.residuals(map);
-    let viol: f64 = c.iter().map(|c| (c - CONE_COS).max(0.0)).sum();
+    let viol: f64 = c.iter().map(|c| (c - cone).max(0.0)).sum();
     match metric {
         Metric::LeastSquares => d.iter().map(|v| v * v).sum::<f64>() + penalty * viol,
         _ => d.iter().copied().fold(0.0, f64::max) + penalty * viol,
@@ -489,12 +504,8 @@ fn merit(p: &Problem, map: &ThumbMap, metric: Metric, penalty: f64) -> f64 {
 
 /// Solves the linearised subproblem; returns the step (scaled) and the model's
 /// merit value at it.
-fn subproblem(
-    evals: &[Eval],
-    metric: Metric,
-    penalty: f64,
-    radius: f64,
-) -> Option<(Vec<f64>, f64)> {
+fn subproblem(evals: &[Eval], metric: Metric, o: &Options, radius: f64) -> Option<(Vec<f64>, f64)> {
+    let penalty = penalty_for(metric, o);
     let m = evals.len();
     let ns = N_PARAMS;
     let minimax = metric == Metric::Minimax;
@@ -574,7 +585,7 @@ fn subproblem(
             .collect();
         row.push((iv + k, -1.0));
         rows.push(row);
-        rhs.push(CONE_COS - evals[k].c);
+        rhs.push(o.cone_cos() - evals[k].c);
     }
     for k in 0..m {
         rows.push(vec![(iv + k, -1.0)]);
@@ -676,14 +687,13 @@ fn csc_from_cols(cols: &[Vec<(usize, f64)>], nrows: usize) -> CscMatrix<f64> {
 /// One trust-region run from a start; returns the map and the iterations used.
 fn run(p: &Problem, start: ThumbMap, metric: Metric, o: &Options) -> (ThumbMap, usize) {
     let mut map = start;
-    let penalty = penalty_for(metric, o);
-    let mut phi = merit(p, &map, metric, penalty);
+    let mut phi = merit(p, &map, metric, o);
     let mut radius = 1.0;
     let mut iters = 0;
     for _ in 0..o.max_iterations {
         iters += 1;
         let evals: Vec<Eval> = p.targets.iter().map(|t| p.eval(&map, t, true)).collect();
-        let Some((s, model)) = subproblem(&evals, metric, penalty, radius) else {
+        let Some((s, model)) = subproblem(&evals, metric, o, radius) else {
             radius *= 0.25;
             if radius < 1e-9 {
                 break;
@@ -699,7 +709,7 @@ fn run(p: &Problem, start: ThumbMap, metric: Metric, o: &Options) -> (ThumbMap, 
             x[k] += SCALE[k] * s[k];
         }
         let trial = ThumbMap::from_params(&x);
-        let phi_new = merit(p, &trial, metric, penalty);
+        let phi_new = merit(p, &trial, metric, o);
         let rho = (phi - phi_new) / predicted;
         let step = s.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         if rho > 1e-4 && phi_new.is_finite() {
@@ -755,14 +765,13 @@ pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Option
         iters += ls.iterations;
         candidates.insert(0, ls.map);
     }
-    let penalty = penalty_for(metric, o);
     // Starts are independent: solve them in parallel, pick deterministically
     // (lowest merit, then earliest start).
     let runs: Vec<(ThumbMap, usize, f64)> = candidates
         .par_iter()
         .map(|s| {
             let (m, it) = run(p, *s, metric, o);
-            (m, it, merit(p, &m, metric, penalty))
+            (m, it, merit(p, &m, metric, o))
         })
         .collect();
     let mut best: Option<(ThumbMap, f64)> = None;

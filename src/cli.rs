@@ -79,6 +79,10 @@ struct ReproduceArgs {
     /// Output directory.
     #[arg(long, default_value = "study")]
     out: PathBuf,
+    /// Smallest angle between the pad normals the solvers accept, degrees (the
+    /// paper's friction cone: 120).
+    #[arg(long, default_value_t = 120.0)]
+    min_normal_angle: f64,
 }
 
 #[derive(clap::Args, Debug)]
@@ -396,11 +400,13 @@ fn reproduce(a: ReproduceArgs) -> Result<()> {
     if a.trials == 0 {
         return Err(bad("--trials must be at least 1"));
     }
+    check_min_angle(a.min_normal_angle)?;
     let hand = Hand::load("shadow-e-2013")?;
     let options = StudyOptions {
         subjects: a.subjects,
         seed: a.seed,
         trials: a.trials,
+        min_normal_angle_deg: a.min_normal_angle,
     };
     let bar = indicatif::ProgressBar::new(a.subjects as u64);
     bar.set_style(
@@ -543,5 +549,15 @@ fn reproduce(a: ReproduceArgs) -> Result<()> {
         );
     }
     println!("wrote {} (report.md and 3 charts)", a.out.display());
+    Ok(())
+}
+
+/// `--min-normal-angle` must leave the cone non-empty and not looser than opposing.
+pub fn check_min_angle(deg: f64) -> Result<()> {
+    if !(deg.is_finite() && (90.0..180.0).contains(&deg)) {
+        return Err(bad(format!(
+            "--min-normal-angle {deg}: give degrees from 90 to below 180 (the paper: 120)"
+        )));
+    }
     Ok(())
 }

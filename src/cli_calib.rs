@@ -34,6 +34,10 @@ pub struct CalibrateArgs {
     /// Deterministic restarts besides the initial map.
     #[arg(long, default_value_t = Options::default().restarts)]
     pub restarts: usize,
+    /// Smallest angle between the pad normals the solver accepts, degrees (the
+    /// paper's friction cone: 120; larger opposes the pads better).
+    #[arg(long, default_value_t = Options::default().min_normal_angle_deg)]
+    pub min_normal_angle: f64,
 }
 
 #[derive(clap::Args, Debug)]
@@ -106,8 +110,10 @@ pub fn calibrate(a: CalibrateArgs) -> Result<()> {
     let profile = Profile::load(a.glove.as_deref())?;
     let (session, file) = session_or(&a.session, assets::CALIBRATION_SESSION)?;
     let problem = Problem::from_session(&hand, &profile, &session, &file)?;
+    crate::cli::check_min_angle(a.min_normal_angle)?;
     let options = Options {
         restarts: a.restarts,
+        min_normal_angle_deg: a.min_normal_angle,
         ..Options::default()
     };
     let cal = calibrate::calibrate(&problem, &profile, metric, &options);

@@ -17,7 +17,7 @@ use crate::sim::{simulate_subject, SubjectData};
 pub const METHODS: [Metric; 3] = [Metric::Minimax, Metric::LeastSquares, Metric::Initial];
 
 /// What to run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StudyOptions {
     /// Number of subjects (the paper: 6).
     pub subjects: usize,
@@ -25,6 +25,9 @@ pub struct StudyOptions {
     pub seed: u64,
     /// Trials per test object.
     pub trials: u32,
+    /// The solvers' smallest accepted angle between the pad normals, degrees
+    /// (the paper's cone: 120).
+    pub min_normal_angle_deg: f64,
 }
 
 impl Default for StudyOptions {
@@ -33,6 +36,7 @@ impl Default for StudyOptions {
             subjects: 6,
             seed: 1,
             trials: 5,
+            min_normal_angle_deg: 120.0,
         }
     }
 }
@@ -92,7 +96,11 @@ pub fn run_study(
                 Problem::from_session(hand, profile, &data.calibration, &format!("subject {id}"))?;
             let mut runs = Vec::new();
             for metric in METHODS {
-                let calibration = calibrate(&problem, profile, metric, &Options::default());
+                let options = Options {
+                    min_normal_angle_deg: o.min_normal_angle_deg,
+                    ..Options::default()
+                };
+                let calibration = calibrate(&problem, profile, metric, &options);
                 let test = robot_grasps(hand, profile, &calibration.map, &data.test.grasps())?;
                 runs.push(MethodRun {
                     metric,
@@ -228,8 +236,10 @@ impl Study {
             s,
             "{} simulated subjects (seed {}), hand length {:.1} ± {:.1} mm (paper: 204.2 ± 8.7 mm, n = 6). \
              Each calibrated on nine objects (10–90 mm), then tested on 25, 50 and 75 mm, {} trials each, \
-             after the glove slipped. Regenerate with `glovemap reproduce --subjects {} --seed {}`.\n",
-            o.subjects, o.seed, hl.mean, hl.std, o.trials, o.subjects, o.seed
+             after the glove slipped. The solvers require the pad normals at least {:.0}° apart \
+             (the paper's friction cone is 120°). Regenerate with \
+             `glovemap reproduce --subjects {} --seed {} --min-normal-angle {:.0}`.\n",
+            o.subjects, o.seed, hl.mean, hl.std, o.trials, o.min_normal_angle_deg, o.subjects, o.seed, o.min_normal_angle_deg
         );
         let _ = writeln!(
             s,

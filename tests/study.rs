@@ -11,6 +11,7 @@ fn minimax_leads_least_squares_and_both_lead_the_initial_map() {
         subjects: 3,
         seed: 1,
         trials: 2,
+        ..StudyOptions::default()
     };
     let count = std::sync::atomic::AtomicUsize::new(0);
     let s = run_study(&hand, &o, &|| {
@@ -57,4 +58,42 @@ fn minimax_leads_least_squares_and_both_lead_the_initial_map() {
     ] {
         assert!(md.contains(needle), "report lacks {needle}");
     }
+}
+
+#[test]
+fn a_wider_required_angle_opposes_the_pads_better() {
+    let hand = glovemap::hand::Hand::load("shadow-e-2013").unwrap();
+    let base = StudyOptions {
+        subjects: 2,
+        seed: 1,
+        trials: 2,
+        ..StudyOptions::default()
+    };
+    let wide = StudyOptions {
+        min_normal_angle_deg: 140.0,
+        ..base
+    };
+    let a = run_study(&hand, &base, &|| {}).unwrap();
+    let b = run_study(&hand, &wide, &|| {}).unwrap();
+    for s in &b.subjects {
+        let mm = s.runs.iter().find(|r| r.metric == Metric::Minimax).unwrap();
+        assert!(
+            mm.calibration
+                .grasps
+                .iter()
+                .all(|g| g.normal_angle_deg >= 140.0 - 0.5),
+            "{:?}",
+            mm.calibration.grasps
+        );
+    }
+    let mean_angle = |s: &glovemap::study::Study| {
+        let t = s.table3(Metric::Minimax);
+        t.iter().map(|r| r.angle.mean).sum::<f64>() / t.len() as f64
+    };
+    assert!(
+        mean_angle(&b) > mean_angle(&a) + 5.0,
+        "{} vs {}",
+        mean_angle(&b),
+        mean_angle(&a)
+    );
 }
