@@ -19,6 +19,13 @@
 //! with `Σ |r_i + J_i s|²` (a QP). Subproblems are solved by Clarabel (interior
 //! point). Derivatives are analytic through the kinematics; a clamped joint has
 //! zero derivative, which is the robot's own behaviour.
+//!
+//! Phases (see [`calibrate_from`]): a fast Levenberg–Marquardt phase from every
+//! start on the problem with the joint clamps smoothed over 0.02 rad (one dense
+//! 17 × 17 solve a step; the exact clamp makes it stall where joints meet their
+//! limits), then the exact trust-region QP for least squares, then the exact
+//! SOCP trust region for minimax from the least-squares result. Runs stop when
+//! five iterations together gain less than `Options::stall` of the merit.
 
 use std::time::Instant;
 
@@ -252,12 +259,35 @@ impl Problem {
     }
 
     fn eval(&self, map: &ThumbMap, t: &Target, grad: bool) -> Eval {
+        self.eval_with(map, t, grad, None)
+    }
+
+    /// [`Problem::eval`] with the clamp exact (`None`: what the robot does) or
+    /// smoothed over `Some(width)` radians (softplus on both limits), which the
+    /// fast phase uses so that it does not stall where a joint meets its limit.
+    fn eval_with(&self, map: &ThumbMap, t: &Target, grad: bool, smooth: Option<f64>) -> Eval {
         let raw = map.apply(&t.beta);
         let mut th = [0.0; 5];
-        let mut free = [false; 5];
+        // d θ / d raw per joint: 0 or 1 when exact, a sigmoid difference when smooth.
+        let mut gain = [0.0; 5];
         for (k, j) in self.thumb.chain.joints.iter().enumerate() {
-            th[k] = j.clamp(raw[k]);
-            free[k] = raw[k] > j.lower && raw[k] < j.upper;
+            match smooth {
+                None => {
+                    th[k] = j.clamp(raw[k]);
+                    gain[k] = if raw[k] > j.lower && raw[k] < j.upper {
+                        1.0
+                    } else {
+                        0.0
+                    };
+                }
+                Some(w) => {
+                    let sp = |z: f64| if z > 30.0 { z } else { z.exp().ln_1p() };
+                    let sig = |z: f64| 1.0 / (1.0 + (-z).exp());
+                    let (a, b) = ((raw[k] - j.lower) / w, (raw[k] - j.upper) / w);
+                    th[k] = j.lower + w * (sp(a) - sp(b));
+                    gain[k] = sig(a) - sig(b);
+                }
+            }
         }
         let mut e = Eval {
             r: DVec3::ZERO,
@@ -283,11 +313,11 @@ impl Problem {
         // dθ_r/dx: row r < 4 reads a_r1..a_r3 (x[3r..3r+3]) times d, and
         // b_c (x[13 + c]) times −a_rc; row 4 reads a55 (x[12]) and b4.
         for r in 0..5 {
-            if !free[r] {
+            if gain[r] == 0.0 {
                 continue;
             }
-            let dp = jac.dtip[r];
-            let dz = jac.dnormal[r].dot(t.ff_normal);
+            let dp = jac.dtip[r] * gain[r];
+            let dz = jac.dnormal[r].dot(t.ff_normal) * gain[r];
             let mut add = |k: usize, v: f64| {
                 e.dr[0][k] += dp.x * v;
                 e.dr[1][k] += dp.y * v;
@@ -383,8 +413,11 @@ pub struct Options {
     pub penalty: f64,
     /// Deterministic restarts besides the initial map.
     pub restarts: usize,
-    /// Stop when the predicted decrease of the merit falls below this (mm).
+    /// Stop when the predicted decrease of the merit falls below this share of it.
     pub tolerance: f64,
+    /// Stop when the last few iterations together gained less than this share of
+    /// the merit (see `STALL_WINDOW`).
+    pub stall: f64,
     /// The smallest angle between the pad normals the solver accepts, degrees:
     /// 120° is the paper's friction cone (Eq. 10–11); a larger value asks for
     /// better-opposed pads at some cost in distance. Reports still flag the
@@ -406,6 +439,7 @@ impl Default for Options {
             penalty: 200.0,
             restarts: 2,
             tolerance: 1e-6,
+            stall: 1e-3,
             min_normal_angle_deg: 120.0,
         }
     }
@@ -622,9 +656,9 @@ fn subproblem(evals: &[Eval], metric: Metric, o: &Options, radius: f64) -> Optio
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
         .max_iter(100)
-        .tol_gap_abs(1e-8)
-        .tol_gap_rel(1e-8)
-        .tol_feas(1e-8)
+        .tol_gap_abs(1e-6)
+        .tol_gap_rel(1e-6)
+        .tol_feas(1e-7)
         .presolve_enable(false)
         .build()
         .ok()?;
@@ -684,14 +718,28 @@ fn csc_from_cols(cols: &[Vec<(usize, f64)>], nrows: usize) -> CscMatrix<f64> {
     CscMatrix::new(nrows, cols.len(), colptr, rowval, nzval)
 }
 
+/// Iterations the stall test looks back over.
+const STALL_WINDOW: usize = 5;
+
 /// One trust-region run from a start; returns the map and the iterations used.
 fn run(p: &Problem, start: ThumbMap, metric: Metric, o: &Options) -> (ThumbMap, usize) {
     let mut map = start;
     let mut phi = merit(p, &map, metric, o);
     let mut radius = 1.0;
     let mut iters = 0;
+    // Merit after each iteration, for the stall test below.
+    let mut history: Vec<f64> = Vec::with_capacity(o.max_iterations);
     for _ in 0..o.max_iterations {
         iters += 1;
+        // Past the fast phase, steps that move a joint across its clamp are
+        // alternately rejected and accepted and the merit creeps: stop when the
+        // last `STALL_WINDOW` iterations gained less than `o.stall` of it.
+        if history.len() >= STALL_WINDOW
+            && history[history.len() - STALL_WINDOW] - phi < o.stall * phi.abs().max(1e-12)
+        {
+            break;
+        }
+        history.push(phi);
         let evals: Vec<Eval> = p.targets.iter().map(|t| p.eval(&map, t, true)).collect();
         let Some((s, model)) = subproblem(&evals, metric, o, radius) else {
             radius *= 0.25;
@@ -750,38 +798,151 @@ fn starts(initial: &ThumbMap, restarts: usize) -> Vec<ThumbMap> {
     out
 }
 
+/// Levenberg–Marquardt on weighted position residuals with the cone as a
+/// quadratic penalty aimed `CONE_MARGIN` inside it: `Σ w_i |r_i|² + W Σ
+/// max(0, c_i − cone + margin)²`. Each step is one dense 17 × 17 solve, so a run
+/// costs tens of microseconds; it is the fast phase before the exact trust-region
+/// polish. Returns the map and the steps taken.
+fn lm(
+    p: &Problem,
+    start: ThumbMap,
+    weights: &[f64],
+    o: &Options,
+    max_steps: usize,
+    wc: f64,
+) -> (ThumbMap, usize) {
+    use nalgebra::{SMatrix, SVector};
+    type M17 = SMatrix<f64, N_PARAMS, N_PARAMS>;
+    type V17 = SVector<f64, N_PARAMS>;
+    let cone = o.cone_cos() - CONE_MARGIN;
+    let cost_of = |m: &ThumbMap| -> f64 {
+        p.targets
+            .iter()
+            .zip(weights)
+            .map(|(t, w)| {
+                let e = p.eval_with(m, t, false, Some(SMOOTH_CLAMP));
+                w * e.r.length_squared() + wc * (e.c - cone).max(0.0).powi(2)
+            })
+            .sum()
+    };
+    let mut map = start;
+    let mut cost = cost_of(&map);
+    let mut lambda = 1e-3;
+    let mut steps = 0;
+    while steps < max_steps {
+        steps += 1;
+        let mut h = M17::zeros();
+        let mut g = V17::zeros();
+        for (t, &w) in p.targets.iter().zip(weights) {
+            let e = p.eval_with(&map, t, true, Some(SMOOTH_CLAMP));
+            let r = [e.r.x, e.r.y, e.r.z];
+            for c in 0..3 {
+                let row = V17::from_fn(|k, _| e.dr[c][k] * SCALE[k]);
+                h += w * row * row.transpose();
+                g += w * r[c] * row;
+            }
+            let viol = e.c - cone;
+            if viol > 0.0 {
+                let row = V17::from_fn(|k, _| e.dc[k] * SCALE[k]);
+                h += wc * row * row.transpose();
+                g += wc * viol * row;
+            }
+        }
+        let mut improved = false;
+        for _ in 0..12 {
+            let mut a = h;
+            for k in 0..N_PARAMS {
+                a[(k, k)] += lambda * h[(k, k)].max(1e-9) + 1e-12;
+            }
+            let Some(chol) = a.cholesky() else {
+                lambda *= 10.0;
+                continue;
+            };
+            let step = chol.solve(&(-g));
+            let mut x = map.params();
+            for k in 0..N_PARAMS {
+                x[k] += SCALE[k] * step[k];
+            }
+            let trial = ThumbMap::from_params(&x);
+            let c_new = cost_of(&trial);
+            if c_new < cost {
+                let gain = cost - c_new;
+                map = trial;
+                cost = c_new;
+                lambda = (lambda * 0.3).max(1e-9);
+                improved = gain > 1e-10 * (1.0 + cost);
+                break;
+            }
+            lambda *= 8.0;
+        }
+        if !improved {
+            break;
+        }
+    }
+    (map, steps)
+}
+
+/// Width of the fast phase's smoothed joint clamp, radians.
+const SMOOTH_CLAMP: f64 = 0.02;
+
+/// The cone penalty of the fast phase aims this far (in cos) inside the cone, so
+/// that its small residual violation lands inside the real one.
+const CONE_MARGIN: f64 = 2e-3;
+/// Weight of the fast phase's cone penalty, mm² per unit of cos².
+const LM_CONE_WEIGHT: f64 = 1e6;
+
 /// Calibrates with a metric from a given initial map.
+///
+/// Least squares: Levenberg–Marquardt from every start (cheap: one dense
+/// 17 × 17 solve a step), then the exact trust-region QP from the best. Minimax:
+/// the exact SOCP trust region from the least-squares result; since it never
+/// raises the merit, the worst error is never above least squares'. (A p-norm
+/// reweighting phase between the two was tried and found worse local optima.)
 pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Options) -> Calibration {
     let t0 = Instant::now();
     if metric == Metric::Initial {
         return summarize(p, metric, initial, initial, 0.0, 0);
     }
-    let mut candidates = starts(&initial, o.restarts);
     let mut iters = 0;
-    if metric == Metric::Minimax {
-        // The least-squares optimum is a good place to start a minimax search, and
-        // descending from it guarantees a worst error no larger than its own.
-        let ls = calibrate_from(p, Metric::LeastSquares, initial, o);
-        iters += ls.iterations;
-        candidates.insert(0, ls.map);
-    }
-    // Starts are independent: solve them in parallel, pick deterministically
-    // (lowest merit, then earliest start).
-    let runs: Vec<(ThumbMap, usize, f64)> = candidates
+    let pick = |runs: Vec<(ThumbMap, usize)>, metric: Metric, iters: &mut usize| {
+        let mut best: Option<(ThumbMap, f64)> = None;
+        for (m, it) in runs {
+            *iters += it;
+            let f = merit(p, &m, metric, o);
+            if best.as_ref().is_none_or(|(_, bf)| f < *bf) {
+                best = Some((m, f));
+            }
+        }
+        best.map(|b| b.0)
+    };
+    let ones = vec![1.0; p.targets.len()];
+    // Least squares: fast phase from every start, polish the best.
+    let fast: Vec<(ThumbMap, usize)> = starts(&initial, o.restarts)
         .par_iter()
         .map(|s| {
-            let (m, it) = run(p, *s, metric, o);
-            (m, it, merit(p, &m, metric, o))
+            // Continuation on the cone penalty: positions first, then the cone
+            // ever more firmly, so a start far outside a tight cone is not dragged
+            // straight into a poor region by the penalty.
+            let mut m = *s;
+            let mut steps = 0;
+            for wc in [0.0, LM_CONE_WEIGHT] {
+                let (next, k) = lm(p, m, &ones, o, o.max_iterations, wc);
+                m = next;
+                steps += k;
+            }
+            (m, steps)
         })
         .collect();
-    let mut best: Option<(ThumbMap, f64)> = None;
-    for (m, it, f) in runs {
+    let ls_fast = pick(fast, Metric::LeastSquares, &mut iters).unwrap_or(initial);
+    let (ls, it) = run(p, ls_fast, Metric::LeastSquares, o);
+    iters += it;
+    let map = if metric == Metric::LeastSquares {
+        ls
+    } else {
+        let (mm, it) = run(p, ls, Metric::Minimax, o);
         iters += it;
-        if best.as_ref().is_none_or(|(_, bf)| f < *bf) {
-            best = Some((m, f));
-        }
-    }
-    let map = best.map(|b| b.0).unwrap_or(initial);
+        mm
+    };
     let ms = t0.elapsed().as_secs_f64() * 1e3;
     summarize(p, metric, map, initial, ms, iters)
 }
