@@ -536,14 +536,23 @@ fn merit(p: &Problem, map: &ThumbMap, metric: Metric, o: &Options) -> f64 {
     }
 }
 
+/// How close (in cos) to its bound a cone must be to enter a subproblem.
+const NEAR_CONE: f64 = 0.25;
+
 /// Solves the linearised subproblem; returns the step (scaled) and the model's
 /// merit value at it.
 fn subproblem(evals: &[Eval], metric: Metric, o: &Options, radius: f64) -> Option<(Vec<f64>, f64)> {
     let penalty = penalty_for(metric, o);
-    let m = evals.len();
     let ns = N_PARAMS;
     let minimax = metric == Metric::Minimax;
-    // Variables: s (17), [t], v (m).
+    // Only cones near their bound get a linearised row and a slack: a far one
+    // cannot be reached inside the trust region's first steps, and the merit
+    // (which counts every cone) rejects any step that does reach it.
+    let near: Vec<usize> = (0..evals.len())
+        .filter(|&k| evals[k].c > o.cone_cos() - NEAR_CONE)
+        .collect();
+    let m = near.len();
+    // Variables: s (17), [t], v (one per near cone).
     let it = ns;
     let iv = if minimax { ns + 1 } else { ns };
     let n = iv + m;
@@ -612,12 +621,12 @@ fn subproblem(evals: &[Eval], metric: Metric, o: &Options, radius: f64) -> Optio
     let mut rows: Vec<Vec<(usize, f64)>> = Vec::new();
     let mut rhs: Vec<f64> = Vec::new();
     // Nonnegative cone: cone linearisations, slack ≥ 0, trust region.
-    for k in 0..m {
+    for (slot, &k) in near.iter().enumerate() {
         let mut row: Vec<(usize, f64)> = (0..ns)
             .filter(|&i| jc[k][i] != 0.0)
             .map(|i| (i, jc[k][i]))
             .collect();
-        row.push((iv + k, -1.0));
+        row.push((iv + slot, -1.0));
         rows.push(row);
         rhs.push(o.cone_cos() - evals[k].c);
     }
