@@ -87,31 +87,38 @@ pub fn run_study(
     o: &StudyOptions,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Study, CalibError> {
-    let subjects = (1..=o.subjects)
+    // Simulation in parallel; calibrations one subject after another, so that
+    // the reported solve times are those of a calibration alone on this machine.
+    let data: Vec<SubjectData> = (1..=o.subjects)
         .into_par_iter()
-        .map(|id| {
-            let data = simulate_subject(id, o.seed, o.trials);
-            let profile = &data.subject.profile;
-            let problem =
-                Problem::from_session(hand, profile, &data.calibration, &format!("subject {id}"))?;
-            let mut runs = Vec::new();
-            for metric in METHODS {
-                let options = Options {
-                    min_normal_angle_deg: o.min_normal_angle_deg,
-                    ..Options::default()
-                };
-                let calibration = calibrate(&problem, profile, metric, &options);
-                let test = robot_grasps(hand, profile, &calibration.map, &data.test.grasps())?;
-                runs.push(MethodRun {
-                    metric,
-                    calibration,
-                    test,
-                });
-            }
-            progress();
-            Ok(SubjectRun { data, runs })
-        })
-        .collect::<Result<Vec<_>, CalibError>>()?;
+        .map(|id| simulate_subject(id, o.seed, o.trials))
+        .collect();
+    let options = Options {
+        min_normal_angle_deg: o.min_normal_angle_deg,
+        ..Options::default()
+    };
+    let mut subjects = Vec::with_capacity(data.len());
+    for data in data {
+        let profile = &data.subject.profile;
+        let problem = Problem::from_session(
+            hand,
+            profile,
+            &data.calibration,
+            &format!("subject {}", data.subject.id),
+        )?;
+        let mut runs = Vec::new();
+        for metric in METHODS {
+            let calibration = calibrate(&problem, profile, metric, &options);
+            let test = robot_grasps(hand, profile, &calibration.map, &data.test.grasps())?;
+            runs.push(MethodRun {
+                metric,
+                calibration,
+                test,
+            });
+        }
+        progress();
+        subjects.push(SubjectRun { data, runs });
+    }
     Ok(Study {
         options: *o,
         subjects,
@@ -279,7 +286,7 @@ impl Study {
             let _ = writeln!(s);
         }
         let _ = writeln!(s, "\n## Calibration errors (nine grasps per subject)\n");
-        let _ = writeln!(s, "| method | worst Δd, mean over subjects (mm) | worst Δd, max (mm) | RMS Δd, mean (mm) | solve time, mean (ms) |");
+        let _ = writeln!(s, "| method | worst Δd, mean over subjects (mm) | worst Δd, max (mm) | RMS Δd, mean (mm) | solve time, mean (ms, one calibration at a time) |");
         let _ = writeln!(s, "|---|---|---|---|---|");
         for m in METHODS {
             let w = self.worst_errors(m);
