@@ -65,17 +65,36 @@ enum Command {
     Reproduce(ReproduceArgs),
 }
 
+/// The virtual operators of a study: shared by `simulate` and `reproduce`.
 #[derive(clap::Args, Debug)]
-struct ReproduceArgs {
+struct Operators {
     /// Number of subjects (the paper: 6).
     #[arg(long, default_value_t = 6)]
     subjects: usize,
-    /// Seed of the study.
+    /// Seed of the study: the same seed gives byte-identical sessions.
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Trials per test object.
     #[arg(long, default_value_t = 5)]
     trials: u32,
+}
+
+impl Operators {
+    fn check(&self) -> Result<()> {
+        if self.subjects == 0 || self.subjects > 1000 {
+            return Err(bad("--subjects must be 1 to 1000"));
+        }
+        if self.trials == 0 {
+            return Err(bad("--trials must be at least 1"));
+        }
+        Ok(())
+    }
+}
+
+#[derive(clap::Args, Debug)]
+struct ReproduceArgs {
+    #[command(flatten)]
+    operators: Operators,
     /// Output directory.
     #[arg(long, default_value = "study")]
     out: PathBuf,
@@ -87,15 +106,8 @@ struct ReproduceArgs {
 
 #[derive(clap::Args, Debug)]
 struct SimulateArgs {
-    /// Number of subjects.
-    #[arg(long, default_value_t = 6)]
-    subjects: usize,
-    /// Seed of the study: the same seed gives byte-identical files.
-    #[arg(long, default_value_t = 1)]
-    seed: u64,
-    /// Trials per test object.
-    #[arg(long, default_value_t = 5)]
-    trials: u32,
+    #[command(flatten)]
+    operators: Operators,
     /// Output directory.
     #[arg(long, default_value = "sim")]
     out: PathBuf,
@@ -346,13 +358,13 @@ pub fn load_session(path: &Path) -> Result<Session> {
 }
 
 fn simulate(a: SimulateArgs) -> Result<()> {
-    if a.subjects == 0 || a.subjects > 1000 {
-        return Err(bad("--subjects must be 1 to 1000"));
-    }
-    if a.trials == 0 {
-        return Err(bad("--trials must be at least 1"));
-    }
-    let bar = indicatif::ProgressBar::new(a.subjects as u64);
+    a.operators.check()?;
+    let Operators {
+        subjects,
+        seed,
+        trials,
+    } = a.operators;
+    let bar = indicatif::ProgressBar::new(subjects as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
             "simulating {bar:30} {pos}/{len} subjects {elapsed}",
@@ -360,8 +372,8 @@ fn simulate(a: SimulateArgs) -> Result<()> {
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     let mut written = Vec::new();
-    for id in 1..=a.subjects {
-        let d = glovemap::sim::simulate_subject(id, a.seed, a.trials);
+    for id in 1..=subjects {
+        let d = glovemap::sim::simulate_subject(id, seed, trials);
         let dir = a.out.join(format!("subject-{id}"));
         let files = [
             ("calibration.csv", d.calibration.to_csv()),
@@ -383,8 +395,8 @@ fn simulate(a: SimulateArgs) -> Result<()> {
     bar.finish_and_clear();
     println!(
         "simulated {} subject(s), seed {}: {} files under {}",
-        a.subjects,
-        a.seed,
+        subjects,
+        seed,
         written.len(),
         a.out.display()
     );
@@ -394,21 +406,21 @@ fn simulate(a: SimulateArgs) -> Result<()> {
 fn reproduce(a: ReproduceArgs) -> Result<()> {
     use glovemap::plot::{bar_chart, line_chart, Series};
     use glovemap::study::{run_study, StudyOptions, METHODS};
-    if a.subjects == 0 || a.subjects > 1000 {
-        return Err(bad("--subjects must be 1 to 1000"));
-    }
-    if a.trials == 0 {
-        return Err(bad("--trials must be at least 1"));
-    }
+    a.operators.check()?;
+    let Operators {
+        subjects,
+        seed,
+        trials,
+    } = a.operators;
     check_min_angle(a.min_normal_angle)?;
     let hand = Hand::load("shadow-e-2013")?;
     let options = StudyOptions {
-        subjects: a.subjects,
-        seed: a.seed,
-        trials: a.trials,
+        subjects,
+        seed,
+        trials,
         min_normal_angle_deg: a.min_normal_angle,
     };
-    let bar = indicatif::ProgressBar::new(a.subjects as u64);
+    let bar = indicatif::ProgressBar::new(subjects as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
             "reproducing {bar:30} {pos}/{len} subjects {elapsed}",
@@ -432,7 +444,7 @@ fn reproduce(a: ReproduceArgs) -> Result<()> {
     }];
     for m in METHODS {
         let t = study.table3(m);
-        let pick = |l: f64, f: &dyn Fn(&glovemap::study::Table3Row) -> (f64, f64)| {
+        let pick = |l: f64, f: &dyn Fn(&glovemap::evaluate::ObjectSummary) -> (f64, f64)| {
             t.iter()
                 .find(|r| r.object_mm == l)
                 .map_or((f64::NAN, 0.0), f)
@@ -441,14 +453,14 @@ fn reproduce(a: ReproduceArgs) -> Result<()> {
             name: m.name().to_uppercase(),
             values: paper
                 .iter()
-                .map(|p| pick(p.0, &|r| (r.distance.mean, r.distance.std)))
+                .map(|p| pick(p.0, &|r| (r.distance_mm.mean, r.distance_mm.std)))
                 .collect(),
         });
         ang.push(Series {
             name: m.name().to_uppercase(),
             values: paper
                 .iter()
-                .map(|p| pick(p.0, &|r| (r.angle.mean, r.angle.std)))
+                .map(|p| pick(p.0, &|r| (r.angle_deg.mean, r.angle_deg.std)))
                 .collect(),
         });
     }
@@ -510,8 +522,8 @@ fn reproduce(a: ReproduceArgs) -> Result<()> {
     }
     println!(
         "reproduced the study on {} subjects (seed {}) in {:.2} s",
-        a.subjects,
-        a.seed,
+        subjects,
+        seed,
         t0.elapsed().as_secs_f64()
     );
     println!(
@@ -520,13 +532,13 @@ fn reproduce(a: ReproduceArgs) -> Result<()> {
     );
     let tables: Vec<_> = METHODS.iter().map(|m| study.table3(*m)).collect();
     for p in paper {
-        let cell = |t: &Vec<glovemap::study::Table3Row>| {
+        let cell = |t: &Vec<glovemap::evaluate::ObjectSummary>| {
             t.iter()
                 .find(|r| r.object_mm == p.0)
                 .map_or("-".to_string(), |r| {
                     format!(
                         "{:.1}±{:.1} {:.0}°",
-                        r.distance.mean, r.distance.std, r.angle.mean
+                        r.distance_mm.mean, r.distance_mm.std, r.angle_deg.mean
                     )
                 })
         };

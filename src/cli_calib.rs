@@ -199,7 +199,7 @@ pub fn evaluate(a: EvaluateArgs) -> Result<()> {
             .outcomes
             .iter()
             .filter(|(_, n)| *n > 0)
-            .map(|(o, n)| format!("{o} {n}"))
+            .map(|(o, n)| format!("{} {n}", o.name()))
             .collect();
         println!(
             "{:>9}  {:>6}  {:>22}  {:>20}  {:>9.2}  {:>6.0}%  {}",

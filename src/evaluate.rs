@@ -78,8 +78,8 @@ pub struct ObjectSummary {
     pub worst_error_mm: f64,
     /// Share of grasps with the normals in the cone.
     pub in_cone: f64,
-    /// Contact-based outcomes: (name, count), every outcome listed.
-    pub outcomes: Vec<(String, usize)>,
+    /// Contact-based outcomes and their counts, every outcome listed.
+    pub outcomes: Vec<(Outcome, usize)>,
 }
 
 /// Evaluates a thumb map on the grasps of a session.
@@ -163,11 +163,12 @@ pub fn summarize(grasps: &[RobotGrasp]) -> Vec<ObjectSummary> {
                 outcomes: Outcome::ALL
                     .iter()
                     .map(|o| {
-                        let n = gs
-                            .iter()
-                            .filter(|g| g.contact.as_ref().is_some_and(|c| c.outcome == *o))
-                            .count();
-                        (o.name().to_string(), n)
+                        (
+                            *o,
+                            gs.iter()
+                                .filter(|g| g.contact.as_ref().is_some_and(|c| c.outcome == *o))
+                                .count(),
+                        )
                     })
                     .collect(),
             }

@@ -9,7 +9,7 @@ use rayon::prelude::*;
 
 use crate::calibrate::{calibrate, CalibError, Calibration, Metric, Options, Problem};
 use crate::contact::Outcome;
-use crate::evaluate::{robot_grasps, MeanStd, RobotGrasp, PAPER_TABLE3};
+use crate::evaluate::{robot_grasps, summarize, MeanStd, ObjectSummary, RobotGrasp, PAPER_TABLE3};
 use crate::hand::Hand;
 use crate::sim::{simulate_subject, SubjectData};
 
@@ -70,17 +70,6 @@ pub struct Study {
     pub subjects: Vec<SubjectRun>,
 }
 
-/// Table 3 row of one method.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Table3Row {
-    /// Object length, mm.
-    pub object_mm: f64,
-    /// Robot fingertip distance over all subjects and trials.
-    pub distance: MeanStd,
-    /// Robot normal angle.
-    pub angle: MeanStd,
-}
-
 /// Runs the study; `progress` is called once per finished subject.
 pub fn run_study(
     hand: &Hand,
@@ -132,25 +121,14 @@ impl Study {
             .flat_map(move |s| s.runs.iter().filter(move |r| r.metric == metric))
     }
 
-    /// Table 3 of one method: every subject's test grasps pooled per object.
-    pub fn table3(&self, metric: Metric) -> Vec<Table3Row> {
-        let all: Vec<&RobotGrasp> = self.runs(metric).flat_map(|r| r.test.iter()).collect();
-        let mut objects: Vec<f64> = all.iter().map(|g| g.object_mm).collect();
-        objects.sort_by(f64::total_cmp);
-        objects.dedup();
-        objects
-            .into_iter()
-            .map(|l| {
-                let gs: Vec<&&RobotGrasp> = all.iter().filter(|g| g.object_mm == l).collect();
-                let d: Vec<f64> = gs.iter().map(|g| g.distance_mm).collect();
-                let a: Vec<f64> = gs.iter().map(|g| g.normal_angle_deg).collect();
-                Table3Row {
-                    object_mm: l,
-                    distance: MeanStd::of(&d),
-                    angle: MeanStd::of(&a),
-                }
-            })
-            .collect()
+    /// Table 3 of one method: every subject's test grasps pooled per object
+    /// (distance, angle and contact outcomes).
+    pub fn table3(&self, metric: Metric) -> Vec<ObjectSummary> {
+        let pooled: Vec<RobotGrasp> = self
+            .runs(metric)
+            .flat_map(|r| r.test.iter().cloned())
+            .collect();
+        summarize(&pooled)
     }
 
     /// Each subject's worst calibration error under a method, mm.
@@ -189,33 +167,6 @@ impl Study {
                     .map(|h| h.error_mm)
                     .collect();
                 (g.object_mm, MeanStd::of(&e))
-            })
-            .collect()
-    }
-
-    /// Contact outcomes of the test grasps under a method, per object.
-    pub fn outcomes(&self, metric: Metric) -> Vec<(f64, Vec<(Outcome, usize)>)> {
-        let all: Vec<&RobotGrasp> = self.runs(metric).flat_map(|r| r.test.iter()).collect();
-        let mut objects: Vec<f64> = all.iter().map(|g| g.object_mm).collect();
-        objects.sort_by(f64::total_cmp);
-        objects.dedup();
-        objects
-            .into_iter()
-            .map(|l| {
-                let counts = Outcome::ALL
-                    .iter()
-                    .map(|o| {
-                        let n = all
-                            .iter()
-                            .filter(|g| {
-                                g.object_mm == l
-                                    && g.contact.as_ref().is_some_and(|c| c.outcome == *o)
-                            })
-                            .count();
-                        (*o, n)
-                    })
-                    .collect();
-                (l, counts)
             })
             .collect()
     }
@@ -262,7 +213,7 @@ impl Study {
             let _ = write!(s, "---|---|");
         }
         let _ = writeln!(s);
-        let tables: Vec<Vec<Table3Row>> = METHODS.iter().map(|m| self.table3(*m)).collect();
+        let tables: Vec<Vec<ObjectSummary>> = METHODS.iter().map(|m| self.table3(*m)).collect();
         for (l, pd, pa) in PAPER_TABLE3 {
             let _ = write!(
                 s,
@@ -275,7 +226,10 @@ impl Study {
                         let _ = write!(
                             s,
                             " {:.1} ± {:.1} | {:.1} ± {:.1} |",
-                            r.distance.mean, r.distance.std, r.angle.mean, r.angle.std
+                            r.distance_mm.mean,
+                            r.distance_mm.std,
+                            r.angle_deg.mean,
+                            r.angle_deg.std
                         );
                     }
                     None => {
@@ -331,10 +285,10 @@ impl Study {
         let _ = writeln!(s);
         let _ = writeln!(s, "|---|---|{}", "---|".repeat(Outcome::ALL.len()));
         for m in METHODS {
-            for (l, counts) in self.outcomes(m) {
-                let total: usize = counts.iter().map(|c| c.1).sum();
-                let _ = write!(s, "| {} | {l:.0} |", m.name());
-                for (_, n) in counts {
+            for row in self.table3(m) {
+                let total: usize = row.outcomes.iter().map(|c| c.1).sum();
+                let _ = write!(s, "| {} | {:.0} |", m.name(), row.object_mm);
+                for (_, n) in &row.outcomes {
                     let _ = write!(s, " {n}/{total} |");
                 }
                 let _ = writeln!(s);

@@ -39,13 +39,13 @@ fn minimax_leads_least_squares_and_both_lead_the_initial_map() {
         vec![25.0, 50.0, 75.0]
     );
     for r in &t {
-        assert!((r.distance.mean - r.object_mm).abs() < 10.0, "{r:?}");
-        assert!(r.angle.mean >= 120.0, "{r:?}");
+        assert!((r.distance_mm.mean - r.object_mm).abs() < 10.0, "{r:?}");
+        assert!(r.angle_deg.mean >= 120.0, "{r:?}");
     }
-    let outcomes = s.outcomes(Metric::Minimax);
-    assert!(outcomes
+    // Every test grasp has one contact outcome: 3 subjects × 2 trials per object.
+    assert!(t
         .iter()
-        .all(|(_, c)| c.iter().map(|x| x.1).sum::<usize>() == 3 * 2));
+        .all(|r| r.outcomes.iter().map(|x| x.1).sum::<usize>() == 3 * 2 && r.grasps == 3 * 2));
     let md = s.report_markdown(&[("a.png", "caption")]);
     for needle in [
         "## Table 3",
@@ -88,7 +88,7 @@ fn a_wider_required_angle_opposes_the_pads_better() {
     }
     let mean_angle = |s: &glovemap::study::Study| {
         let t = s.table3(Metric::Minimax);
-        t.iter().map(|r| r.angle.mean).sum::<f64>() / t.len() as f64
+        t.iter().map(|r| r.angle_deg.mean).sum::<f64>() / t.len() as f64
     };
     assert!(
         mean_angle(&b) > mean_angle(&a) + 5.0,
