@@ -91,10 +91,9 @@ impl ThumbMap {
 /// J1..J3 are driven by RT and ABD, J4 by MPJ and J5 by IJ, the pairing of paper
 /// Eq. 4–7. The numbers are a hand-set nominal (signs from the joint conventions:
 /// IJ flexion is −J5, MPJ flexion is +J4; magnitudes below one because the robot's
-/// ranges are narrower than the human's), not a fit: `glovemap::sim::fit_nominal`
-/// fits them on simulated pinches, but on the current simulated hand that fit is
-/// ill-conditioned (RT and ABD barely change across a natural pinch series), so it
-/// is not used yet.
+/// ranges are narrower than the human's), not a fit: a least-squares fit of K on
+/// simulated pinches was tried and is ill-conditioned, because RT and ABD barely
+/// change across a natural pinch series.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Nominal {
     /// 5×4 correspondence (rad/rad), with the structure of Eq. 9.
