@@ -61,6 +61,10 @@ enum Command {
     Grasp(crate::cli_calib::GraspArgs),
     /// Simulate operators wearing a CyberGlove II: sessions, profiles, truth.
     Simulate(SimulateArgs),
+    /// Live teleoperation: glove frames in (stdin, UDP, a session), safe robot commands out.
+    Stream(crate::cli_stream::StreamArgs),
+    /// Send a session's samples as live glove frames over UDP (a glove stand-in).
+    GloveFeed(crate::cli_stream::FeedArgs),
     /// Rerun the paper's whole study on simulated operators; write DIR/report.md and charts.
     Reproduce(ReproduceArgs),
 }
@@ -170,6 +174,8 @@ pub fn run() -> Result<()> {
         Command::Grasp(a) => crate::cli_calib::grasp(a),
         Command::Simulate(a) => simulate(a),
         Command::Reproduce(a) => reproduce(a),
+        Command::Stream(a) => crate::cli_stream::stream(a),
+        Command::GloveFeed(a) => crate::cli_stream::feed(a),
     }
 }
 

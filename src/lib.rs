@@ -17,5 +17,7 @@ pub mod pinch;
 pub mod plot;
 pub mod scene;
 pub mod sim;
+pub mod stream;
+pub mod stream_io;
 pub mod study;
 pub mod workspace;

@@ -1,0 +1,215 @@
+//! `glovemap stream` (live glove frames → robot commands) and `glovemap
+//! glove-feed` (a session sent as live glove frames, for tests and dry runs).
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+
+use glovemap::calibrate::Calibration;
+use glovemap::glove::{Profile, Session};
+use glovemap::hand::Hand;
+use glovemap::stream::{stats_text, Pipeline, RobotChains, N_JOINTS};
+use glovemap::stream_io::{self, LoopOptions, Signals, Sink, Source};
+
+use crate::cli::BadInput;
+
+fn bad(msg: impl Into<String>) -> anyhow::Error {
+    BadInput(msg.into()).into()
+}
+
+#[derive(clap::Args, Debug)]
+pub struct StreamArgs {
+    /// Calibration file (JSON) whose thumb map drives THJ1..THJ5.
+    #[arg(long, default_value = "calibration.json")]
+    pub calibration: PathBuf,
+    /// Glove profile (TOML) for the index finger. Default: the bundled profile.
+    #[arg(long)]
+    pub glove: Option<PathBuf>,
+    /// Robot hand model (limits, speeds, couplings).
+    #[arg(long, default_value = "shadow-e-2013")]
+    pub hand: String,
+    /// `-` (stdin), `udp://127.0.0.1:PORT`, or a session file replayed in real time.
+    /// Frames: CSV lines under a header of the session's sensor names, or JSON
+    /// objects keyed by sensor name; `t_s` and `seq` are optional.
+    #[arg(long, default_value = "-")]
+    pub input: String,
+    /// `-` (stdout) or `udp://HOST:PORT`: one JSON command per line/datagram.
+    #[arg(long, default_value = "-")]
+    pub output: String,
+    /// Replay rate of a session without `t_s`, and rate of the held-pose commands
+    /// while the watchdog holds, Hz.
+    #[arg(long, default_value_t = 100.0)]
+    pub rate: f64,
+    /// Replay a session as fast as possible (its timeline is kept for the speed limit).
+    #[arg(long)]
+    pub fast: bool,
+    /// Watchdog: hold the last safe pose when no valid frame came for this long, ms.
+    #[arg(long, default_value_t = 250.0)]
+    pub timeout_ms: f64,
+    /// Joint speed limit for every joint, rad/s (default: each joint's from the hand file).
+    #[arg(long)]
+    pub max_velocity: Option<f64>,
+    /// Turn the speed limit off (limits and couplings still hold).
+    #[arg(long, conflicts_with = "max_velocity")]
+    pub no_velocity_limit: bool,
+    /// First-order low-pass on the joint commands, cut-off in Hz.
+    #[arg(long)]
+    pub lowpass_hz: Option<f64>,
+    /// Send a copy of every accepted glove frame (JSON) here: `glovemap view
+    /// --live` attaches to it.
+    #[arg(long)]
+    pub tee: Option<String>,
+    /// Allow --input to bind a non-loopback address.
+    #[arg(long)]
+    pub allow_remote: bool,
+    /// Write the final statistics as JSON to this file.
+    #[arg(long)]
+    pub stats_json: Option<PathBuf>,
+    /// No notes on stderr but the final statistics.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+fn positive(v: f64, what: &str) -> Result<f64> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(bad(format!("{what} must be a positive number, not {v}")))
+    }
+}
+
+pub fn stream(a: StreamArgs) -> Result<()> {
+    let cal = Calibration::from_file(&a.calibration)?;
+    let hand = Hand::load(&a.hand)?;
+    let profile = Profile::load(a.glove.as_deref())?;
+    let chains = RobotChains::of_hand(&hand).map_err(|e| bad(e.to_string()))?;
+    let mut options = Pipeline::default_options(&chains);
+    if a.no_velocity_limit {
+        options.max_velocity = [f64::INFINITY; N_JOINTS];
+    } else if let Some(v) = a.max_velocity {
+        options.max_velocity = [positive(v, "--max-velocity")?; N_JOINTS];
+    }
+    if let Some(hz) = a.lowpass_hz {
+        options.lowpass_hz = Some(positive(hz, "--lowpass-hz")?);
+    }
+    let rate = positive(a.rate, "--rate")?;
+    let timeout = positive(a.timeout_ms, "--timeout-ms")?;
+    let source = if a.input == "-" {
+        Source::Stdin
+    } else if a.input.starts_with("udp://") {
+        let addr = stream_io::parse_udp("--input", &a.input).map_err(|e| bad(e.to_string()))?;
+        if !addr.ip().is_loopback() && !a.allow_remote {
+            return Err(bad(
+                stream_io::StreamError::NotLoopback(a.input.clone()).to_string()
+            ));
+        }
+        Source::Udp(addr)
+    } else {
+        let session = Session::from_file(std::path::Path::new(&a.input))?;
+        Source::Session {
+            session: Box::new(session),
+            rate,
+            fast: a.fast,
+        }
+    };
+    let sink = if a.output == "-" {
+        Sink::Stdout
+    } else {
+        Sink::Udp(stream_io::parse_udp("--output", &a.output).map_err(|e| bad(e.to_string()))?)
+    };
+    let tee = a
+        .tee
+        .as_deref()
+        .map(|t| stream_io::parse_udp("--tee", t))
+        .transpose()
+        .map_err(|e| bad(e.to_string()))?;
+    let signals = Signals::default();
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, signals.stop.clone())
+            .context("installing signal handlers")?;
+    }
+    signal_hook::flag::register(signal_hook::consts::SIGUSR1, signals.report.clone())
+        .context("installing signal handlers")?;
+    if !a.quiet {
+        eprintln!(
+            "stream: {} calibration {} -> {}, input {}, output {}, watchdog {} ms",
+            cal.metric.name(),
+            a.calibration.display(),
+            hand.name,
+            a.input,
+            a.output,
+            timeout
+        );
+    }
+    let pipeline = Pipeline::new(chains, cal.map, profile, options);
+    let loop_options = LoopOptions {
+        timeout: std::time::Duration::from_secs_f64(timeout / 1e3),
+        hold_rate: rate,
+        tee,
+        verbose: !a.quiet,
+    };
+    let summary = stream_io::run(pipeline, source, sink, &loop_options, &signals)?;
+    eprint!("{}", stats_text(&summary.counters, &summary.latency));
+    if let Some(path) = &a.stats_json {
+        let c = &summary.counters;
+        let dropped: serde_json::Map<String, serde_json::Value> = glovemap::stream::DropReason::ALL
+            .iter()
+            .zip(c.dropped)
+            .map(|(r, n)| (r.name().to_string(), n.into()))
+            .collect();
+        let pct = |p: f64| summary.latency.percentile(p).map(|s| s * 1e6);
+        let j = serde_json::json!({
+            "frames_in": c.frames_in,
+            "frames_out": c.frames_out,
+            "held": c.held,
+            "stalls": c.stalls,
+            "dropped": c.dropped_total(),
+            "dropped_by_reason": dropped,
+            "latency_us": { "p50": pct(50.0), "p90": pct(90.0), "p99": pct(99.0), "max": pct(100.0) },
+            "ended_by": summary.ended_by,
+        });
+        glovemap::files::write_atomic(path, serde_json::to_string_pretty(&j)?.as_bytes())?;
+    }
+    Ok(())
+}
+
+#[derive(clap::Args, Debug)]
+pub struct FeedArgs {
+    /// Session whose samples are sent (cycled). Default: the bundled test session.
+    pub session: Option<PathBuf>,
+    /// Destination, `udp://HOST:PORT` (a `glovemap stream --input`).
+    #[arg(long)]
+    pub to: String,
+    /// Frames per second.
+    #[arg(long, default_value_t = 100.0)]
+    pub rate: f64,
+    /// Frames to send (default: the session's rows once).
+    #[arg(long)]
+    pub count: Option<usize>,
+    /// Send CSV lines (after one header datagram) instead of JSON objects.
+    #[arg(long)]
+    pub csv: bool,
+}
+
+pub fn feed(a: FeedArgs) -> Result<()> {
+    let (session, file) = crate::cli_calib::session_or(&a.session, glovemap::assets::TEST_SESSION)?;
+    let to = stream_io::parse_udp("--to", &a.to).map_err(|e| bad(e.to_string()))?;
+    let rate = positive(a.rate, "--rate")?;
+    let count = a.count.unwrap_or(session.rows.len());
+    let bar = indicatif::ProgressBar::new(count as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("glove-feed {bar:30} {pos}/{len} frames {per_sec}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let sent = stream_io::feed(&session, to, rate, count, a.csv, &mut |k| {
+        if k % 100 == 0 {
+            bar.set_position(k as u64)
+        }
+    })?;
+    bar.finish_and_clear();
+    eprintln!(
+        "glove-feed: sent {sent} frames of {file} to {} at {rate} Hz",
+        a.to
+    );
+    Ok(())
+}

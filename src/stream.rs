@@ -1,0 +1,783 @@
+//! Live teleoperation, the pure part: glove frames (text lines) in, safe robot
+//! joint commands out. No clocks, no sockets: every function takes the time it
+//! should use, so that a replay is deterministic and testable. The I/O loop
+//! around it is [`crate::stream_io`].
+//!
+//! Per frame: parse and validate → map (the thumb through the calibration, the
+//! index through the glove profile) → clamp to the hardware limits and couplings
+//! → optional low-pass → limit joint velocity → clamp again → emit.
+
+use std::fmt::Write as _;
+
+use crate::glove::{Frame, Profile, RAW_MAX, SENSORS};
+use crate::hand::{Hand, HandChain};
+use crate::mapping::{index_joints, ThumbMap};
+
+/// Joints of a command: the thumb's THJ1..THJ5, then the index's FFJ1..FFJ4
+/// (robot names, FORMATS.md order).
+pub const N_JOINTS: usize = 9;
+
+/// Why a frame was dropped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum DropReason {
+    /// Not CSV or JSON this parser understands (garbage, truncated JSON, a
+    /// field that is not a number, the wrong number of CSV fields).
+    Malformed,
+    /// A CSV data line before any header.
+    NoHeader,
+    /// One of the eight sensors is absent.
+    MissingSensor,
+    /// NaN or infinity.
+    NotFinite,
+    /// A reading outside 0–255 counts.
+    OutOfRange,
+}
+
+impl DropReason {
+    /// Every reason, for tables.
+    pub const ALL: [DropReason; 5] = [
+        DropReason::Malformed,
+        DropReason::NoHeader,
+        DropReason::MissingSensor,
+        DropReason::NotFinite,
+        DropReason::OutOfRange,
+    ];
+
+    /// Short name (`out-of-range`).
+    pub fn name(self) -> &'static str {
+        match self {
+            DropReason::Malformed => "malformed",
+            DropReason::NoHeader => "no-header",
+            DropReason::MissingSensor => "missing-sensor",
+            DropReason::NotFinite => "not-finite",
+            DropReason::OutOfRange => "out-of-range",
+        }
+    }
+
+    fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// One valid glove frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GloveFrame {
+    /// The eight readings in [`SENSORS`] order, counts.
+    pub readings: Frame,
+    /// The sender's time stamp (`t_s`), if it gave one.
+    pub t_s: Option<f64>,
+    /// The sender's sequence number (`seq`), if it gave one: passed through as
+    /// `in_seq`, so that a receiver can check order and loss end to end.
+    pub seq: Option<u64>,
+}
+
+/// What one input line was.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Parsed {
+    /// A valid frame.
+    Frame(GloveFrame),
+    /// A CSV header (remembered by the parser), a comment or a blank line.
+    Control,
+    /// A bad frame, with the reason.
+    Dropped(DropReason),
+}
+
+/// Column roles of a CSV header.
+#[derive(Debug, Clone, PartialEq, Default)]
+struct Header {
+    /// For each column: the index into [`SENSORS`], or a special role.
+    columns: Vec<Column>,
+    fields: usize,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Column {
+    Sensor(usize),
+    Time,
+    Seq,
+    Other,
+}
+
+/// Parses input lines: CSV with a header of the session's sensor names (other
+/// columns are carried but unused; `t_s` and `seq` are read), or JSON objects
+/// keyed by sensor name. Lines starting with `#` and blank lines are skipped. A
+/// new header may arrive at any time and replaces the old one.
+#[derive(Debug, Clone, Default)]
+pub struct FrameParser {
+    header: Option<Header>,
+}
+
+fn check_reading(v: f64) -> Result<f64, DropReason> {
+    if !v.is_finite() {
+        Err(DropReason::NotFinite)
+    } else if !(0.0..=RAW_MAX).contains(&v) {
+        Err(DropReason::OutOfRange)
+    } else {
+        Ok(v)
+    }
+}
+
+fn parse_number(text: &str) -> Result<f64, DropReason> {
+    let t = text.trim();
+    // Rust parses "nan", "inf" and "infinity": those are not-finite, not garbage.
+    match t.parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(_) => Err(DropReason::NotFinite),
+        Err(_) => Err(DropReason::Malformed),
+    }
+}
+
+fn parse_time(v: f64) -> Option<f64> {
+    v.is_finite().then_some(v)
+}
+
+fn parse_seq(v: f64) -> Option<u64> {
+    (v.is_finite() && v >= 0.0 && v.fract() == 0.0 && v < 9.0e15).then_some(v as u64)
+}
+
+impl FrameParser {
+    /// A parser that has seen no header yet.
+    pub fn new() -> FrameParser {
+        FrameParser::default()
+    }
+
+    /// A parser that already knows a CSV header (e.g. from a session file).
+    pub fn with_header(names: &[&str]) -> FrameParser {
+        let mut p = FrameParser::new();
+        p.set_header(names.iter().copied());
+        p
+    }
+
+    /// Whether a CSV header has been seen.
+    pub fn has_header(&self) -> bool {
+        self.header.is_some()
+    }
+
+    fn set_header<'a>(&mut self, names: impl Iterator<Item = &'a str>) {
+        let columns: Vec<Column> = names
+            .map(|n| {
+                let n = n.trim();
+                if let Some(k) = SENSORS.iter().position(|s| *s == n) {
+                    Column::Sensor(k)
+                } else if n == "t_s" {
+                    Column::Time
+                } else if n == "seq" {
+                    Column::Seq
+                } else {
+                    Column::Other
+                }
+            })
+            .collect();
+        let fields = columns.len();
+        self.header = Some(Header { columns, fields });
+    }
+
+    /// Parses one line.
+    pub fn parse(&mut self, line: &str) -> Parsed {
+        let t = line.trim();
+        if t.is_empty() || t.starts_with('#') {
+            return Parsed::Control;
+        }
+        if t.starts_with('{') {
+            return match parse_json(t) {
+                Ok(f) => Parsed::Frame(f),
+                Err(r) => Parsed::Dropped(r),
+            };
+        }
+        // A header: every field an identifier, at least one a sensor name.
+        let looks_like_header = t.split(',').all(|f| {
+            let f = f.trim();
+            !f.is_empty()
+                && f.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+                && f.starts_with(|c: char| c.is_ascii_alphabetic())
+        });
+        if looks_like_header {
+            let names: Vec<&str> = t.split(',').map(str::trim).collect();
+            // Words such as "nan" or "inf" alone are data, not a header.
+            if names.iter().any(|n| SENSORS.contains(n)) {
+                self.set_header(names.into_iter());
+                return Parsed::Control;
+            }
+        }
+        let Some(h) = &self.header else {
+            return Parsed::Dropped(DropReason::NoHeader);
+        };
+        match parse_csv(h, t) {
+            Ok(f) => Parsed::Frame(f),
+            Err(r) => Parsed::Dropped(r),
+        }
+    }
+}
+
+fn parse_csv(h: &Header, line: &str) -> Result<GloveFrame, DropReason> {
+    let mut readings = [f64::NAN; 8];
+    let mut seen = [false; 8];
+    let mut t_s = None;
+    let mut seq = None;
+    let mut n = 0;
+    let mut worst: Option<DropReason> = None;
+    for (k, field) in line.split(',').enumerate() {
+        n += 1;
+        let Some(col) = h.columns.get(k) else {
+            return Err(DropReason::Malformed);
+        };
+        match col {
+            Column::Sensor(s) => {
+                let v = parse_number(field).and_then(check_reading);
+                match v {
+                    Ok(v) => {
+                        readings[*s] = v;
+                        seen[*s] = true;
+                    }
+                    Err(DropReason::Malformed) => return Err(DropReason::Malformed),
+                    Err(r) => {
+                        seen[*s] = true;
+                        worst.get_or_insert(r);
+                    }
+                }
+            }
+            Column::Time => t_s = parse_number(field).ok().and_then(parse_time),
+            Column::Seq => seq = parse_number(field).ok().and_then(parse_seq),
+            Column::Other => {}
+        }
+    }
+    if n != h.fields {
+        return Err(DropReason::Malformed);
+    }
+    if !seen.iter().all(|&s| s) {
+        return Err(DropReason::MissingSensor);
+    }
+    if let Some(r) = worst {
+        return Err(r);
+    }
+    Ok(GloveFrame { readings, t_s, seq })
+}
+
+fn parse_json(line: &str) -> Result<GloveFrame, DropReason> {
+    let value: serde_json::Value = serde_json::from_str(line).map_err(|_| DropReason::Malformed)?;
+    let obj = value.as_object().ok_or(DropReason::Malformed)?;
+    let mut readings = [0.0; 8];
+    let mut worst = None;
+    for (k, s) in SENSORS.iter().enumerate() {
+        let v = obj.get(*s).ok_or(DropReason::MissingSensor)?;
+        // JSON has no NaN; senders that write "NaN" as a string get not-finite.
+        let v = match v {
+            serde_json::Value::Number(n) => n.as_f64().ok_or(DropReason::NotFinite)?,
+            serde_json::Value::String(s) => parse_number(s)?,
+            _ => return Err(DropReason::Malformed),
+        };
+        match check_reading(v) {
+            Ok(v) => readings[k] = v,
+            Err(r) => {
+                worst.get_or_insert(r);
+            }
+        }
+    }
+    if let Some(r) = worst {
+        return Err(r);
+    }
+    let t_s = obj.get("t_s").and_then(|v| v.as_f64()).and_then(parse_time);
+    let seq = obj.get("seq").and_then(|v| v.as_f64()).and_then(parse_seq);
+    Ok(GloveFrame { readings, t_s, seq })
+}
+
+/// Settings of the pipeline.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PipelineOptions {
+    /// Per-joint speed limit, rad/s, in command order (THJ1..THJ5, FFJ1..FFJ4);
+    /// `f64::INFINITY` turns a joint's limit off.
+    pub max_velocity: [f64; N_JOINTS],
+    /// Low-pass cut-off, Hz (first-order); `None` for no filter.
+    pub lowpass_hz: Option<f64>,
+    /// Longest step the velocity limit and the filter take as one frame
+    /// interval, s: after a pause the hand still moves at the limit, not in a jump.
+    pub max_dt: f64,
+}
+
+/// The joint speed the Shadow Hand's data gives when a joint has none, rad/s.
+pub const DEFAULT_VELOCITY: f64 = 2.0;
+
+/// The chains a stream drives and their command order.
+#[derive(Debug, Clone)]
+pub struct RobotChains {
+    /// The thumb (Table 2 joints J1..J5 = THJ5..THJ1).
+    pub thumb: HandChain,
+    /// The first finger (FFJ4..FFJ1 in chain order).
+    pub ff: HandChain,
+    /// Robot joint names in command order.
+    pub names: [String; N_JOINTS],
+    /// For command slot k: (true for thumb / false for ff, index in that chain).
+    slots: [(bool, usize); N_JOINTS],
+}
+
+/// Why a hand cannot be streamed to.
+#[derive(Debug, thiserror::Error)]
+#[error("hand {hand}: {message}")]
+pub struct StreamSetupError {
+    /// The hand's name.
+    pub hand: String,
+    /// What is missing.
+    pub message: String,
+}
+
+impl RobotChains {
+    /// The thumb and ff chains of a hand, with hardware names THJ1..THJ5 and
+    /// FFJ1..FFJ4.
+    pub fn of_hand(hand: &Hand) -> Result<RobotChains, StreamSetupError> {
+        let err = |m: String| StreamSetupError {
+            hand: hand.name.clone(),
+            message: m,
+        };
+        let thumb = hand.chain("thumb").map_err(|e| err(e.to_string()))?.clone();
+        let ff = hand.chain("ff").map_err(|e| err(e.to_string()))?.clone();
+        let tn = thumb.hardware_names();
+        let fnames = ff.hardware_names();
+        let wanted: [&str; N_JOINTS] = [
+            "THJ1", "THJ2", "THJ3", "THJ4", "THJ5", "FFJ1", "FFJ2", "FFJ3", "FFJ4",
+        ];
+        let mut slots = [(true, 0); N_JOINTS];
+        for (k, w) in wanted.iter().enumerate() {
+            slots[k] = if let Some(i) = tn.iter().position(|n| n == w) {
+                (true, i)
+            } else if let Some(i) = fnames.iter().position(|n| n == w) {
+                (false, i)
+            } else {
+                return Err(err(format!(
+                    "no joint named {w} (thumb has {tn:?}, ff has {fnames:?}); \
+                     a stream needs the hardware names of sr_description"
+                )));
+            };
+        }
+        Ok(RobotChains {
+            thumb,
+            ff,
+            names: wanted.map(String::from),
+            slots,
+        })
+    }
+
+    /// Hardware limits in command order, rad.
+    pub fn limits(&self) -> [(f64, f64); N_JOINTS] {
+        std::array::from_fn(|k| {
+            let (is_thumb, i) = self.slots[k];
+            let c = if is_thumb { &self.thumb } else { &self.ff };
+            match &c.hardware {
+                Some(h) => (h[i].lower, h[i].upper),
+                None => (c.chain.joints[i].lower, c.chain.joints[i].upper),
+            }
+        })
+    }
+
+    /// Speed limits from the hand's data, rad/s, in command order.
+    pub fn velocities(&self) -> [f64; N_JOINTS] {
+        std::array::from_fn(|k| {
+            let (is_thumb, i) = self.slots[k];
+            let c = if is_thumb { &self.thumb } else { &self.ff };
+            c.hardware
+                .as_ref()
+                .and_then(|h| h[i].velocity)
+                .unwrap_or(DEFAULT_VELOCITY)
+        })
+    }
+
+    /// Model joint values (thumb chain order, ff chain order) → command order,
+    /// robot convention.
+    pub fn to_command(&self, thumb_q: &[f64], ff_q: &[f64]) -> [f64; N_JOINTS] {
+        let th = self.thumb.to_hardware(thumb_q);
+        let ff = self.ff.to_hardware(ff_q);
+        std::array::from_fn(|k| {
+            let (is_thumb, i) = self.slots[k];
+            if is_thumb {
+                th[i]
+            } else {
+                ff[i]
+            }
+        })
+    }
+
+    /// Command order, robot convention → model values (thumb, ff).
+    pub fn from_command(&self, cmd: &[f64; N_JOINTS]) -> (Vec<f64>, Vec<f64>) {
+        let mut th = vec![0.0; self.thumb.chain.dof()];
+        let mut ff = vec![0.0; self.ff.chain.dof()];
+        for k in 0..N_JOINTS {
+            let (is_thumb, i) = self.slots[k];
+            if is_thumb {
+                th[i] = cmd[k];
+            } else {
+                ff[i] = cmd[k];
+            }
+        }
+        (self.thumb.from_hardware(&th), self.ff.from_hardware(&ff))
+    }
+
+    /// The command a frame maps to before any filtering: the thumb through the
+    /// map, clamped to the limits; the index through the profile, clamped, with
+    /// the couplings (FFJ1 ≤ FFJ2). This is the calibration applied offline.
+    pub fn target(&self, map: &ThumbMap, profile: &Profile, f: &Frame) -> [f64; N_JOINTS] {
+        let beta = [f[0], f[1], f[2], f[3]];
+        let index = [f[4], f[5], f[6], f[7]];
+        let th = crate::calibrate::robot_theta(&self.thumb.chain, map, &beta);
+        let ff = index_joints(profile, &self.ff, &index);
+        self.to_command(&th, &ff)
+    }
+
+    /// Makes a command safe: inside the hardware limits, couplings held.
+    pub fn make_safe(&self, cmd: &[f64; N_JOINTS]) -> [f64; N_JOINTS] {
+        let (th, ff) = self.from_command(cmd);
+        let th = self.thumb.make_safe(&th);
+        let ff = self.ff.make_safe(&ff);
+        let mut out = self.to_command(&th, &ff);
+        // Belt and braces against rounding in the model↔hardware conversion.
+        for (v, (lo, hi)) in out.iter_mut().zip(self.limits()) {
+            *v = v.clamp(lo, hi);
+        }
+        out
+    }
+}
+
+/// One robot command.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Command {
+    /// Time of the command, s (the input's clock: the sender's `t_s` where it gives
+    /// one, else the stream's own).
+    pub t_s: f64,
+    /// Output sequence number, from 0.
+    pub seq: u64,
+    /// The input frame's `seq`, if it had one.
+    pub in_seq: Option<u64>,
+    /// Joint values in command order, rad, robot convention.
+    pub joints: [f64; N_JOINTS],
+    /// True when this is the held last safe pose (the watchdog fired).
+    pub hold: bool,
+}
+
+impl Command {
+    /// The FORMATS.md JSON line (without the newline). Numbers are written in
+    /// Rust's shortest round-trip form, so a receiver reads back exactly the
+    /// values sent.
+    pub fn write_json(&self, names: &[String; N_JOINTS], out: &mut String) {
+        out.clear();
+        let t = if self.t_s.is_finite() { self.t_s } else { 0.0 };
+        let _ = write!(out, "{{\"t_s\": {t}, \"seq\": {}", self.seq);
+        if let Some(s) = self.in_seq {
+            let _ = write!(out, ", \"in_seq\": {s}");
+        }
+        for (n, v) in names.iter().zip(&self.joints) {
+            let _ = write!(out, ", \"{n}\": {v}");
+        }
+        if self.hold {
+            out.push_str(", \"hold\": true");
+        }
+        out.push('}');
+    }
+}
+
+/// The per-frame pipeline: map, clamp, filter, limit speed, clamp.
+#[derive(Debug, Clone)]
+pub struct Pipeline {
+    chains: RobotChains,
+    map: ThumbMap,
+    profile: Profile,
+    options: PipelineOptions,
+    limits: [(f64, f64); N_JOINTS],
+    last: Option<(f64, [f64; N_JOINTS])>,
+    filtered: Option<[f64; N_JOINTS]>,
+    seq: u64,
+}
+
+impl Pipeline {
+    /// A pipeline for a calibration's thumb map and a profile's index map.
+    pub fn new(
+        chains: RobotChains,
+        map: ThumbMap,
+        profile: Profile,
+        options: PipelineOptions,
+    ) -> Pipeline {
+        let limits = chains.limits();
+        Pipeline {
+            chains,
+            map,
+            profile,
+            options,
+            limits,
+            last: None,
+            filtered: None,
+            seq: 0,
+        }
+    }
+
+    /// The default options for these chains: the hand's speed limits, no filter,
+    /// 50 ms longest step.
+    pub fn default_options(chains: &RobotChains) -> PipelineOptions {
+        PipelineOptions {
+            max_velocity: chains.velocities(),
+            lowpass_hz: None,
+            max_dt: 0.05,
+        }
+    }
+
+    /// The chains and names.
+    pub fn chains(&self) -> &RobotChains {
+        &self.chains
+    }
+
+    /// The last command emitted, if any: the pose the watchdog holds.
+    pub fn last(&self) -> Option<&[f64; N_JOINTS]> {
+        self.last.as_ref().map(|(_, c)| c)
+    }
+
+    /// Commands emitted so far.
+    pub fn emitted(&self) -> u64 {
+        self.seq
+    }
+
+    /// Maps one valid frame at time `t` (s, monotonic) to a command.
+    pub fn step(&mut self, frame: &GloveFrame, t: f64) -> Command {
+        let target = self
+            .chains
+            .target(&self.map, &self.profile, &frame.readings);
+        let dt = match self.last {
+            Some((t0, _)) => (t - t0).clamp(0.0, self.options.max_dt),
+            None => 0.0,
+        };
+        let mut cmd = target;
+        if let (Some(hz), Some(prev)) = (self.options.lowpass_hz, self.filtered) {
+            let alpha = 1.0 - (-2.0 * std::f64::consts::PI * hz * dt).exp();
+            for k in 0..N_JOINTS {
+                cmd[k] = prev[k] + alpha * (target[k] - prev[k]);
+            }
+        }
+        self.filtered = Some(cmd);
+        if let Some((_, prev)) = self.last {
+            for k in 0..N_JOINTS {
+                let step = self.options.max_velocity[k] * dt;
+                cmd[k] = cmd[k].clamp(prev[k] - step, prev[k] + step);
+            }
+        }
+        // Safety last: limits and couplings win over the speed limit.
+        let cmd = self.chains.make_safe(&cmd);
+        debug_assert!(cmd
+            .iter()
+            .zip(&self.limits)
+            .all(|(v, (lo, hi))| v >= lo && v <= hi));
+        self.last = Some((t, cmd));
+        let out = Command {
+            t_s: frame.t_s.unwrap_or(t),
+            seq: self.seq,
+            in_seq: frame.seq,
+            joints: cmd,
+            hold: false,
+        };
+        self.seq += 1;
+        out
+    }
+
+    /// The held last safe pose at time `t`, as a command (None before the first
+    /// frame: there is nothing safe to hold). Holding resets the filter's and the
+    /// speed limit's clock so that the next frame moves from the held pose.
+    pub fn hold(&mut self, t: f64) -> Option<Command> {
+        let (_, cmd) = self.last?;
+        self.last = Some((t, cmd));
+        let out = Command {
+            t_s: t,
+            seq: self.seq,
+            in_seq: None,
+            joints: cmd,
+            hold: true,
+        };
+        self.seq += 1;
+        Some(out)
+    }
+}
+
+/// Counters of a stream.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Counters {
+    /// Lines that were frames (valid or not); headers and comments excluded.
+    pub frames_in: u64,
+    /// Commands emitted for frames.
+    pub frames_out: u64,
+    /// Held-pose commands the watchdog emitted.
+    pub held: u64,
+    /// Times the watchdog fired.
+    pub stalls: u64,
+    /// Dropped frames by reason, indexed like [`DropReason::ALL`].
+    pub dropped: [u64; 5],
+}
+
+impl Counters {
+    /// Counts a parse result.
+    pub fn count(&mut self, p: &Parsed) {
+        match p {
+            Parsed::Frame(_) => self.frames_in += 1,
+            Parsed::Dropped(r) => {
+                self.frames_in += 1;
+                self.dropped[r.index()] += 1;
+            }
+            Parsed::Control => {}
+        }
+    }
+
+    /// All dropped frames.
+    pub fn dropped_total(&self) -> u64 {
+        self.dropped.iter().sum()
+    }
+}
+
+/// Latency samples (s) and their percentiles.
+#[derive(Debug, Clone, Default)]
+pub struct Latencies {
+    samples: Vec<f64>,
+}
+
+impl Latencies {
+    /// Records one latency, s.
+    pub fn push(&mut self, s: f64) {
+        // Bounded memory for long sessions: keep the first 10 million.
+        if self.samples.len() < 10_000_000 {
+            self.samples.push(s);
+        }
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.samples.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.samples.is_empty()
+    }
+
+    /// The p-th percentile (0–100), nearest rank; None when empty.
+    pub fn percentile(&self, p: f64) -> Option<f64> {
+        if self.samples.is_empty() {
+            return None;
+        }
+        let mut v = self.samples.clone();
+        v.sort_by(f64::total_cmp);
+        let rank = ((p / 100.0) * v.len() as f64).ceil() as usize;
+        Some(v[rank.clamp(1, v.len()) - 1])
+    }
+}
+
+/// The statistics report printed on exit and on a signal.
+pub fn stats_text(c: &Counters, lat: &Latencies) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "stream: {} frames in, {} commands out, {} held, {} dropped, {} stalls",
+        c.frames_in,
+        c.frames_out,
+        c.held,
+        c.dropped_total(),
+        c.stalls
+    );
+    let reasons: Vec<String> = DropReason::ALL
+        .iter()
+        .map(|r| format!("{} {}", r.name(), c.dropped[r.index()]))
+        .collect();
+    let _ = writeln!(s, "  dropped by reason: {}", reasons.join(", "));
+    match (
+        lat.percentile(50.0),
+        lat.percentile(99.0),
+        lat.percentile(100.0),
+    ) {
+        (Some(p50), Some(p99), Some(max)) => {
+            let _ = writeln!(
+                s,
+                "  latency receipt->emit: p50 {:.1} us, p90 {:.1} us, p99 {:.1} us, max {:.1} us ({} frames)",
+                p50 * 1e6,
+                lat.percentile(90.0).unwrap_or(p50) * 1e6,
+                p99 * 1e6,
+                max * 1e6,
+                lat.len()
+            );
+        }
+        _ => {
+            let _ = writeln!(s, "  latency receipt->emit: no frames");
+        }
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csv_needs_a_header_and_reads_extra_columns() {
+        let mut p = FrameParser::new();
+        assert_eq!(
+            p.parse("1,2,3,4,5,6,7,8"),
+            Parsed::Dropped(DropReason::NoHeader)
+        );
+        assert_eq!(
+            p.parse(&format!("seq,t_s,x,{}", SENSORS.join(","))),
+            Parsed::Control
+        );
+        match p.parse("7,0.5,99,10,20,30,40,50,60,70,80") {
+            Parsed::Frame(f) => {
+                assert_eq!(f.readings, [10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0]);
+                assert_eq!(f.t_s, Some(0.5));
+                assert_eq!(f.seq, Some(7));
+            }
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(
+            p.parse("7,0.5,99,10,20"),
+            Parsed::Dropped(DropReason::Malformed)
+        );
+        assert_eq!(
+            p.parse("7,0.5,99,10,20,30,40,50,60,70,nan"),
+            Parsed::Dropped(DropReason::NotFinite)
+        );
+        assert_eq!(
+            p.parse("7,0.5,99,10,20,30,40,50,60,70,256"),
+            Parsed::Dropped(DropReason::OutOfRange)
+        );
+        assert_eq!(
+            p.parse("7,0.5,99,10,20,30,40,50,60,70,abc"),
+            Parsed::Dropped(DropReason::Malformed)
+        );
+    }
+
+    #[test]
+    fn json_frames() {
+        let mut p = FrameParser::new();
+        let good = "{\"thumb_rotation\":1,\"thumb_abduction\":2,\"thumb_mpj\":3,\"thumb_ij\":4,\
+                    \"index_abduction\":5,\"index_mpj\":6,\"index_pij\":7,\"index_dij\":8,\"seq\":3}";
+        match p.parse(good) {
+            Parsed::Frame(f) => {
+                assert_eq!(f.readings[7], 8.0);
+                assert_eq!(f.seq, Some(3));
+            }
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(p.parse(&good[..40]), Parsed::Dropped(DropReason::Malformed));
+        assert_eq!(
+            p.parse(&good.replace("\"index_dij\":8", "\"index_dij\":1e300")),
+            Parsed::Dropped(DropReason::OutOfRange)
+        );
+        assert_eq!(
+            p.parse(&good.replace("\"index_dij\":8", "\"index_dij\":\"NaN\"")),
+            Parsed::Dropped(DropReason::NotFinite)
+        );
+        assert_eq!(
+            p.parse(&good.replace("\"index_dij\":8,", "")),
+            Parsed::Dropped(DropReason::MissingSensor)
+        );
+    }
+
+    #[test]
+    fn percentiles_nearest_rank() {
+        let mut l = Latencies::default();
+        for k in 1..=100 {
+            l.push(k as f64);
+        }
+        assert_eq!(l.percentile(50.0), Some(50.0));
+        assert_eq!(l.percentile(99.0), Some(99.0));
+        assert_eq!(l.percentile(100.0), Some(100.0));
+        assert_eq!(l.percentile(0.0), Some(1.0));
+    }
+}

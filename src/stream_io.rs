@@ -1,0 +1,479 @@
+//! The I/O loop of `glovemap stream` and `glovemap glove-feed`: sources (stdin,
+//! UDP, a session replayed in real time), sinks (stdout, UDP), the watchdog and
+//! the statistics. The per-frame work is [`crate::stream`]; this module adds
+//! clocks and sockets only (no GPU, no UI).
+
+use std::io::{BufRead, Write};
+use std::net::{SocketAddr, ToSocketAddrs, UdpSocket};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError, SyncSender};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use crate::glove::{Session, SENSORS};
+use crate::stream::{Command, Counters, FrameParser, GloveFrame, Latencies, Parsed, Pipeline};
+
+/// Errors of the stream's setup and sockets.
+#[derive(Debug, thiserror::Error)]
+pub enum StreamError {
+    /// An address that is not `udp://HOST:PORT`.
+    #[error("{what} {text:?}: expected '-' , 'udp://HOST:PORT' or a session file ({why})")]
+    BadAddress {
+        /// `--input` or `--output`.
+        what: String,
+        /// What was given.
+        text: String,
+        /// Why it was refused.
+        why: String,
+    },
+    /// A non-loopback bind without permission.
+    #[error("--input {0}: binds a non-loopback address; pass --allow-remote to accept frames from the network")]
+    NotLoopback(String),
+    /// A socket or pipe failed.
+    #[error("{what}")]
+    Io {
+        /// What was being done.
+        what: String,
+        /// The error.
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+fn io_err(what: impl Into<String>) -> impl FnOnce(std::io::Error) -> StreamError {
+    let what = what.into();
+    move |source| StreamError::Io { what, source }
+}
+
+/// Parses `udp://HOST:PORT`.
+pub fn parse_udp(what: &str, text: &str) -> Result<SocketAddr, StreamError> {
+    let bad = |why: &str| StreamError::BadAddress {
+        what: what.into(),
+        text: text.into(),
+        why: why.into(),
+    };
+    let rest = text
+        .strip_prefix("udp://")
+        .ok_or_else(|| bad("no udp:// prefix"))?;
+    rest.to_socket_addrs()
+        .map_err(|e| bad(&e.to_string()))?
+        .next()
+        .ok_or_else(|| bad("the host has no address"))
+}
+
+/// Where glove frames come from.
+#[derive(Debug, Clone)]
+pub enum Source {
+    /// Lines on standard input.
+    Stdin,
+    /// Datagrams on a bound UDP socket (one or more lines each).
+    Udp(SocketAddr),
+    /// A session's samples, replayed at their `t_s` or at `rate` Hz; `fast`
+    /// replays without waiting (the timeline stays the session's).
+    Session {
+        /// The session.
+        session: Box<Session>,
+        /// Samples per second when the session has no `t_s`.
+        rate: f64,
+        /// Replay without sleeping.
+        fast: bool,
+    },
+}
+
+/// Where commands go.
+#[derive(Debug, Clone)]
+pub enum Sink {
+    /// JSON lines on standard output.
+    Stdout,
+    /// One datagram per command.
+    Udp(SocketAddr),
+}
+
+/// Settings of the loop.
+#[derive(Debug, Clone)]
+pub struct LoopOptions {
+    /// Watchdog: longest time without a valid frame before the stream holds.
+    pub timeout: Duration,
+    /// Rate of held-pose commands while stalled, Hz.
+    pub hold_rate: f64,
+    /// A copy of every accepted frame (JSON) goes here, for a viewer.
+    pub tee: Option<SocketAddr>,
+    /// Print notes (watchdog, resume) on stderr.
+    pub verbose: bool,
+}
+
+enum Msg {
+    Line(String, Instant),
+    Frame(GloveFrame, f64, Instant),
+    End,
+    Failed(StreamError),
+}
+
+fn spawn_source(src: Source, start: Instant, tx: SyncSender<Msg>) -> Result<(), StreamError> {
+    match src {
+        Source::Stdin => {
+            std::thread::spawn(move || {
+                let stdin = std::io::stdin();
+                for line in stdin.lock().lines() {
+                    let msg = match line {
+                        Ok(l) => Msg::Line(l, Instant::now()),
+                        // Invalid UTF-8 is a malformed frame, not the end.
+                        Err(e) if e.kind() == std::io::ErrorKind::InvalidData => {
+                            Msg::Line("\u{1}".into(), Instant::now())
+                        }
+                        Err(e) => Msg::Failed(io_err("reading stdin")(e)),
+                    };
+                    if tx.send(msg).is_err() {
+                        return;
+                    }
+                }
+                let _ = tx.send(Msg::End);
+            });
+        }
+        Source::Udp(addr) => {
+            let sock = UdpSocket::bind(addr).map_err(io_err(format!("binding udp://{addr}")))?;
+            std::thread::spawn(move || {
+                let mut buf = vec![0u8; 65536];
+                loop {
+                    match sock.recv_from(&mut buf) {
+                        Ok((n, _)) => {
+                            let now = Instant::now();
+                            let text = String::from_utf8_lossy(&buf[..n]);
+                            for l in text.lines() {
+                                if tx.send(Msg::Line(l.to_string(), now)).is_err() {
+                                    return;
+                                }
+                            }
+                        }
+                        Err(e) => {
+                            let _ = tx.send(Msg::Failed(io_err(format!("udp://{addr}"))(e)));
+                            return;
+                        }
+                    }
+                }
+            });
+        }
+        Source::Session {
+            session,
+            rate,
+            fast,
+        } => {
+            std::thread::spawn(move || {
+                let times = replay_times(&session, rate);
+                for (row, t) in session.rows.iter().zip(times) {
+                    if !fast {
+                        let due = start + Duration::from_secs_f64(t.max(0.0));
+                        let now = Instant::now();
+                        if due > now {
+                            std::thread::sleep(due - now);
+                        }
+                    }
+                    let f = GloveFrame {
+                        readings: session.frame(row),
+                        t_s: Some(t),
+                        seq: None,
+                    };
+                    if tx.send(Msg::Frame(f, t, Instant::now())).is_err() {
+                        return;
+                    }
+                }
+                let _ = tx.send(Msg::End);
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The replay time of every row of a session, s from its start: its `t_s`
+/// where the session has them (relative to the first), else row k at k / rate.
+pub fn replay_times(session: &Session, rate: f64) -> Vec<f64> {
+    if session.time_in_seconds {
+        let t0 = session.rows.first().map(|r| r.sample).unwrap_or(0.0);
+        session.rows.iter().map(|r| r.sample - t0).collect()
+    } else {
+        (0..session.rows.len()).map(|k| k as f64 / rate).collect()
+    }
+}
+
+struct Output {
+    sink: Sink,
+    sock: Option<UdpSocket>,
+    stdout: std::io::BufWriter<std::io::Stdout>,
+    line: String,
+    names: [String; crate::stream::N_JOINTS],
+    /// The reader of stdout went away: the stream ends.
+    closed: bool,
+}
+
+fn udp_sender(to: SocketAddr) -> Result<UdpSocket, StreamError> {
+    let local: SocketAddr = if to.ip().is_loopback() {
+        if to.is_ipv4() {
+            "127.0.0.1:0"
+        } else {
+            "[::1]:0"
+        }
+    } else if to.is_ipv4() {
+        "0.0.0.0:0"
+    } else {
+        "[::]:0"
+    }
+    .parse()
+    .map_err(|_| StreamError::BadAddress {
+        what: "--output".into(),
+        text: to.to_string(),
+        why: "no local address".into(),
+    })?;
+    let s = UdpSocket::bind(local).map_err(io_err("binding the sender"))?;
+    s.connect(to).map_err(io_err(format!("udp://{to}")))?;
+    Ok(s)
+}
+
+impl Output {
+    fn emit(&mut self, c: &Command) -> Result<(), StreamError> {
+        c.write_json(&self.names, &mut self.line);
+        match &self.sink {
+            Sink::Stdout => {
+                self.line.push('\n');
+                match self
+                    .stdout
+                    .write_all(self.line.as_bytes())
+                    .and_then(|_| self.stdout.flush())
+                {
+                    Ok(()) => Ok(()),
+                    Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {
+                        self.closed = true;
+                        Ok(())
+                    }
+                    Err(e) => Err(io_err("writing stdout")(e)),
+                }
+            }
+            Sink::Udp(addr) => match &self.sock {
+                Some(s) => match s.send(self.line.as_bytes()) {
+                    Ok(_) => Ok(()),
+                    // Nobody listening yet (ICMP port unreachable): the command is
+                    // lost like any datagram, the stream goes on.
+                    Err(e) if e.kind() == std::io::ErrorKind::ConnectionRefused => Ok(()),
+                    Err(e) => Err(io_err(format!("udp://{addr}"))(e)),
+                },
+                None => Ok(()),
+            },
+        }
+    }
+}
+
+/// A glove frame as the JSON line `stream` reads (the tee and `glove-feed` write it).
+pub fn frame_json(f: &GloveFrame) -> String {
+    let mut s = String::from("{");
+    if let Some(t) = f.t_s {
+        s.push_str(&format!("\"t_s\": {t}, "));
+    }
+    if let Some(q) = f.seq {
+        s.push_str(&format!("\"seq\": {q}, "));
+    }
+    for (k, (n, v)) in SENSORS.iter().zip(&f.readings).enumerate() {
+        if k > 0 {
+            s.push_str(", ");
+        }
+        s.push_str(&format!("\"{n}\": {v}"));
+    }
+    s.push('}');
+    s
+}
+
+/// What a finished stream did.
+#[derive(Debug, Clone, Default)]
+pub struct Summary {
+    /// The counters.
+    pub counters: Counters,
+    /// Receipt-to-emit latencies.
+    pub latency: Latencies,
+    /// Why it ended: `end of input` or `signal`.
+    pub ended_by: String,
+}
+
+/// Flags a signal handler sets: stop, and print statistics now.
+#[derive(Debug, Clone, Default)]
+pub struct Signals {
+    /// Set by SIGINT/SIGTERM: finish.
+    pub stop: Arc<AtomicBool>,
+    /// Set by SIGUSR1: print statistics and go on.
+    pub report: Arc<AtomicBool>,
+}
+
+/// Runs the stream until the input ends or `signals.stop` is set.
+pub fn run(
+    mut pipeline: Pipeline,
+    source: Source,
+    sink: Sink,
+    options: &LoopOptions,
+    signals: &Signals,
+) -> Result<Summary, StreamError> {
+    let start = Instant::now();
+    let (tx, rx): (SyncSender<Msg>, Receiver<Msg>) = mpsc::sync_channel(65536);
+    let sock = match &sink {
+        Sink::Udp(a) => Some(udp_sender(*a)?),
+        Sink::Stdout => None,
+    };
+    let tee = options.tee.map(udp_sender).transpose()?;
+    let mut out = Output {
+        sink,
+        sock,
+        stdout: std::io::BufWriter::new(std::io::stdout()),
+        line: String::with_capacity(512),
+        names: pipeline.chains().names.clone(),
+        closed: false,
+    };
+    spawn_source(source, start, tx)?;
+    let mut parser = FrameParser::new();
+    let mut summary = Summary::default();
+    let mut last_valid = Instant::now();
+    let mut stalled = false;
+    let hold_period = Duration::from_secs_f64(1.0 / options.hold_rate.max(0.1));
+    let mut next_hold = Instant::now();
+    let poll = hold_period
+        .min(options.timeout)
+        .min(Duration::from_millis(50));
+    loop {
+        if signals.stop.load(Ordering::Relaxed) {
+            summary.ended_by = "signal".into();
+            break;
+        }
+        if out.closed {
+            summary.ended_by = "output closed".into();
+            break;
+        }
+        if signals.report.swap(false, Ordering::Relaxed) {
+            eprint!(
+                "{}",
+                crate::stream::stats_text(&summary.counters, &summary.latency)
+            );
+        }
+        let msg = match rx.recv_timeout(poll) {
+            Ok(m) => Some(m),
+            Err(RecvTimeoutError::Timeout) => None,
+            Err(RecvTimeoutError::Disconnected) => Some(Msg::End),
+        };
+        let (frame, t, at) = match msg {
+            Some(Msg::End) => {
+                summary.ended_by = "end of input".into();
+                break;
+            }
+            Some(Msg::Failed(e)) => return Err(e),
+            Some(Msg::Frame(f, t, at)) => {
+                summary.counters.count(&Parsed::Frame(f));
+                (Some(f), t, at)
+            }
+            Some(Msg::Line(l, at)) => {
+                let p = parser.parse(&l);
+                summary.counters.count(&p);
+                match p {
+                    Parsed::Frame(f) => (Some(f), (at - start).as_secs_f64(), at),
+                    _ => (None, 0.0, at),
+                }
+            }
+            None => (None, 0.0, Instant::now()),
+        };
+        if let Some(f) = frame {
+            if stalled && options.verbose {
+                eprintln!(
+                    "stream: input resumed after {:.0} ms",
+                    last_valid.elapsed().as_secs_f64() * 1e3
+                );
+            }
+            stalled = false;
+            last_valid = at;
+            let c = pipeline.step(&f, t);
+            out.emit(&c)?;
+            summary.counters.frames_out += 1;
+            summary.latency.push(at.elapsed().as_secs_f64());
+            if let Some(s) = &tee {
+                let _ = s.send(frame_json(&f).as_bytes());
+            }
+            continue;
+        }
+        // No valid frame this turn: the watchdog.
+        let now = Instant::now();
+        if pipeline.last().is_some() && now - last_valid > options.timeout {
+            if !stalled {
+                stalled = true;
+                summary.counters.stalls += 1;
+                next_hold = now;
+                if options.verbose {
+                    eprintln!(
+                        "stream: watchdog: no valid frame for {:.0} ms, holding the last safe pose",
+                        (now - last_valid).as_secs_f64() * 1e3
+                    );
+                }
+            }
+            if now >= next_hold {
+                if let Some(c) = pipeline.hold((now - start).as_secs_f64()) {
+                    out.emit(&c)?;
+                    summary.counters.held += 1;
+                }
+                next_hold += hold_period;
+                if next_hold < now {
+                    next_hold = now + hold_period;
+                }
+            }
+        }
+    }
+    Ok(summary)
+}
+
+/// `glove-feed`: sends `count` frames (cycling through the session's rows) at
+/// `rate` Hz to `to`, each with `seq` and `t_s`, as JSON lines or CSV (a header
+/// datagram first). Returns the number sent.
+pub fn feed(
+    session: &Session,
+    to: SocketAddr,
+    rate: f64,
+    count: usize,
+    csv: bool,
+    progress: &mut dyn FnMut(usize),
+) -> Result<usize, StreamError> {
+    if session.rows.is_empty() {
+        return Ok(0);
+    }
+    let sock = udp_sender(to)?;
+    let send = |text: &str| match sock.send(text.as_bytes()) {
+        Ok(_) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::ConnectionRefused => Ok(()),
+        Err(e) => Err(io_err(format!("udp://{to}"))(e)),
+    };
+    if csv {
+        send(&format!("seq,t_s,{}", SENSORS.join(",")))?;
+    }
+    let start = Instant::now();
+    let period = 1.0 / rate;
+    for k in 0..count {
+        let due = start + Duration::from_secs_f64(k as f64 * period);
+        // Sleep most of the way, then spin: thread::sleep overshoots by ~0.1 ms.
+        loop {
+            let now = Instant::now();
+            if now >= due {
+                break;
+            }
+            let left = due - now;
+            if left > Duration::from_micros(300) {
+                std::thread::sleep(left - Duration::from_micros(200));
+            } else {
+                std::hint::spin_loop();
+            }
+        }
+        let row = &session.rows[k % session.rows.len()];
+        let f = GloveFrame {
+            readings: session.frame(row),
+            t_s: Some(k as f64 * period),
+            seq: Some(k as u64),
+        };
+        let text = if csv {
+            let r: Vec<String> = f.readings.iter().map(|v| v.to_string()).collect();
+            format!("{k},{},{}", k as f64 * period, r.join(","))
+        } else {
+            frame_json(&f)
+        };
+        send(&text)?;
+        progress(k + 1);
+    }
+    Ok(count)
+}

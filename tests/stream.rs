@@ -1,0 +1,454 @@
+#![allow(clippy::unwrap_used)]
+//! `glovemap stream`: replay equals the offline map, fuzzed input stays inside
+//! the limits with exact drop counts, the watchdog holds, UDP loopback keeps
+//! every frame in order.
+
+use std::io::{BufRead, BufReader, Write};
+use std::net::UdpSocket;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+use glovemap::calibrate::Calibration;
+use glovemap::glove::{Profile, Session, SENSORS};
+use glovemap::hand::Hand;
+use glovemap::stream::{
+    FrameParser, GloveFrame, Parsed, Pipeline, PipelineOptions, RobotChains, N_JOINTS,
+};
+
+fn bin() -> &'static str {
+    env!("CARGO_BIN_EXE_glovemap")
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A calibration of the bundled session, written once per test into `dir`.
+fn calibration(dir: &Path) -> PathBuf {
+    let out = dir.join("cal.json");
+    let st = Command::new(bin())
+        .args(["calibrate", "--out"])
+        .arg(&out)
+        .stdout(Stdio::null())
+        .status()
+        .unwrap();
+    assert!(st.success());
+    out
+}
+
+fn chains() -> RobotChains {
+    RobotChains::of_hand(&Hand::load("shadow-e-2013").unwrap()).unwrap()
+}
+
+fn parse_command(line: &str) -> serde_json::Value {
+    serde_json::from_str(line).unwrap_or_else(|e| panic!("{line}: {e}"))
+}
+
+fn joints_of(v: &serde_json::Value, names: &[String; N_JOINTS]) -> [f64; N_JOINTS] {
+    std::array::from_fn(|k| v[&names[k]].as_f64().unwrap())
+}
+
+fn assert_safe(c: &RobotChains, j: &[f64; N_JOINTS]) {
+    for (k, (lo, hi)) in c.limits().iter().enumerate() {
+        assert!(
+            j[k] >= *lo && j[k] <= *hi,
+            "{} = {} outside [{lo}, {hi}]",
+            c.names[k],
+            j[k]
+        );
+    }
+    // FFJ1 <= FFJ2 (command slots 5 and 6).
+    assert!(j[5] <= j[6] + 1e-12, "FFJ1 {} > FFJ2 {}", j[5], j[6]);
+}
+
+#[test]
+fn replayed_session_equals_the_offline_map() {
+    let dir = tempfile::tempdir().unwrap();
+    let cal_path = calibration(dir.path());
+    let session_path = root().join("assets/sessions/example-test.csv");
+    let out = Command::new(bin())
+        .args([
+            "stream",
+            "--quiet",
+            "--fast",
+            "--no-velocity-limit",
+            "--calibration",
+        ])
+        .arg(&cal_path)
+        .arg("--input")
+        .arg(&session_path)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let session = Session::from_file(&session_path).unwrap();
+    assert_eq!(lines.len(), session.rows.len());
+    let cal = Calibration::from_file(&cal_path).unwrap();
+    let profile = Profile::bundled().unwrap();
+    let c = chains();
+    for (k, (line, row)) in lines.iter().zip(&session.rows).enumerate() {
+        let v = parse_command(line);
+        assert_eq!(v["seq"].as_u64(), Some(k as u64));
+        let got = joints_of(&v, &c.names);
+        let want = c.target(&cal.map, &profile, &session.frame(row));
+        // Shortest round-trip numbers: equal to the last bit.
+        assert_eq!(got, want, "frame {k}");
+        assert_safe(&c, &got);
+    }
+}
+
+#[test]
+fn velocity_limit_bounds_every_step_and_converges() {
+    let c = chains();
+    let cal_map = glovemap::calibrate::Problem::initial_map(&Profile::bundled().unwrap());
+    let opts = Pipeline::default_options(&c);
+    let vmax = opts.max_velocity;
+    let mut p = Pipeline::new(c.clone(), cal_map, Profile::bundled().unwrap(), opts);
+    let a = GloveFrame {
+        readings: [40.0; 8],
+        t_s: None,
+        seq: None,
+    };
+    let b = GloveFrame {
+        readings: [220.0; 8],
+        t_s: None,
+        seq: None,
+    };
+    let first = p.step(&a, 0.0).joints;
+    let target = c.target(&cal_map, &Profile::bundled().unwrap(), &b.readings);
+    let mut prev = first;
+    let dt = 0.001;
+    let mut moved_at_limit = false;
+    for k in 1..=3000 {
+        let cmd = p.step(&b, k as f64 * dt).joints;
+        assert_safe(&c, &cmd);
+        for j in 0..N_JOINTS {
+            let step = (cmd[j] - prev[j]).abs();
+            assert!(
+                step <= vmax[j] * dt + 1e-9,
+                "joint {j} step {step} at frame {k}"
+            );
+            if k == 1 && (step - vmax[j] * dt).abs() < 1e-9 {
+                moved_at_limit = true;
+            }
+        }
+        prev = cmd;
+    }
+    assert!(moved_at_limit, "a 180-count jump must be rate limited");
+    for j in 0..N_JOINTS {
+        assert!(
+            (prev[j] - target[j]).abs() < 1e-9,
+            "joint {j} did not converge"
+        );
+    }
+}
+
+#[test]
+fn lowpass_smooths_a_step() {
+    let c = chains();
+    let profile = Profile::bundled().unwrap();
+    let map = glovemap::calibrate::Problem::initial_map(&profile);
+    let opts = PipelineOptions {
+        max_velocity: [f64::INFINITY; N_JOINTS],
+        lowpass_hz: Some(5.0),
+        max_dt: 0.05,
+    };
+    let mut p = Pipeline::new(c.clone(), map, profile.clone(), opts);
+    let a = GloveFrame {
+        readings: [100.0; 8],
+        t_s: None,
+        seq: None,
+    };
+    let b = GloveFrame {
+        readings: [140.0; 8],
+        t_s: None,
+        seq: None,
+    };
+    let ja = p.step(&a, 0.0).joints;
+    let jb = c.target(&map, &profile, &b.readings);
+    let j1 = p.step(&b, 0.01).joints;
+    // One 10 ms step of a 5 Hz first-order filter moves 1 - exp(-2π·5·0.01) = 27 %.
+    let alpha = 1.0 - (-2.0 * std::f64::consts::PI * 5.0 * 0.01f64).exp();
+    let mut checked = 0;
+    for k in 0..N_JOINTS {
+        if (jb[k] - ja[k]).abs() > 0.01 {
+            let want = ja[k] + alpha * (jb[k] - ja[k]);
+            assert!(
+                (j1[k] - want).abs() < 1e-9,
+                "{}: {} vs {want}",
+                c.names[k],
+                j1[k]
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 3, "the step must move several joints");
+}
+
+/// Fuzzed lines: which ones are bad is known by construction.
+fn fuzz_lines(seed: u64, n: usize) -> (Vec<String>, usize, usize) {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut lines = vec![format!("seq,{}", SENSORS.join(","))];
+    let (mut good, mut bad) = (0, 0);
+    for k in 0..n {
+        let vals: Vec<f64> = (0..8).map(|_| rng.random_range(0.0..=255.0)).collect();
+        let csv = |v: &[String]| format!("{k},{}", v.join(","));
+        let strs: Vec<String> = vals.iter().map(|v| format!("{v:.1}")).collect();
+        let json = {
+            let fields: Vec<String> = SENSORS
+                .iter()
+                .zip(&vals)
+                .map(|(s, v)| format!("\"{s}\": {v}"))
+                .collect();
+            format!("{{\"seq\": {k}, {}}}", fields.join(", "))
+        };
+        let case = rng.random_range(0..12);
+        let mut s = strs.clone();
+        let line = match case {
+            0..=3 => {
+                good += 1;
+                csv(&s)
+            }
+            4 | 5 => {
+                good += 1;
+                json.clone()
+            }
+            6 => {
+                s[rng.random_range(0..8)] = "NaN".into();
+                bad += 1;
+                csv(&s)
+            }
+            7 => {
+                s[rng.random_range(0..8)] = "1e308".into();
+                bad += 1;
+                csv(&s)
+            }
+            8 => {
+                let cut = rng.random_range(1..json.len() - 1);
+                bad += 1;
+                json[..cut].to_string()
+            }
+            9 => {
+                bad += 1;
+                let len = rng.random_range(1..40);
+                (0..len)
+                    .map(|_| rng.random_range(b'!'..=b'~') as char)
+                    .filter(|c| *c != '#')
+                    .collect::<String>()
+                    + "!"
+            }
+            10 => {
+                s[rng.random_range(0..8)] = "-3".into();
+                bad += 1;
+                csv(&s)
+            }
+            _ => {
+                s.pop();
+                bad += 1;
+                csv(&s)
+            }
+        };
+        lines.push(line);
+    }
+    (lines, good, bad)
+}
+
+#[test]
+fn fuzzed_stream_stays_inside_the_limits_and_counts_every_drop() {
+    let dir = tempfile::tempdir().unwrap();
+    let cal = calibration(dir.path());
+    let stats = dir.path().join("stats.json");
+    let (lines, good, bad) = fuzz_lines(7, 3000);
+    let mut child = Command::new(bin())
+        .args(["stream", "--quiet", "--calibration"])
+        .arg(&cal)
+        .arg("--stats-json")
+        .arg(&stats)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    let input = lines.join("\n") + "\n";
+    let writer = std::thread::spawn(move || {
+        stdin.write_all(input.as_bytes()).unwrap();
+    });
+    let out = child.wait_with_output().unwrap();
+    writer.join().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let c = chains();
+    let text = String::from_utf8(out.stdout).unwrap();
+    let mut n = 0;
+    for line in text.lines() {
+        let v = parse_command(line);
+        assert_safe(&c, &joints_of(&v, &c.names));
+        n += 1;
+    }
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(n, good, "one command per good frame");
+    assert_eq!(s["frames_out"].as_u64(), Some(good as u64));
+    assert_eq!(s["dropped"].as_u64(), Some(bad as u64), "{s}");
+    assert_eq!(s["frames_in"].as_u64(), Some((good + bad) as u64));
+    assert!(bad > 1000 && good > 1000);
+}
+
+#[test]
+fn parser_never_panics_on_arbitrary_bytes() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    let mut p = FrameParser::with_header(&SENSORS);
+    for _ in 0..20_000 {
+        let len = rng.random_range(0..60);
+        let bytes: Vec<u8> = (0..len).map(|_| rng.random_range(0..=255u8)).collect();
+        let line = String::from_utf8_lossy(&bytes);
+        if let Parsed::Frame(f) = p.parse(&line) {
+            assert!(f.readings.iter().all(|v| (0.0..=255.0).contains(v)));
+        }
+    }
+}
+
+#[test]
+fn watchdog_holds_the_last_safe_pose_on_a_stalled_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let cal = calibration(dir.path());
+    let stats = dir.path().join("stats.json");
+    let mut child = Command::new(bin())
+        .args([
+            "stream",
+            "--timeout-ms",
+            "100",
+            "--rate",
+            "50",
+            "--calibration",
+        ])
+        .arg(&cal)
+        .arg("--stats-json")
+        .arg(&stats)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    writeln!(stdin, "{}", SENSORS.join(",")).unwrap();
+    for _ in 0..5 {
+        writeln!(stdin, "120,90,100,110,130,140,120,100").unwrap();
+    }
+    stdin.flush().unwrap();
+    let mut reader = BufReader::new(child.stdout.take().unwrap());
+    let mut got = Vec::new();
+    // Five frame commands, then held ones while the input is silent.
+    while got.len() < 8 {
+        let mut l = String::new();
+        assert!(reader.read_line(&mut l).unwrap() > 0, "stream ended early");
+        got.push(parse_command(&l));
+    }
+    drop(stdin);
+    let mut rest = String::new();
+    std::io::Read::read_to_string(&mut reader, &mut rest).unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("watchdog"), "{err}");
+    let c = chains();
+    let last_frame = joints_of(&got[4], &c.names);
+    for v in &got[5..] {
+        assert_eq!(v["hold"].as_bool(), Some(true), "{v}");
+        assert_eq!(joints_of(v, &c.names), last_frame);
+    }
+    assert!(got[..5].iter().all(|v| v.get("hold").is_none()));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(s["stalls"].as_u64(), Some(1));
+    assert!(s["held"].as_u64().unwrap() >= 3);
+}
+
+#[test]
+fn udp_loopback_10k_frames_at_1khz_none_lost_order_kept() {
+    let dir = tempfile::tempdir().unwrap();
+    let cal = calibration(dir.path());
+    let stats = dir.path().join("stats.json");
+    // The receiver: this test. Pick free ports by binding to port 0.
+    let rx = UdpSocket::bind("127.0.0.1:0").unwrap();
+    rx.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    let out_port = rx.local_addr().unwrap().port();
+    let in_port = {
+        let s = UdpSocket::bind("127.0.0.1:0").unwrap();
+        s.local_addr().unwrap().port()
+    };
+    let mut stream = Command::new(bin())
+        .args(["stream", "--quiet", "--calibration"])
+        .arg(&cal)
+        .args(["--input", &format!("udp://127.0.0.1:{in_port}")])
+        .args(["--output", &format!("udp://127.0.0.1:{out_port}")])
+        .arg("--stats-json")
+        .arg(&stats)
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Let the stream bind before the sender starts.
+    std::thread::sleep(Duration::from_millis(500));
+    let sender = Command::new(bin())
+        .args(["glove-feed", "--rate", "1000", "--count", "10000"])
+        .args(["--to", &format!("udp://127.0.0.1:{in_port}")])
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut buf = [0u8; 2048];
+    let mut seqs = Vec::with_capacity(10_000);
+    let c = chains();
+    while seqs.len() < 10_000 {
+        let Ok(n) = rx.recv(&mut buf) else { break };
+        let v = parse_command(std::str::from_utf8(&buf[..n]).unwrap());
+        assert_safe(&c, &joints_of(&v, &c.names));
+        if let Some(s) = v["in_seq"].as_u64() {
+            seqs.push(s);
+        }
+    }
+    let sent = sender.wait_with_output().unwrap();
+    assert!(sent.status.success());
+    let _ = Command::new("kill")
+        .args(["-INT", &stream.id().to_string()])
+        .status();
+    let st = stream.wait().unwrap();
+    assert!(st.success(), "stream exit {st:?}");
+    assert_eq!(seqs.len(), 10_000, "frames lost on loopback");
+    assert!(
+        seqs.iter().enumerate().all(|(k, s)| *s == k as u64),
+        "order changed"
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(s["ended_by"], "signal");
+    assert_eq!(s["frames_out"].as_u64(), Some(10_000));
+    let mut err = String::new();
+    std::io::Read::read_to_string(&mut stream.stderr.take().unwrap(), &mut err).unwrap();
+    assert!(err.contains("latency"), "{err}");
+}
+
+#[test]
+fn refuses_a_non_loopback_bind_without_allow_remote() {
+    let dir = tempfile::tempdir().unwrap();
+    let cal = calibration(dir.path());
+    let out = Command::new(bin())
+        .args(["stream", "--calibration"])
+        .arg(&cal)
+        .args(["--input", "udp://0.0.0.0:45999"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--allow-remote"));
+}
