@@ -27,6 +27,7 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
             || cause.is::<HandError>()
             || cause.is::<glove::GloveError>()
             || cause.is::<glovemap::calibrate::CalibError>()
+            || cause.is::<glovemap::scenes::SceneError>()
         {
             return 2;
         }
@@ -61,6 +62,8 @@ enum Command {
     Grasp(crate::cli_calib::GraspArgs),
     /// Simulate operators wearing a CyberGlove II: sessions, profiles, truth.
     Simulate(SimulateArgs),
+    /// Render a scene to PNG without a window: workspaces, pose, calibration.
+    Render(crate::cli_render::RenderArgs),
     /// Live teleoperation: glove frames in (stdin, UDP, a session), safe robot commands out.
     Stream(crate::cli_stream::StreamArgs),
     /// Send a session's samples as live glove frames over UDP (a glove stand-in).
@@ -106,6 +109,12 @@ struct ReproduceArgs {
     /// paper's friction cone: 120).
     #[arg(long, default_value_t = 120.0)]
     min_normal_angle: f64,
+    /// Skip the GPU renders of Figs. 5 and 7 (charts and tables only).
+    #[arg(long)]
+    no_render: bool,
+    /// Workspace samples of the Fig. 5 and Fig. 7 renders.
+    #[arg(long, default_value_t = 200_000)]
+    render_samples: usize,
 }
 
 #[derive(clap::Args, Debug)]
@@ -174,6 +183,7 @@ pub fn run() -> Result<()> {
         Command::Grasp(a) => crate::cli_calib::grasp(a),
         Command::Simulate(a) => simulate(a),
         Command::Reproduce(a) => reproduce(a),
+        Command::Render(a) => crate::cli_render::render(a),
         Command::Stream(a) => crate::cli_stream::stream(a),
         Command::GloveFeed(a) => crate::cli_stream::feed(a),
     }
@@ -409,6 +419,35 @@ fn simulate(a: SimulateArgs) -> Result<()> {
     Ok(())
 }
 
+/// Fig. 5 and Fig. 7 (hardware limits), rendered headless: (file, caption, PNG), and the adapter.
+/// A rendered figure: file name, caption, PNG bytes.
+type Figure = (&'static str, String, Vec<u8>);
+
+fn render_workspaces(samples: usize) -> Result<(Vec<Figure>, String)> {
+    use glovemap::scenes;
+    let gpu = glovemap::render::Gpu::headless()?;
+    let adapter = gpu.describe();
+    let mut r = glovemap::render::Renderer::new(&gpu);
+    let mut out = Vec::new();
+    let figs = [
+        (
+            "fig5-human-workspace.png",
+            format!("Fig. 5: the human-thumb model's tip workspace ({samples} random poses of Table 1's ranges), coloured by height."),
+            scenes::human_workspace(samples, 1)?,
+        ),
+        (
+            "fig7-shadow-workspace.png",
+            format!("Fig. 7: the Shadow thumb's tip workspace ({samples} random poses within the hardware limits), coloured by height."),
+            scenes::shadow_workspace(scenes::ShadowLimits::Hardware, samples, 1)?,
+        ),
+    ];
+    for (file, caption, frame) in figs {
+        let img = r.render_image(&gpu, &frame, 1280, 720, true)?;
+        out.push((file, caption, img.to_png()));
+    }
+    Ok((out, adapter))
+}
+
 fn reproduce(a: ReproduceArgs) -> Result<()> {
     use glovemap::plot::{bar_chart, line_chart, Series};
     use glovemap::study::{run_study, StudyOptions, METHODS};
@@ -510,18 +549,31 @@ fn reproduce(a: ReproduceArgs) -> Result<()> {
         &xs,
         &cal_series,
     );
-    let figures = [
-        ("table3-distance.png", "Robot fingertip distance per test object, mean ± std over subjects and trials; dashes mark the object length."),
-        ("table3-angle.png", "Angle between the robot's pad normals per test object; dashes mark 150° and the 120° cone limit."),
-        ("calibration-errors.png", "Distance error Δd of each calibration grasp, mean ± std over subjects."),
+    let mut figures = vec![
+        ("table3-distance.png", "Robot fingertip distance per test object, mean ± std over subjects and trials; dashes mark the object length.".to_string()),
+        ("table3-angle.png", "Angle between the robot's pad normals per test object; dashes mark 150° and the 120° cone limit.".to_string()),
+        ("calibration-errors.png", "Distance error Δd of each calibration grasp, mean ± std over subjects.".to_string()),
     ];
-    let report = study.report_markdown(&figures);
-    let files: Vec<(PathBuf, Vec<u8>)> = vec![
-        (a.out.join("report.md"), report.into_bytes()),
-        (a.out.join(figures[0].0), c1.to_png()),
-        (a.out.join(figures[1].0), c2.to_png()),
-        (a.out.join(figures[2].0), c3.to_png()),
-    ];
+    let mut images = vec![c1.to_png(), c2.to_png(), c3.to_png()];
+    if a.no_render {
+        eprintln!("reproduce: --no-render: the workspace figures are not rendered");
+    } else {
+        match render_workspaces(a.render_samples) {
+            Ok((renders, adapter)) => {
+                for (file, caption, png) in renders {
+                    figures.push((file, format!("{caption} Rendered on {adapter}.")));
+                    images.push(png);
+                }
+            }
+            Err(e) => eprintln!("reproduce: warning: workspace figures not rendered: {e:#}"),
+        }
+    }
+    let fig_refs: Vec<(&str, &str)> = figures.iter().map(|(f, c)| (*f, c.as_str())).collect();
+    let report = study.report_markdown(&fig_refs);
+    let mut files: Vec<(PathBuf, Vec<u8>)> = vec![(a.out.join("report.md"), report.into_bytes())];
+    for ((file, _), png) in figures.iter().zip(images) {
+        files.push((a.out.join(file), png));
+    }
     for (path, bytes) in &files {
         glovemap::files::write_atomic(path, bytes)
             .with_context(|| format!("writing {}", path.display()))?;

@@ -4,6 +4,7 @@ use std::process::ExitCode;
 
 mod cli;
 mod cli_calib;
+mod cli_render;
 mod cli_stream;
 
 fn main() -> ExitCode {

@@ -210,3 +210,456 @@ pub fn grasp_primitives(
     }
     out
 }
+
+// ---------------------------------------------------------------------------
+// Frames: what a renderer draws in one picture.
+
+/// An sRGB colour with straight alpha.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Color(pub [u8; 4]);
+
+impl Color {
+    /// Opaque from sRGB bytes.
+    pub const fn rgb(r: u8, g: u8, b: u8) -> Color {
+        Color([r, g, b, 255])
+    }
+    /// With another alpha.
+    pub const fn with_alpha(self, a: u8) -> Color {
+        Color([self.0[0], self.0[1], self.0[2], a])
+    }
+    /// The colour's RGB bytes.
+    pub fn rgb_bytes(self) -> [u8; 3] {
+        [self.0[0], self.0[1], self.0[2]]
+    }
+}
+
+impl Role {
+    /// The colour every view uses for a role.
+    pub fn color(self) -> Color {
+        match self {
+            Role::Human => Color::rgb(222, 170, 135),
+            Role::Robot => Color::rgb(90, 110, 140),
+            Role::Colliding => Color::rgb(220, 30, 40),
+            Role::Normal => Color::rgb(20, 20, 20),
+            Role::ConeInside => Color::rgb(0, 170, 90).with_alpha(90),
+            Role::ConeOutside => Color::rgb(230, 60, 20).with_alpha(110),
+            Role::Object => Color::rgb(240, 200, 40),
+            Role::Contact => Color::rgb(200, 0, 200),
+            Role::Joint => Color::rgb(150, 150, 155),
+        }
+    }
+}
+
+/// The colour of the thumb tip marker: a test looks for it where the tip projects.
+pub const TIP_COLOR: Color = Color::rgb(255, 0, 255);
+/// Background of every view.
+pub const BACKGROUND: Color = Color::rgb(250, 250, 250);
+
+/// A perceptual colour map from 0 to 1.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Colormap {
+    /// Matplotlib's viridis (dark blue → yellow).
+    Viridis,
+    /// One solid colour, whatever the value.
+    Solid(Color),
+}
+
+const VIRIDIS: [[u8; 3]; 9] = [
+    [68, 1, 84],
+    [71, 44, 122],
+    [59, 81, 139],
+    [44, 113, 142],
+    [33, 144, 141],
+    [39, 173, 129],
+    [92, 200, 99],
+    [170, 220, 50],
+    [253, 231, 37],
+];
+
+impl Colormap {
+    /// The colour of `t` in [0, 1] (clamped).
+    pub fn sample(self, t: f64) -> Color {
+        match self {
+            Colormap::Solid(c) => c,
+            Colormap::Viridis => {
+                let t = if t.is_finite() {
+                    t.clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                let x = t * (VIRIDIS.len() - 1) as f64;
+                let i = (x.floor() as usize).min(VIRIDIS.len() - 2);
+                let f = x - i as f64;
+                let c: [u8; 3] = std::array::from_fn(|k| {
+                    let a = VIRIDIS[i][k] as f64;
+                    let b = VIRIDIS[i + 1][k] as f64;
+                    (a + f * (b - a)).round() as u8
+                });
+                Color::rgb(c[0], c[1], c[2])
+            }
+        }
+    }
+
+    /// 256 samples: the table a renderer uploads.
+    pub fn table(self) -> [Color; 256] {
+        std::array::from_fn(|i| self.sample(i as f64 / 255.0))
+    }
+}
+
+/// An orbit camera around a target, z up. Angles in degrees; azimuth from +x
+/// towards +y, elevation above the xy plane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Camera {
+    /// The point looked at, mm.
+    pub target: DVec3,
+    /// Eye to target, mm.
+    pub distance: f64,
+    /// Degrees.
+    pub azimuth_deg: f64,
+    /// Degrees.
+    pub elevation_deg: f64,
+    /// Vertical field of view, degrees.
+    pub fov_y_deg: f64,
+}
+
+impl Default for Camera {
+    fn default() -> Camera {
+        Camera {
+            target: DVec3::ZERO,
+            distance: 400.0,
+            azimuth_deg: -60.0,
+            elevation_deg: 25.0,
+            fov_y_deg: 35.0,
+        }
+    }
+}
+
+impl Camera {
+    /// The eye position.
+    pub fn eye(&self) -> DVec3 {
+        let (az, el) = (
+            self.azimuth_deg.to_radians(),
+            self.elevation_deg.to_radians(),
+        );
+        self.target + self.distance * DVec3::new(el.cos() * az.cos(), el.cos() * az.sin(), el.sin())
+    }
+
+    fn up(&self) -> DVec3 {
+        // Straight down or up: use the azimuth's direction as "up" on screen.
+        if self.elevation_deg.abs() > 89.9 {
+            let az = self.azimuth_deg.to_radians();
+            -DVec3::new(az.cos(), az.sin(), 0.0) * self.elevation_deg.signum()
+        } else {
+            DVec3::Z
+        }
+    }
+
+    /// World → view.
+    pub fn view(&self) -> glam::DMat4 {
+        glam::dcamera::rh::view::look_at_mat4(self.eye(), self.target, self.up())
+    }
+
+    /// View → clip, depth 0..1 (wgpu's convention).
+    pub fn projection(&self, aspect: f64) -> glam::DMat4 {
+        let near = (self.distance * 0.01).max(0.1);
+        let far = self.distance * 10.0 + 1000.0;
+        glam::dcamera::rh::proj::directx::perspective(
+            self.fov_y_deg.to_radians(),
+            aspect.max(1e-6),
+            near,
+            far,
+        )
+    }
+
+    /// World → clip.
+    pub fn view_projection(&self, aspect: f64) -> glam::DMat4 {
+        self.projection(aspect) * self.view()
+    }
+
+    /// Where a point lands in a viewport of `w`×`h` pixels (origin top left), or
+    /// None behind the camera.
+    pub fn project(&self, p: DVec3, w: f64, h: f64) -> Option<(f64, f64)> {
+        let c = self.view_projection(w / h) * p.extend(1.0);
+        if c.w <= 1e-9 {
+            return None;
+        }
+        let (x, y) = (c.x / c.w, c.y / c.w);
+        Some(((x + 1.0) * 0.5 * w, (1.0 - y) * 0.5 * h))
+    }
+
+    /// A camera at the given angles that frames the box `min`–`max`.
+    pub fn framing(min: DVec3, max: DVec3, azimuth_deg: f64, elevation_deg: f64) -> Camera {
+        let radius = ((max - min).length() * 0.5).max(1.0);
+        let fov = 35.0f64;
+        Camera {
+            target: (min + max) * 0.5,
+            distance: radius / (fov.to_radians() * 0.5).sin() * 1.05,
+            azimuth_deg,
+            elevation_deg,
+            fov_y_deg: fov,
+        }
+    }
+
+    /// Orbits by mouse-like deltas (degrees).
+    pub fn orbit(&mut self, d_azimuth: f64, d_elevation: f64) {
+        self.azimuth_deg = (self.azimuth_deg + d_azimuth).rem_euclid(360.0);
+        self.elevation_deg = (self.elevation_deg + d_elevation).clamp(-89.0, 89.0);
+    }
+
+    /// Zooms by a factor (> 1 moves away).
+    pub fn zoom(&mut self, factor: f64) {
+        if factor.is_finite() && factor > 0.0 {
+            self.distance = (self.distance * factor).clamp(1.0, 1.0e5);
+        }
+    }
+
+    /// Pans the target by a fraction of the view's height (screen right/up).
+    pub fn pan(&mut self, dx: f64, dy: f64) {
+        let v = self.view();
+        let right = DVec3::new(v.x_axis.x, v.y_axis.x, v.z_axis.x);
+        let up = DVec3::new(v.x_axis.y, v.y_axis.y, v.z_axis.y);
+        let span = 2.0 * self.distance * (self.fov_y_deg.to_radians() * 0.5).tan();
+        self.target += (-dx * right + dy * up) * span;
+    }
+}
+
+/// Point data of a cloud: positions and one scalar each. Shared (`Arc`) so that a
+/// renderer can keep its GPU copy for as long as the data lives.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct PointData {
+    /// Positions, mm.
+    pub positions: Vec<DVec3>,
+    /// One value per point (coloured through the cloud's map).
+    pub values: Vec<f64>,
+}
+
+/// A point cloud, drawn as round sprites with depth.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointCloud {
+    /// The points.
+    pub data: std::sync::Arc<PointData>,
+    /// Values mapped to 0 and 1 of the colour map.
+    pub range: (f64, f64),
+    /// The colour map.
+    pub colormap: Colormap,
+    /// Sprite diameter, pixels (at a 720-pixel-high view; scaled with height).
+    pub size_px: f64,
+}
+
+/// A line segment (grids, axes, traces), 1 pixel wide.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Line {
+    /// Start.
+    pub a: DVec3,
+    /// End.
+    pub b: DVec3,
+    /// Colour.
+    pub color: Color,
+}
+
+/// Text at a 3D anchor (drawn by the overlay: the headless text or egui).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Label {
+    /// Where it points, mm.
+    pub anchor: DVec3,
+    /// The text.
+    pub text: String,
+    /// Colour.
+    pub color: Color,
+}
+
+/// A colour bar: what a cloud's colours mean.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Legend {
+    /// What the value is (`Z MM`).
+    pub title: String,
+    /// Value at the bottom.
+    pub min: f64,
+    /// Value at the top.
+    pub max: f64,
+    /// The colour map.
+    pub colormap: Colormap,
+    /// Solid-colour entries (name, colour) listed under the bar.
+    pub entries: Vec<(String, Color)>,
+}
+
+/// Everything drawn in one view.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Scene {
+    /// Lit solids and translucent cones.
+    pub primitives: Vec<Primitive>,
+    /// Solids with explicit colours (markers such as the tip).
+    pub colored: Vec<(Primitive, Color)>,
+    /// Point clouds.
+    pub clouds: Vec<PointCloud>,
+    /// Lines.
+    pub lines: Vec<Line>,
+    /// Anchored labels.
+    pub labels: Vec<Label>,
+    /// Flat discs drawn over everything (the tip markers).
+    pub markers: Vec<Marker>,
+}
+
+/// A flat disc of a fixed size in pixels, never hidden: where a point is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Marker {
+    /// Where, mm.
+    pub position: DVec3,
+    /// Diameter, pixels (at a 720-pixel-high view).
+    pub diameter_px: f64,
+    /// Exact colour (unlit).
+    pub color: Color,
+}
+
+impl Scene {
+    /// Whether nothing is drawn.
+    pub fn is_empty(&self) -> bool {
+        self.primitives.is_empty()
+            && self.colored.is_empty()
+            && self.clouds.iter().all(|c| c.data.positions.is_empty())
+            && self.lines.is_empty()
+            && self.labels.is_empty()
+            && self.markers.is_empty()
+    }
+
+    /// Bounding box of everything but labels; None if empty.
+    pub fn bounds(&self) -> Option<(DVec3, DVec3)> {
+        let mut pts: Vec<DVec3> = Vec::new();
+        for p in self
+            .primitives
+            .iter()
+            .chain(self.colored.iter().map(|(p, _)| p))
+        {
+            match p {
+                Primitive::Capsule { a, b, radius, .. } => {
+                    pts.extend([*a - DVec3::splat(*radius), *b + DVec3::splat(*radius)]);
+                    pts.extend([*a + DVec3::splat(*radius), *b - DVec3::splat(*radius)]);
+                }
+                Primitive::Sphere { center, radius, .. } => pts.extend([
+                    *center - DVec3::splat(*radius),
+                    *center + DVec3::splat(*radius),
+                ]),
+                Primitive::Arrow {
+                    origin,
+                    direction,
+                    length,
+                    ..
+                } => pts.extend([*origin, *origin + *direction * *length]),
+                Primitive::Cone {
+                    apex, axis, height, ..
+                } => pts.extend([*apex, *apex + *axis * *height]),
+                Primitive::Block {
+                    center,
+                    length,
+                    width,
+                    ..
+                } => {
+                    let r = DVec3::splat(length.max(*width) * 0.5);
+                    pts.extend([*center - r, *center + r]);
+                }
+            }
+        }
+        for c in &self.clouds {
+            if let (Some(lo), Some(hi)) = (
+                c.data.positions.iter().copied().reduce(DVec3::min),
+                c.data.positions.iter().copied().reduce(DVec3::max),
+            ) {
+                pts.extend([lo, hi]);
+            }
+        }
+        for l in &self.lines {
+            pts.extend([l.a, l.b]);
+        }
+        pts.extend(self.markers.iter().map(|m| m.position));
+        let lo = pts.iter().copied().reduce(DVec3::min)?;
+        let hi = pts.iter().copied().reduce(DVec3::max)?;
+        Some((lo, hi))
+    }
+}
+
+/// One view of a frame: a rectangle of the picture with its own camera.
+#[derive(Debug, Clone, PartialEq)]
+pub struct View {
+    /// x, y, width, height as fractions of the picture (origin top left).
+    pub rect: [f64; 4],
+    /// The camera.
+    pub camera: Camera,
+    /// What it shows.
+    pub scene: Scene,
+    /// A line of text at the view's top left.
+    pub caption: Option<String>,
+}
+
+/// One picture: views, a title, a legend.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    /// The views, drawn in order.
+    pub views: Vec<View>,
+    /// Text across the top.
+    pub title: Option<String>,
+    /// A colour bar at the right.
+    pub legend: Option<Legend>,
+    /// Background colour.
+    pub background: Color,
+}
+
+impl Frame {
+    /// A frame of one full-size view.
+    pub fn single(scene: Scene, camera: Camera) -> Frame {
+        Frame {
+            views: vec![View {
+                rect: [0.0, 0.0, 1.0, 1.0],
+                camera,
+                scene,
+                caption: None,
+            }],
+            title: None,
+            legend: None,
+            background: BACKGROUND,
+        }
+    }
+}
+
+/// A ground grid in the plane z = `z` around `center`: `half` mm each way, lines
+/// every `step` mm.
+pub fn ground_grid(center: DVec3, half: f64, step: f64, z: f64) -> Vec<Line> {
+    let mut out = Vec::new();
+    let n = (half / step).floor() as i64;
+    let c = Color::rgb(215, 215, 215);
+    for k in -n..=n {
+        let o = k as f64 * step;
+        out.push(Line {
+            a: DVec3::new(center.x + o, center.y - half, z),
+            b: DVec3::new(center.x + o, center.y + half, z),
+            color: c,
+        });
+        out.push(Line {
+            a: DVec3::new(center.x - half, center.y + o, z),
+            b: DVec3::new(center.x + half, center.y + o, z),
+            color: c,
+        });
+    }
+    out
+}
+
+/// The frame's axes at `origin`: x red, y green, z blue, `length` mm.
+pub fn axes(origin: DVec3, length: f64) -> Vec<(Primitive, Color)> {
+    [
+        (DVec3::X, Color::rgb(210, 40, 40)),
+        (DVec3::Y, Color::rgb(40, 160, 40)),
+        (DVec3::Z, Color::rgb(40, 70, 210)),
+    ]
+    .into_iter()
+    .map(|(d, c)| {
+        (
+            Primitive::Arrow {
+                origin,
+                direction: d,
+                length,
+                role: Role::Normal,
+            },
+            c,
+        )
+    })
+    .collect()
+}

@@ -348,18 +348,22 @@ impl Subject {
     /// the mean hand (204 mm) that is a 10 mm thumb and an 8.6 mm index middle
     /// phalanx. No palm box: the human palm is not modelled.
     pub fn geometry(&self) -> crate::contact::GraspGeometry {
-        let s = self.hand_length;
-        crate::contact::GraspGeometry {
-            thumb: crate::hand::ChainGeometry {
-                link_radius: vec![0.049 * s, 0.049 * s, 0.045 * s, 0.040 * s],
-                pad_radius: 0.040 * s,
-            },
-            finger: crate::hand::ChainGeometry {
-                link_radius: vec![0.046 * s, 0.046 * s, 0.042 * s, 0.037 * s],
-                pad_radius: 0.037 * s,
-            },
-            palm: None,
-        }
+        geometry_for(self.hand_length)
+    }
+}
+
+/// Collision geometry of a hand of length `s` mm (see [`Subject::geometry`]).
+pub fn geometry_for(s: f64) -> crate::contact::GraspGeometry {
+    crate::contact::GraspGeometry {
+        thumb: crate::hand::ChainGeometry {
+            link_radius: vec![0.049 * s, 0.049 * s, 0.045 * s, 0.040 * s],
+            pad_radius: 0.040 * s,
+        },
+        finger: crate::hand::ChainGeometry {
+            link_radius: vec![0.046 * s, 0.046 * s, 0.042 * s, 0.037 * s],
+            pad_radius: 0.037 * s,
+        },
+        palm: None,
     }
 }
 

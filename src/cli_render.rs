@@ -1,0 +1,227 @@
+//! `glovemap render SCENE --out FILE.png`: headless pictures, no window or
+//! display needed.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+
+use glovemap::assets;
+use glovemap::calibrate::{self, Calibration, Metric, Options, Problem};
+use glovemap::glove::{Profile, Session};
+use glovemap::hand::Hand;
+use glovemap::render::{Gpu, Renderer};
+use glovemap::scene::Frame;
+use glovemap::scenes::{self, ShadowLimits, SCENES};
+
+use crate::cli::BadInput;
+
+fn bad(msg: impl Into<String>) -> anyhow::Error {
+    BadInput(msg.into()).into()
+}
+
+#[derive(clap::Args, Debug)]
+pub struct RenderArgs {
+    /// human-workspace (Fig. 5), shadow-workspace (Fig. 7), workspaces (both through
+    /// the map), pose (both hands side by side), calibration (the session's grasps).
+    pub scene: String,
+    /// The PNG to write.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Image width, pixels.
+    #[arg(long, default_value_t = 1280)]
+    pub width: u32,
+    /// Image height, pixels.
+    #[arg(long, default_value_t = 720)]
+    pub height: u32,
+    /// Session: the calibration session for `calibration`, the grasp source for
+    /// `pose` (default: the bundled sessions).
+    #[arg(long)]
+    pub session: Option<PathBuf>,
+    /// Calibration file (default: a minimax calibration of the bundled session, computed now).
+    #[arg(long)]
+    pub calibration: Option<PathBuf>,
+    /// Glove profile (default: the bundled one).
+    #[arg(long)]
+    pub glove: Option<PathBuf>,
+    /// `pose`: the object of the grasp, mm (picks the grasp from the session).
+    #[arg(long, default_value_t = 50.0)]
+    pub object_mm: f64,
+    /// `pose`: the trial of that object in the session.
+    #[arg(long, default_value_t = 0)]
+    pub trial: u32,
+    /// `pose`: eight raw readings instead of a session grasp (SENSORS order).
+    #[arg(long)]
+    pub readings: Option<String>,
+    /// `shadow-workspace`: `hardware` limits or Table 2's `printed` ranges.
+    #[arg(long, default_value = "hardware")]
+    pub limits: String,
+    /// Workspace samples.
+    #[arg(long, default_value_t = 200_000)]
+    pub samples: usize,
+    /// Workspace sampling seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Camera for every view: `AZIMUTH,ELEVATION[,DISTANCE]` (degrees, mm).
+    #[arg(long, allow_hyphen_values = true)]
+    pub camera: Option<String>,
+    /// No 4x multisampling (goldens are rendered without).
+    #[arg(long)]
+    pub no_msaa: bool,
+}
+
+/// A calibration file, or the bundled session calibrated now (minimax).
+pub fn calibration_or_default(
+    path: &Option<PathBuf>,
+    hand: &Hand,
+    profile: &Profile,
+) -> Result<Calibration> {
+    match path {
+        Some(p) => Ok(Calibration::from_file(p)?),
+        None => {
+            let (file, text) = assets::CALIBRATION_SESSION;
+            let session = Session::parse(text, file)?;
+            let problem = Problem::from_session(hand, profile, &session, file)?;
+            Ok(calibrate::calibrate(
+                &problem,
+                profile,
+                Metric::Minimax,
+                &Options::default(),
+            ))
+        }
+    }
+}
+
+/// Parses `az,el[,dist]`.
+pub fn parse_camera(text: &str) -> Result<(f64, f64, Option<f64>)> {
+    let v = crate::cli::parse_list(text, "--camera")?;
+    match v.as_slice() {
+        [a, e] => Ok((*a, *e, None)),
+        [a, e, d] if *d > 0.0 => Ok((*a, *e, Some(*d))),
+        _ => Err(bad(
+            "--camera: give AZIMUTH,ELEVATION or AZIMUTH,ELEVATION,DISTANCE (distance > 0)",
+        )),
+    }
+}
+
+/// Builds the frame of a named scene.
+pub fn build_frame(a: &RenderArgs) -> Result<Frame> {
+    let profile = Profile::load(a.glove.as_deref())?;
+    let frame = match a.scene.as_str() {
+        "human-workspace" => scenes::human_workspace(a.samples, a.seed)?,
+        "shadow-workspace" => {
+            let limits = match a.limits.as_str() {
+                "hardware" => ShadowLimits::Hardware,
+                "printed" => ShadowLimits::Printed,
+                other => {
+                    return Err(bad(format!(
+                        "--limits `{other}`: expected hardware or printed"
+                    )))
+                }
+            };
+            scenes::shadow_workspace(limits, a.samples, a.seed)?
+        }
+        "workspaces" => {
+            let hand = Hand::load("shadow-e-2013")?;
+            let cal = calibration_or_default(&a.calibration, &hand, &profile)?;
+            let (f, o) = scenes::workspaces(&cal.map, &profile, a.samples, a.seed)?;
+            eprintln!(
+                "render: overlap {} of {} Shadow voxels ({:.0}%), {} mapped-human voxels ({} mm)",
+                o.both,
+                o.shadow,
+                o.shadow_covered() * 100.0,
+                o.mapped,
+                o.cell_mm
+            );
+            f
+        }
+        "pose" => {
+            let hand = Hand::load("shadow-e-2013")?;
+            let cal = calibration_or_default(&a.calibration, &hand, &profile)?;
+            let readings: [f64; 8] = match &a.readings {
+                Some(t) => {
+                    let v = crate::cli::parse_list(t, "--readings")?;
+                    if v.len() != 8 || v.iter().any(|x| !(0.0..=255.0).contains(x)) {
+                        return Err(bad("--readings: give eight raw readings of 0-255 counts"));
+                    }
+                    std::array::from_fn(|k| v[k])
+                }
+                None => {
+                    let (session, file) =
+                        crate::cli_calib::session_or(&a.session, assets::TEST_SESSION)?;
+                    let g = session
+                        .grasps()
+                        .into_iter()
+                        .find(|g| (g.object_mm - a.object_mm).abs() < 1e-9 && g.trial == a.trial)
+                        .ok_or_else(|| {
+                            bad(format!(
+                                "{file}: no grasp of {} mm, trial {} (give --object-mm and --trial of one, or --readings)",
+                                a.object_mm, a.trial
+                            ))
+                        })?;
+                    [
+                        g.thumb[0], g.thumb[1], g.thumb[2], g.thumb[3], g.index[0], g.index[1],
+                        g.index[2], g.index[3],
+                    ]
+                }
+            };
+            scenes::pose(&hand, &profile, &cal.map, &readings, a.object_mm)?
+        }
+        "calibration" => {
+            let hand = Hand::load("shadow-e-2013")?;
+            let (session, _) =
+                crate::cli_calib::session_or(&a.session, assets::CALIBRATION_SESSION)?;
+            let cal = match &a.calibration {
+                Some(p) => Calibration::from_file(p)?,
+                None => {
+                    let problem = Problem::from_session(&hand, &profile, &session, "session")?;
+                    calibrate::calibrate(&problem, &profile, Metric::Minimax, &Options::default())
+                }
+            };
+            scenes::calibration(&hand, &profile, &cal, &session.grasps())?
+        }
+        other => {
+            return Err(bad(format!(
+                "unknown scene `{other}`: expected one of {}",
+                SCENES.join(", ")
+            )))
+        }
+    };
+    let mut frame = frame;
+    if let Some(c) = &a.camera {
+        let (az, el, d) = parse_camera(c)?;
+        for v in &mut frame.views {
+            v.camera.azimuth_deg = az;
+            v.camera.elevation_deg = el.clamp(-89.9, 89.9);
+            if let Some(d) = d {
+                v.camera.distance = d;
+            }
+        }
+    }
+    Ok(frame)
+}
+
+pub fn render(a: RenderArgs) -> Result<()> {
+    if a.width == 0 || a.height == 0 || a.width > 8192 || a.height > 8192 {
+        return Err(bad(format!(
+            "--width/--height {}x{}: must be 1 to 8192",
+            a.width, a.height
+        )));
+    }
+    let frame = build_frame(&a)?;
+    let gpu = Gpu::headless()?;
+    eprintln!("render: adapter {}", gpu.describe());
+    let mut r = Renderer::new(&gpu);
+    let t = std::time::Instant::now();
+    let img = r.render_image(&gpu, &frame, a.width, a.height, !a.no_msaa)?;
+    glovemap::files::write_atomic(&a.out, &img.to_png())
+        .with_context(|| format!("writing {}", a.out.display()))?;
+    eprintln!(
+        "render: {} {}x{} in {:.0} ms -> {}",
+        a.scene,
+        a.width,
+        a.height,
+        t.elapsed().as_secs_f64() * 1e3,
+        a.out.display()
+    );
+    Ok(())
+}

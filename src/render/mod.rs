@@ -1,0 +1,997 @@
+//! The wgpu renderer: draws [`crate::scene::Frame`]s, plain scene data, and
+//! knows nothing of gloves or calibration. Headless rendering to an image (PNG)
+//! and drawing into a texture (the viewer) share one code path.
+//!
+//! Shaders are the `.wgsl` files of `shaders/`, compiled in. Colours arrive as
+//! sRGB bytes, are converted to linear f32 on upload, and the render target
+//! (`Rgba8UnormSrgb`) encodes them back.
+
+mod gpu;
+mod mesh;
+pub mod overlay;
+pub mod snapshot;
+
+use std::collections::HashMap;
+use std::sync::{Arc, Weak};
+
+use bytemuck::{Pod, Zeroable};
+use glam::{DMat3, DMat4, DVec3};
+use wgpu::util::DeviceExt;
+
+pub use gpu::{Gpu, GpuError};
+
+use crate::plot::Canvas;
+use crate::scene::{Color, Frame, PointData, Primitive, Scene, View};
+
+/// The colour format of every target.
+pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+const DEPTH: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+/// The mesh shader (lit instanced solids).
+pub const MESH_WGSL: &str = include_str!("../../shaders/mesh.wgsl");
+/// The sprite shader (point clouds and markers).
+pub const POINTS_WGSL: &str = include_str!("../../shaders/points.wgsl");
+/// The line shader.
+pub const LINES_WGSL: &str = include_str!("../../shaders/lines.wgsl");
+
+/// Rendering failures.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    /// No adapter or device.
+    #[error(transparent)]
+    Gpu(#[from] GpuError),
+    /// Reading the picture back failed.
+    #[error("reading the rendered image back: {0}")]
+    Readback(String),
+    /// A size of zero or beyond the device's limit.
+    #[error("image size {width}x{height} is not between 1 and {max}")]
+    Size {
+        /// Requested width.
+        width: u32,
+        /// Requested height.
+        height: u32,
+        /// The device's limit.
+        max: u32,
+    },
+}
+
+fn srgb_to_linear(c: u8) -> f32 {
+    let c = c as f32 / 255.0;
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// A colour as the shaders take it: linear RGB, straight alpha.
+pub fn linear(c: Color) -> [f32; 4] {
+    [
+        srgb_to_linear(c.0[0]),
+        srgb_to_linear(c.0[1]),
+        srgb_to_linear(c.0[2]),
+        c.0[3] as f32 / 255.0,
+    ]
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct ViewUniform {
+    view_proj: [[f32; 4]; 4],
+    eye: [f32; 4],
+    light: [f32; 4],
+    viewport: [f32; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct CloudUniform {
+    range: [f32; 4],
+    lut: [[f32; 4]; 256],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct MeshInstance {
+    model: [[f32; 4]; 4],
+    normal: [[f32; 4]; 3],
+    color: [f32; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct PointInstance {
+    position: [f32; 3],
+    value: f32,
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct MarkerInstance {
+    position: [f32; 3],
+    diameter: f32,
+    color: [f32; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct LineVertex {
+    position: [f32; 3],
+    color: [f32; 4],
+}
+
+fn v3(p: DVec3) -> [f32; 3] {
+    [p.x as f32, p.y as f32, p.z as f32]
+}
+
+/// A rotation whose z axis is `dir` (unit).
+fn basis_z(dir: DVec3) -> DMat3 {
+    let z = dir.normalize_or(DVec3::Z);
+    let helper = if z.x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
+    let x = helper.cross(z).normalize();
+    let y = z.cross(x);
+    DMat3::from_cols(x, y, z)
+}
+
+fn instance(rot: DMat3, scale: DVec3, origin: DVec3, color: [f32; 4], unlit: bool) -> MeshInstance {
+    let m3 = rot * DMat3::from_diagonal(scale);
+    let m = DMat4::from_mat3_translation(m3, origin);
+    let n = if m3.determinant().abs() > 1e-300 {
+        m3.inverse().transpose()
+    } else {
+        rot
+    };
+    let col = |c: glam::DVec4| [c.x as f32, c.y as f32, c.z as f32, c.w as f32];
+    let ncol = |c: DVec3, w: f32| [c.x as f32, c.y as f32, c.z as f32, w];
+    let flag = if unlit { 1.0 } else { 0.0 };
+    MeshInstance {
+        model: [col(m.x_axis), col(m.y_axis), col(m.z_axis), col(m.w_axis)],
+        normal: [
+            ncol(n.x_axis, flag),
+            ncol(n.y_axis, 0.0),
+            ncol(n.z_axis, 0.0),
+        ],
+        color,
+    }
+}
+
+/// The unit meshes every primitive is made of.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+enum Shape {
+    Sphere,
+    Cylinder,
+    Cone,
+    Cube,
+}
+
+const SHAPES: [Shape; 4] = [Shape::Sphere, Shape::Cylinder, Shape::Cone, Shape::Cube];
+
+/// Expands a primitive into unit-mesh instances.
+fn expand(p: &Primitive, color: Color, unlit: bool, out: &mut Vec<(Shape, MeshInstance, DVec3)>) {
+    let c = linear(color);
+    match *p {
+        Primitive::Sphere { center, radius, .. } => out.push((
+            Shape::Sphere,
+            instance(DMat3::IDENTITY, DVec3::splat(radius), center, c, unlit),
+            center,
+        )),
+        Primitive::Capsule { a, b, radius, .. } => {
+            let d = b - a;
+            let len = d.length();
+            if len > 1e-9 {
+                out.push((
+                    Shape::Cylinder,
+                    instance(
+                        basis_z(d / len),
+                        DVec3::new(radius, radius, len),
+                        a,
+                        c,
+                        unlit,
+                    ),
+                    (a + b) * 0.5,
+                ));
+            }
+            for e in [a, b] {
+                out.push((
+                    Shape::Sphere,
+                    instance(DMat3::IDENTITY, DVec3::splat(radius), e, c, unlit),
+                    e,
+                ));
+            }
+        }
+        Primitive::Arrow {
+            origin,
+            direction,
+            length,
+            ..
+        } => {
+            let r = (length * 0.035).max(0.35);
+            let head = (length * 0.25).min(r * 8.0);
+            let rot = basis_z(direction);
+            let shaft = (length - head).max(0.0);
+            out.push((
+                Shape::Cylinder,
+                instance(rot, DVec3::new(r, r, shaft), origin, c, unlit),
+                origin,
+            ));
+            out.push((
+                Shape::Cone,
+                instance(
+                    rot,
+                    DVec3::new(r * 2.5, r * 2.5, head),
+                    origin + rot.z_axis * shaft,
+                    c,
+                    unlit,
+                ),
+                origin + rot.z_axis * length,
+            ));
+        }
+        Primitive::Cone {
+            apex,
+            axis,
+            half_angle,
+            height,
+            ..
+        } => {
+            // The unit cone has its base at z = 0 and its apex at z = 1.
+            let a = axis.normalize_or(DVec3::Z);
+            let base = apex + a * height;
+            let r = height * half_angle.tan();
+            out.push((
+                Shape::Cone,
+                instance(basis_z(-a), DVec3::new(r, r, height), base, c, unlit),
+                apex + a * height * 0.5,
+            ));
+        }
+        Primitive::Block {
+            center,
+            axis,
+            length,
+            width,
+            ..
+        } => out.push((
+            Shape::Cube,
+            instance(
+                basis_z(axis),
+                DVec3::new(width, width, length),
+                center,
+                c,
+                unlit,
+            ),
+            center,
+        )),
+    }
+}
+
+struct Pipelines {
+    opaque: wgpu::RenderPipeline,
+    translucent: wgpu::RenderPipeline,
+    cloud: wgpu::RenderPipeline,
+    marker: wgpu::RenderPipeline,
+    lines: wgpu::RenderPipeline,
+}
+
+struct GpuMesh {
+    vertices: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    count: u32,
+}
+
+struct CachedCloud {
+    data: Weak<PointData>,
+    buffer: wgpu::Buffer,
+    count: u32,
+}
+
+/// Buffers of one view, alive for one frame.
+struct ViewBuffers {
+    rect: [f32; 4],
+    bind: wgpu::BindGroup,
+    opaque: Vec<(Shape, wgpu::Buffer, u32)>,
+    translucent: Option<(wgpu::Buffer, Vec<Shape>)>,
+    clouds: Vec<(wgpu::BindGroup, usize)>,
+    markers: Option<(wgpu::Buffer, u32)>,
+    lines: Option<(wgpu::Buffer, u32)>,
+}
+
+/// Draws frames with one device; keeps pipelines per sample count and the GPU
+/// copies of point clouds while their data lives.
+pub struct Renderer {
+    view_layout: wgpu::BindGroupLayout,
+    cloud_layout: wgpu::BindGroupLayout,
+    layouts: (wgpu::PipelineLayout, wgpu::PipelineLayout),
+    modules: (wgpu::ShaderModule, wgpu::ShaderModule, wgpu::ShaderModule),
+    pipelines: HashMap<u32, Pipelines>,
+    meshes: HashMap<Shape, GpuMesh>,
+    clouds: HashMap<usize, CachedCloud>,
+}
+
+fn uniform_layout(
+    device: &wgpu::Device,
+    label: &str,
+    vis: wgpu::ShaderStages,
+) -> wgpu::BindGroupLayout {
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some(label),
+        entries: &[wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: vis,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        }],
+    })
+}
+
+impl Renderer {
+    /// Compiles the shaders and makes the unit meshes.
+    pub fn new(gpu: &Gpu) -> Renderer {
+        let device = &gpu.device;
+        let module = |label: &str, src: &str| {
+            device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(label),
+                source: wgpu::ShaderSource::Wgsl(src.into()),
+            })
+        };
+        let modules = (
+            module("mesh.wgsl", MESH_WGSL),
+            module("points.wgsl", POINTS_WGSL),
+            module("lines.wgsl", LINES_WGSL),
+        );
+        let view_layout = uniform_layout(device, "view", wgpu::ShaderStages::VERTEX_FRAGMENT);
+        let cloud_layout = uniform_layout(device, "cloud", wgpu::ShaderStages::VERTEX);
+        let layouts = (
+            device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("view"),
+                bind_group_layouts: &[Some(&view_layout)],
+                immediate_size: 0,
+            }),
+            device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("view+cloud"),
+                bind_group_layouts: &[Some(&view_layout), Some(&cloud_layout)],
+                immediate_size: 0,
+            }),
+        );
+        let mut meshes = HashMap::new();
+        for s in SHAPES {
+            let (v, i) = match s {
+                Shape::Sphere => mesh::sphere(24, 16),
+                Shape::Cylinder => mesh::cylinder(24),
+                Shape::Cone => mesh::cone(24),
+                Shape::Cube => mesh::cube(),
+            };
+            meshes.insert(
+                s,
+                GpuMesh {
+                    vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some("mesh vertices"),
+                        contents: bytemuck::cast_slice(&v),
+                        usage: wgpu::BufferUsages::VERTEX,
+                    }),
+                    indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some("mesh indices"),
+                        contents: bytemuck::cast_slice(&i),
+                        usage: wgpu::BufferUsages::INDEX,
+                    }),
+                    count: i.len() as u32,
+                },
+            );
+        }
+        Renderer {
+            view_layout,
+            cloud_layout,
+            layouts,
+            modules,
+            pipelines: HashMap::new(),
+            meshes,
+            clouds: HashMap::new(),
+        }
+    }
+
+    fn pipelines(&mut self, device: &wgpu::Device, samples: u32) -> &Pipelines {
+        let (layouts, modules) = (&self.layouts, &self.modules);
+        self.pipelines
+            .entry(samples)
+            .or_insert_with(|| make_pipelines(device, layouts, modules, samples))
+    }
+
+    /// Renders a frame to an image of `width`×`height` (4× MSAA if `msaa` and the
+    /// adapter offers it), with the text overlay (titles, captions, labels, legend).
+    pub fn render_image(
+        &mut self,
+        gpu: &Gpu,
+        frame: &Frame,
+        width: u32,
+        height: u32,
+        msaa: bool,
+    ) -> Result<Canvas, RenderError> {
+        let max = gpu.device.limits().max_texture_dimension_2d;
+        if width == 0 || height == 0 || width > max || height > max {
+            return Err(RenderError::Size { width, height, max });
+        }
+        let samples = if msaa && gpu.msaa4 { 4 } else { 1 };
+        let target = gpu.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("frame"),
+            size: wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let view = target.create_view(&wgpu::TextureViewDescriptor::default());
+        let mut encoder = gpu
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("frame"),
+            });
+        self.encode(gpu, frame, &view, width, height, samples, &mut encoder);
+        let pixels = readback(gpu, encoder, &target, width, height)?;
+        let mut canvas = Canvas {
+            width: width as usize,
+            height: height as usize,
+            pixels,
+        };
+        overlay::draw(&mut canvas, frame);
+        Ok(canvas)
+    }
+
+    /// Records the drawing of a frame into `target` (a `FORMAT` texture of
+    /// `width`×`height`): the viewer's path. No text overlay.
+    #[allow(clippy::too_many_arguments)]
+    pub fn encode(
+        &mut self,
+        gpu: &Gpu,
+        frame: &Frame,
+        target: &wgpu::TextureView,
+        width: u32,
+        height: u32,
+        samples: u32,
+        encoder: &mut wgpu::CommandEncoder,
+    ) {
+        let device = &gpu.device;
+        self.clouds.retain(|_, c| c.data.strong_count() > 0);
+        let views: Vec<ViewBuffers> = frame
+            .views
+            .iter()
+            .map(|v| self.view_buffers(device, v, width, height))
+            .collect();
+        let size = wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        };
+        let msaa_target = (samples > 1).then(|| {
+            device
+                .create_texture(&wgpu::TextureDescriptor {
+                    label: Some("msaa"),
+                    size,
+                    mip_level_count: 1,
+                    sample_count: samples,
+                    dimension: wgpu::TextureDimension::D2,
+                    format: FORMAT,
+                    usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+                    view_formats: &[],
+                })
+                .create_view(&wgpu::TextureViewDescriptor::default())
+        });
+        let depth = device
+            .create_texture(&wgpu::TextureDescriptor {
+                label: Some("depth"),
+                size,
+                mip_level_count: 1,
+                sample_count: samples,
+                dimension: wgpu::TextureDimension::D2,
+                format: DEPTH,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+                view_formats: &[],
+            })
+            .create_view(&wgpu::TextureViewDescriptor::default());
+        self.pipelines(device, samples);
+        let Some(p) = self.pipelines.get(&samples) else {
+            return;
+        };
+        let bg = linear(frame.background);
+        let (color_view, resolve) = match &msaa_target {
+            Some(m) => (m, Some(target)),
+            None => (target, None),
+        };
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("frame"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: color_view,
+                depth_slice: None,
+                resolve_target: resolve,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color {
+                        r: bg[0] as f64,
+                        g: bg[1] as f64,
+                        b: bg[2] as f64,
+                        a: 1.0,
+                    }),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &depth,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Discard,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        for vb in &views {
+            let [x, y, w, h] = vb.rect;
+            if w < 1.0 || h < 1.0 {
+                continue;
+            }
+            pass.set_viewport(x, y, w, h, 0.0, 1.0);
+            pass.set_scissor_rect(x as u32, y as u32, w as u32, h as u32);
+            pass.set_bind_group(0, &vb.bind, &[]);
+            if let Some((buf, n)) = &vb.lines {
+                pass.set_pipeline(&p.lines);
+                pass.set_vertex_buffer(0, buf.slice(..));
+                pass.draw(0..*n, 0..1);
+            }
+            pass.set_pipeline(&p.opaque);
+            for (shape, buf, n) in &vb.opaque {
+                let m = &self.meshes[shape];
+                pass.set_vertex_buffer(0, m.vertices.slice(..));
+                pass.set_vertex_buffer(1, buf.slice(..));
+                pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
+                pass.draw_indexed(0..m.count, 0, 0..*n);
+            }
+            if !vb.clouds.is_empty() {
+                pass.set_pipeline(&p.cloud);
+                for (bind, key) in &vb.clouds {
+                    if let Some(c) = self.clouds.get(key) {
+                        pass.set_bind_group(1, bind, &[]);
+                        pass.set_vertex_buffer(0, c.buffer.slice(..));
+                        pass.draw(0..c.count, 0..1);
+                    }
+                }
+            }
+            if let Some((buf, shapes)) = &vb.translucent {
+                pass.set_pipeline(&p.translucent);
+                pass.set_vertex_buffer(1, buf.slice(..));
+                for (k, shape) in shapes.iter().enumerate() {
+                    let m = &self.meshes[shape];
+                    pass.set_vertex_buffer(0, m.vertices.slice(..));
+                    pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
+                    pass.draw_indexed(0..m.count, 0, k as u32..k as u32 + 1);
+                }
+            }
+            if let Some((buf, n)) = &vb.markers {
+                pass.set_pipeline(&p.marker);
+                pass.set_vertex_buffer(0, buf.slice(..));
+                pass.draw(0..3, 0..*n);
+            }
+        }
+        // The GL backend resolves multisampling with a blit that honours the last
+        // scissor: leave it covering the whole target, or only the last view
+        // survives the resolve.
+        pass.set_scissor_rect(0, 0, width, height);
+    }
+
+    fn view_buffers(
+        &mut self,
+        device: &wgpu::Device,
+        v: &View,
+        width: u32,
+        height: u32,
+    ) -> ViewBuffers {
+        let [fx, fy, fw, fh] = v.rect;
+        let x = (fx * width as f64).round();
+        let y = (fy * height as f64).round();
+        let w = ((fx + fw) * width as f64).round().min(width as f64) - x;
+        let h = ((fy + fh) * height as f64).round().min(height as f64) - y;
+        let aspect = if h > 0.0 { w / h } else { 1.0 };
+        let cam = &v.camera;
+        let vp = cam.view_projection(aspect);
+        let eye = cam.eye();
+        // Key light over the viewer's right shoulder.
+        let fwd = (cam.target - eye).normalize_or(DVec3::X);
+        let right = fwd.cross(DVec3::Z).normalize_or(DVec3::Y);
+        let light = (-fwd + 0.6 * right + 0.8 * DVec3::Z).normalize();
+        let col = |c: glam::DVec4| [c.x as f32, c.y as f32, c.z as f32, c.w as f32];
+        let u = ViewUniform {
+            view_proj: [
+                col(vp.x_axis),
+                col(vp.y_axis),
+                col(vp.z_axis),
+                col(vp.w_axis),
+            ],
+            eye: [eye.x as f32, eye.y as f32, eye.z as f32, 1.0],
+            light: [light.x as f32, light.y as f32, light.z as f32, 0.35],
+            viewport: [
+                w.max(1.0) as f32,
+                h.max(1.0) as f32,
+                (h / 720.0).max(0.25) as f32,
+                0.0,
+            ],
+        };
+        let ubuf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("view uniform"),
+            contents: bytemuck::bytes_of(&u),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("view"),
+            layout: &self.view_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: ubuf.as_entire_binding(),
+            }],
+        });
+        let s: &Scene = &v.scene;
+        let mut items = Vec::new();
+        for p in &s.primitives {
+            let role = match p {
+                Primitive::Capsule { role, .. }
+                | Primitive::Sphere { role, .. }
+                | Primitive::Arrow { role, .. }
+                | Primitive::Cone { role, .. }
+                | Primitive::Block { role, .. } => *role,
+            };
+            expand(p, role.color(), false, &mut items);
+        }
+        for (p, c) in &s.colored {
+            expand(p, *c, false, &mut items);
+        }
+        let (trans, opaque): (Vec<_>, Vec<_>) =
+            items.into_iter().partition(|(_, i, _)| i.color[3] < 0.999);
+        let mut by_shape: HashMap<Shape, Vec<MeshInstance>> = HashMap::new();
+        for (shape, inst, _) in opaque {
+            by_shape.entry(shape).or_default().push(inst);
+        }
+        let buf = |label: &str, bytes: &[u8]| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: bytes,
+                usage: wgpu::BufferUsages::VERTEX,
+            })
+        };
+        let opaque: Vec<(Shape, wgpu::Buffer, u32)> = SHAPES
+            .iter()
+            .filter_map(|s| {
+                let list = by_shape.get(s)?;
+                Some((
+                    *s,
+                    buf("instances", bytemuck::cast_slice(list)),
+                    list.len() as u32,
+                ))
+            })
+            .collect();
+        let translucent = if trans.is_empty() {
+            None
+        } else {
+            let mut t = trans;
+            // Back to front.
+            t.sort_by(|a, b| (b.2 - eye).length().total_cmp(&(a.2 - eye).length()));
+            let inst: Vec<MeshInstance> = t.iter().map(|x| x.1).collect();
+            Some((
+                buf("translucent", bytemuck::cast_slice(&inst)),
+                t.iter().map(|x| x.0).collect(),
+            ))
+        };
+        let mut clouds = Vec::new();
+        for c in &s.clouds {
+            if c.data.positions.is_empty() {
+                continue;
+            }
+            let key = Arc::as_ptr(&c.data) as usize;
+            let fresh = self
+                .clouds
+                .get(&key)
+                .is_none_or(|e| e.data.upgrade().is_none_or(|d| !Arc::ptr_eq(&d, &c.data)));
+            if fresh {
+                // Each point three times: one triangle a sprite, no instancing.
+                let pts: Vec<PointInstance> = c
+                    .data
+                    .positions
+                    .iter()
+                    .zip(c.data.values.iter().chain(std::iter::repeat(&0.0)))
+                    .flat_map(|(p, v)| {
+                        let i = PointInstance {
+                            position: v3(*p),
+                            value: *v as f32,
+                        };
+                        [i, i, i]
+                    })
+                    .collect();
+                self.clouds.insert(
+                    key,
+                    CachedCloud {
+                        data: Arc::downgrade(&c.data),
+                        buffer: buf("cloud", bytemuck::cast_slice(&pts)),
+                        count: pts.len() as u32,
+                    },
+                );
+            }
+            let span = c.range.1 - c.range.0;
+            let table = c.colormap.table();
+            let cu = CloudUniform {
+                range: [
+                    c.range.0 as f32,
+                    if span.abs() > 1e-12 {
+                        (1.0 / span) as f32
+                    } else {
+                        0.0
+                    },
+                    c.size_px as f32,
+                    0.0,
+                ],
+                lut: std::array::from_fn(|i| linear(table[i])),
+            };
+            let cbuf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("cloud uniform"),
+                contents: bytemuck::bytes_of(&cu),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+            let cbind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("cloud"),
+                layout: &self.cloud_layout,
+                entries: &[wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: cbuf.as_entire_binding(),
+                }],
+            });
+            clouds.push((cbind, key));
+        }
+        let markers = (!s.markers.is_empty()).then(|| {
+            let m: Vec<MarkerInstance> = s
+                .markers
+                .iter()
+                .map(|m| MarkerInstance {
+                    position: v3(m.position),
+                    diameter: m.diameter_px as f32,
+                    color: linear(m.color),
+                })
+                .collect();
+            (buf("markers", bytemuck::cast_slice(&m)), m.len() as u32)
+        });
+        let lines = (!s.lines.is_empty()).then(|| {
+            let l: Vec<LineVertex> = s
+                .lines
+                .iter()
+                .flat_map(|l| {
+                    let c = linear(l.color);
+                    [
+                        LineVertex {
+                            position: v3(l.a),
+                            color: c,
+                        },
+                        LineVertex {
+                            position: v3(l.b),
+                            color: c,
+                        },
+                    ]
+                })
+                .collect();
+            (buf("lines", bytemuck::cast_slice(&l)), l.len() as u32)
+        });
+        ViewBuffers {
+            rect: [x as f32, y as f32, w.max(0.0) as f32, h.max(0.0) as f32],
+            bind,
+            opaque,
+            translucent,
+            clouds,
+            markers,
+            lines,
+        }
+    }
+}
+
+fn make_pipelines(
+    device: &wgpu::Device,
+    layouts: &(wgpu::PipelineLayout, wgpu::PipelineLayout),
+    modules: &(wgpu::ShaderModule, wgpu::ShaderModule, wgpu::ShaderModule),
+    samples: u32,
+) -> Pipelines {
+    let mesh_vertex = wgpu::VertexBufferLayout {
+        array_stride: 24,
+        step_mode: wgpu::VertexStepMode::Vertex,
+        attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3],
+    };
+    let mesh_instance = wgpu::VertexBufferLayout {
+        array_stride: std::mem::size_of::<MeshInstance>() as u64,
+        step_mode: wgpu::VertexStepMode::Instance,
+        attributes: &wgpu::vertex_attr_array![
+            2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4,
+            6 => Float32x4, 7 => Float32x4, 8 => Float32x4, 9 => Float32x4
+        ],
+    };
+    let point_instance = wgpu::VertexBufferLayout {
+        array_stride: std::mem::size_of::<PointInstance>() as u64,
+        step_mode: wgpu::VertexStepMode::Vertex,
+        attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32],
+    };
+    let marker_instance = wgpu::VertexBufferLayout {
+        array_stride: std::mem::size_of::<MarkerInstance>() as u64,
+        step_mode: wgpu::VertexStepMode::Instance,
+        attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32, 2 => Float32x4],
+    };
+    let line_vertex = wgpu::VertexBufferLayout {
+        array_stride: std::mem::size_of::<LineVertex>() as u64,
+        step_mode: wgpu::VertexStepMode::Vertex,
+        attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x4],
+    };
+    let depth = |write: bool, compare: wgpu::CompareFunction| {
+        Some(wgpu::DepthStencilState {
+            format: DEPTH,
+            depth_write_enabled: Some(write),
+            depth_compare: Some(compare),
+            stencil: wgpu::StencilState::default(),
+            bias: wgpu::DepthBiasState::default(),
+        })
+    };
+    let make = |label: &str,
+                layout: &wgpu::PipelineLayout,
+                module: &wgpu::ShaderModule,
+                entry: (&str, &str),
+                buffers: &[Option<wgpu::VertexBufferLayout>],
+                topology: wgpu::PrimitiveTopology,
+                blend: Option<wgpu::BlendState>,
+                depth_stencil: Option<wgpu::DepthStencilState>| {
+        device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some(label),
+            layout: Some(layout),
+            vertex: wgpu::VertexState {
+                module,
+                entry_point: Some(entry.0),
+                compilation_options: Default::default(),
+                buffers,
+            },
+            primitive: wgpu::PrimitiveState {
+                topology,
+                cull_mode: None,
+                ..Default::default()
+            },
+            depth_stencil,
+            multisample: wgpu::MultisampleState {
+                count: samples,
+                mask: !0,
+                alpha_to_coverage_enabled: false,
+            },
+            fragment: Some(wgpu::FragmentState {
+                module,
+                entry_point: Some(entry.1),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: FORMAT,
+                    blend,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        })
+    };
+    let tri = wgpu::PrimitiveTopology::TriangleList;
+    use wgpu::CompareFunction::{Always, LessEqual};
+    Pipelines {
+        opaque: make(
+            "opaque",
+            &layouts.0,
+            &modules.0,
+            ("vs_main", "fs_main"),
+            &[Some(mesh_vertex.clone()), Some(mesh_instance.clone())],
+            tri,
+            None,
+            depth(true, LessEqual),
+        ),
+        translucent: make(
+            "translucent",
+            &layouts.0,
+            &modules.0,
+            ("vs_main", "fs_main"),
+            &[Some(mesh_vertex), Some(mesh_instance)],
+            tri,
+            Some(wgpu::BlendState::ALPHA_BLENDING),
+            depth(false, LessEqual),
+        ),
+        cloud: make(
+            "cloud",
+            &layouts.1,
+            &modules.1,
+            ("vs_cloud", "fs_cloud"),
+            &[Some(point_instance)],
+            tri,
+            None,
+            depth(true, LessEqual),
+        ),
+        marker: make(
+            "marker",
+            &layouts.0,
+            &modules.1,
+            ("vs_marker", "fs_marker"),
+            &[Some(marker_instance)],
+            tri,
+            None,
+            depth(false, Always),
+        ),
+        lines: make(
+            "lines",
+            &layouts.0,
+            &modules.2,
+            ("vs_main", "fs_main"),
+            &[Some(line_vertex)],
+            wgpu::PrimitiveTopology::LineList,
+            None,
+            depth(true, LessEqual),
+        ),
+    }
+}
+
+fn readback(
+    gpu: &Gpu,
+    mut encoder: wgpu::CommandEncoder,
+    texture: &wgpu::Texture,
+    width: u32,
+    height: u32,
+) -> Result<Vec<u8>, RenderError> {
+    let row = width * 4;
+    let padded =
+        row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    let buffer = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("readback"),
+        size: padded as u64 * height as u64,
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    encoder.copy_texture_to_buffer(
+        wgpu::TexelCopyTextureInfo {
+            texture,
+            mip_level: 0,
+            origin: wgpu::Origin3d::ZERO,
+            aspect: wgpu::TextureAspect::All,
+        },
+        wgpu::TexelCopyBufferInfo {
+            buffer: &buffer,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(padded),
+                rows_per_image: Some(height),
+            },
+        },
+        wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+    );
+    gpu.queue.submit([encoder.finish()]);
+    let (tx, rx) = std::sync::mpsc::channel();
+    buffer.map_async(wgpu::MapMode::Read, .., move |r| {
+        let _ = tx.send(r);
+    });
+    gpu.device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| RenderError::Readback(e.to_string()))?;
+    rx.recv()
+        .map_err(|e| RenderError::Readback(e.to_string()))?
+        .map_err(|e| RenderError::Readback(e.to_string()))?;
+    let data = buffer
+        .get_mapped_range(..)
+        .map_err(|e| RenderError::Readback(e.to_string()))?;
+    let mut out = Vec::with_capacity((row * height) as usize);
+    for y in 0..height as usize {
+        let start = y * padded as usize;
+        out.extend_from_slice(&data[start..start + row as usize]);
+    }
+    drop(data);
+    buffer.unmap();
+    Ok(out)
+}

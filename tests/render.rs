@@ -1,0 +1,311 @@
+#![allow(clippy::unwrap_used)]
+//! The renderer: shaders validate with naga, every scene matches its golden
+//! image within a tolerance, and the pictures mean what they should.
+//!
+//! Goldens live in tests/snapshots/; update them with
+//! `GLOVEMAP_UPDATE_SNAPSHOTS=1 cargo test --release --test render`.
+
+use std::path::PathBuf;
+
+use glovemap::assets;
+use glovemap::calibrate::{self, Calibration, Metric, Options, Problem};
+use glovemap::glove::{Profile, Session};
+use glovemap::hand::Hand;
+use glovemap::plot::Canvas;
+use glovemap::render::snapshot::{check, Tolerance};
+use glovemap::render::{Gpu, Renderer};
+use glovemap::scene::{Camera, Frame, Scene, BACKGROUND, TIP_COLOR};
+use glovemap::scenes::{self, ShadowLimits};
+
+const W: u32 = 320;
+const H: u32 = 180;
+
+fn snapshots() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/snapshots")
+}
+
+fn gpu() -> Gpu {
+    let g = Gpu::headless().expect("a GPU or Mesa's llvmpipe (CI installs mesa-vulkan-drivers)");
+    eprintln!("adapter: {}", g.describe());
+    g
+}
+
+fn calibration() -> (Hand, Profile, Calibration, Session) {
+    let hand = Hand::load("shadow-e-2013").unwrap();
+    let profile = Profile::bundled().unwrap();
+    let (file, text) = assets::CALIBRATION_SESSION;
+    let session = Session::parse(text, file).unwrap();
+    let p = Problem::from_session(&hand, &profile, &session, file).unwrap();
+    let cal = calibrate::calibrate(&p, &profile, Metric::Minimax, &Options::default());
+    (hand, profile, cal, session)
+}
+
+fn test_readings(object_mm: f64) -> [f64; 8] {
+    let (file, text) = assets::TEST_SESSION;
+    let s = Session::parse(text, file).unwrap();
+    let g = s
+        .grasps()
+        .into_iter()
+        .find(|g| g.object_mm == object_mm)
+        .unwrap();
+    [
+        g.thumb[0], g.thumb[1], g.thumb[2], g.thumb[3], g.index[0], g.index[1], g.index[2],
+        g.index[3],
+    ]
+}
+
+fn frames() -> Vec<(&'static str, Frame)> {
+    let (hand, profile, cal, session) = calibration();
+    vec![
+        (
+            "human-workspace",
+            scenes::human_workspace(20_000, 1).unwrap(),
+        ),
+        (
+            "shadow-workspace",
+            scenes::shadow_workspace(ShadowLimits::Hardware, 20_000, 1).unwrap(),
+        ),
+        (
+            "shadow-workspace-printed",
+            scenes::shadow_workspace(ShadowLimits::Printed, 20_000, 1).unwrap(),
+        ),
+        (
+            "workspaces",
+            scenes::workspaces(&cal.map, &profile, 20_000, 1).unwrap().0,
+        ),
+        (
+            "pose",
+            scenes::pose(&hand, &profile, &cal.map, &test_readings(50.0), 50.0).unwrap(),
+        ),
+        (
+            "calibration",
+            scenes::calibration(&hand, &profile, &cal, &session.grasps()).unwrap(),
+        ),
+    ]
+}
+
+#[test]
+fn every_shader_validates_with_naga() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("shaders");
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().and_then(|x| x.to_str()) != Some("wgsl") {
+            continue;
+        }
+        let src = std::fs::read_to_string(&p).unwrap();
+        let module = naga::front::wgsl::parse_str(&src)
+            .unwrap_or_else(|e| panic!("{}: {}", p.display(), e.emit_to_string(&src)));
+        naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::empty(),
+        )
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{}: {}", p.display(), e.emit_to_string(&src)));
+        n += 1;
+    }
+    assert_eq!(n, 3, "mesh, points and lines shaders");
+    // The renderer compiles exactly these files.
+    for (name, text) in [
+        ("mesh.wgsl", glovemap::render::MESH_WGSL),
+        ("points.wgsl", glovemap::render::POINTS_WGSL),
+        ("lines.wgsl", glovemap::render::LINES_WGSL),
+    ] {
+        assert_eq!(std::fs::read_to_string(dir.join(name)).unwrap(), text);
+    }
+}
+
+#[test]
+fn every_scene_matches_its_golden() {
+    let gpu = gpu();
+    let mut r = Renderer::new(&gpu);
+    let mut failures = Vec::new();
+    for (name, frame) in frames() {
+        let img = r.render_image(&gpu, &frame, W, H, false).unwrap();
+        match check(
+            &img,
+            &snapshots().join(format!("{name}.png")),
+            Tolerance::default(),
+        ) {
+            Ok(c) => eprintln!(
+                "{name}: {} of {} pixels over threshold, largest diff {}",
+                c.failing, c.total, c.max_diff
+            ),
+            Err(e) => failures.push(e),
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn an_empty_scene_is_background_only() {
+    let gpu = gpu();
+    let mut r = Renderer::new(&gpu);
+    let mut f = Frame::single(Scene::default(), Camera::default());
+    f.title = None;
+    let img = r.render_image(&gpu, &f, 64, 48, false).unwrap();
+    for y in 0..48 {
+        for x in 0..64 {
+            assert_eq!(img.get(x, y), BACKGROUND.rgb_bytes(), "pixel {x},{y}");
+        }
+    }
+}
+
+fn near(a: [u8; 3], b: [u8; 3], tol: u8) -> bool {
+    (0..3).all(|k| a[k].abs_diff(b[k]) <= tol)
+}
+
+#[test]
+fn the_thumb_tip_pixel_has_the_tip_colour_in_both_views() {
+    let (hand, profile, cal, _) = calibration();
+    let readings = test_readings(50.0);
+    let mut frame = scenes::pose(&hand, &profile, &cal.map, &readings, 50.0).unwrap();
+    frame.title = None;
+    frame.legend = None;
+    for v in &mut frame.views {
+        v.caption = None;
+    }
+    let gpu = gpu();
+    let mut r = Renderer::new(&gpu);
+    let (w, h) = (640u32, 360u32);
+    let img = r.render_image(&gpu, &frame, w, h, false).unwrap();
+    let thumb = &hand.chain("thumb").unwrap().chain;
+    let robot_tip = thumb
+        .tip_frame(&calibrate::robot_theta(
+            thumb,
+            &cal.map,
+            &[readings[0], readings[1], readings[2], readings[3]],
+        ))
+        .translation;
+    for (k, v) in frame.views.iter().enumerate() {
+        let tip = v.scene.markers[0].position;
+        if k == 1 {
+            assert!(
+                (tip - robot_tip).length() < 1e-9,
+                "the robot view marks the mapped thumb tip"
+            );
+        }
+        let vw = v.rect[2] * w as f64;
+        let vh = v.rect[3] * h as f64;
+        let (px, py) = v.camera.project(tip, vw, vh).unwrap();
+        let (x, y) = (
+            (v.rect[0] * w as f64 + px) as usize,
+            (v.rect[1] * h as f64 + py) as usize,
+        );
+        let got = img.get(x, y);
+        assert!(
+            near(got, TIP_COLOR.rgb_bytes(), 3),
+            "view {k}: pixel {x},{y} is {got:?}, not the tip colour"
+        );
+        // And the tip colour is not everywhere: a little away it is something else.
+        assert!(!near(img.get(x + 12, y), TIP_COLOR.rgb_bytes(), 30));
+    }
+}
+
+fn differing_share(a: &Canvas, b: &Canvas) -> f64 {
+    let n = a.width * a.height;
+    (0..n)
+        .filter(|&i| (0..3).any(|k| a.pixels[i * 4 + k].abs_diff(b.pixels[i * 4 + k]) > 40))
+        .count() as f64
+        / n as f64
+}
+
+#[test]
+fn the_human_and_shadow_workspaces_differ_and_fill_the_view() {
+    let gpu = gpu();
+    let mut r = Renderer::new(&gpu);
+    let mut human = scenes::human_workspace(50_000, 1).unwrap();
+    let mut shadow = scenes::shadow_workspace(ShadowLimits::Hardware, 50_000, 1).unwrap();
+    // Same camera, no text: only the clouds and hands can differ.
+    shadow.views[0].camera = human.views[0].camera;
+    for f in [&mut human, &mut shadow] {
+        f.title = None;
+        f.legend = None;
+    }
+    let a = r.render_image(&gpu, &human, W, H, false).unwrap();
+    let b = r.render_image(&gpu, &shadow, W, H, false).unwrap();
+    let bg = BACKGROUND.rgb_bytes();
+    let filled = |c: &Canvas| {
+        (0..c.width * c.height)
+            .filter(|&i| {
+                !near(
+                    [c.pixels[i * 4], c.pixels[i * 4 + 1], c.pixels[i * 4 + 2]],
+                    bg,
+                    10,
+                )
+            })
+            .count() as f64
+            / (c.width * c.height) as f64
+    };
+    assert!(
+        filled(&a) > 0.05 && filled(&b) > 0.02,
+        "clouds drawn: {} {}",
+        filled(&a),
+        filled(&b)
+    );
+    let d = differing_share(&a, &b);
+    assert!(d > 0.05, "only {:.1}% of pixels differ", d * 100.0);
+}
+
+#[test]
+fn printed_ranges_and_hardware_limits_give_different_workspaces() {
+    let printed = scenes::shadow_workspace(ShadowLimits::Printed, 20_000, 1).unwrap();
+    let hardware = scenes::shadow_workspace(ShadowLimits::Hardware, 20_000, 1).unwrap();
+    let (a, b) = (
+        printed.views[0].scene.bounds().unwrap(),
+        hardware.views[0].scene.bounds().unwrap(),
+    );
+    assert!((a.0 - b.0).length() + (a.1 - b.1).length() > 5.0);
+}
+
+#[test]
+fn multisampling_renders_the_same_picture_smoother() {
+    let gpu = gpu();
+    if !gpu.msaa4 {
+        eprintln!("adapter offers no 4x MSAA for the target format: nothing to compare");
+        return;
+    }
+    let (hand, profile, cal, _) = calibration();
+    let f = scenes::pose(&hand, &profile, &cal.map, &test_readings(25.0), 25.0).unwrap();
+    let mut r = Renderer::new(&gpu);
+    let a = r.render_image(&gpu, &f, W, H, false).unwrap();
+    let b = r.render_image(&gpu, &f, W, H, true).unwrap();
+    let d = differing_share(&a, &b);
+    // Edges change, shapes do not (and every view survives the resolve).
+    assert!(d < 0.03, "{:.2}% differ", d * 100.0);
+    assert!(d > 0.0);
+}
+
+#[test]
+fn render_command_writes_a_png_and_names_the_adapter() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("fig5.png");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_glovemap"))
+        .args([
+            "render",
+            "human-workspace",
+            "--width",
+            "200",
+            "--height",
+            "120",
+            "--samples",
+            "5000",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("adapter"));
+    let img = glovemap::render::snapshot::read_png(&out).unwrap();
+    assert_eq!((img.width, img.height), (200, 120));
+    // Bad input: exit 2, nothing written.
+    let bad = dir.path().join("bad.png");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_glovemap"))
+        .args(["render", "no-such-scene", "--out"])
+        .arg(&bad)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!bad.exists());
+}
