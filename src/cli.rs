@@ -62,6 +62,8 @@ enum Command {
     Grasp(crate::cli_calib::GraspArgs),
     /// Simulate operators wearing a CyberGlove II: sessions, profiles, truth.
     Simulate(SimulateArgs),
+    /// The interactive viewer: both hands live, calibration, workspaces.
+    View(crate::cli_view::ViewArgs),
     /// Render a scene to PNG without a window: workspaces, pose, calibration.
     Render(crate::cli_render::RenderArgs),
     /// Live teleoperation: glove frames in (stdin, UDP, a session), safe robot commands out.
@@ -183,6 +185,7 @@ pub fn run() -> Result<()> {
         Command::Grasp(a) => crate::cli_calib::grasp(a),
         Command::Simulate(a) => simulate(a),
         Command::Reproduce(a) => reproduce(a),
+        Command::View(a) => crate::cli_view::view(a),
         Command::Render(a) => crate::cli_render::render(a),
         Command::Stream(a) => crate::cli_stream::stream(a),
         Command::GloveFeed(a) => crate::cli_stream::feed(a),

@@ -22,4 +22,5 @@ pub mod sim;
 pub mod stream;
 pub mod stream_io;
 pub mod study;
+pub mod viewer;
 pub mod workspace;

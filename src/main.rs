@@ -6,6 +6,7 @@ mod cli;
 mod cli_calib;
 mod cli_render;
 mod cli_stream;
+mod cli_view;
 
 fn main() -> ExitCode {
     match cli::run() {

@@ -359,16 +359,19 @@ impl Camera {
         glam::dcamera::rh::view::look_at_mat4(self.eye(), self.target, self.up())
     }
 
-    /// View → clip, depth 0..1 (wgpu's convention).
+    /// View → clip, depth 0..1 (wgpu's convention). The field of view spans the
+    /// shorter side of the view, so a framed object fits tall and narrow views alike.
     pub fn projection(&self, aspect: f64) -> glam::DMat4 {
         let near = (self.distance * 0.01).max(0.1);
         let far = self.distance * 10.0 + 1000.0;
-        glam::dcamera::rh::proj::directx::perspective(
-            self.fov_y_deg.to_radians(),
-            aspect.max(1e-6),
-            near,
-            far,
-        )
+        let aspect = aspect.max(1e-6);
+        let half = self.fov_y_deg.to_radians() * 0.5;
+        let fov_y = if aspect < 1.0 {
+            2.0 * (half.tan() / aspect).atan()
+        } else {
+            2.0 * half
+        };
+        glam::dcamera::rh::proj::directx::perspective(fov_y, aspect, near, far)
     }
 
     /// World → clip.

@@ -371,6 +371,23 @@ pub fn workspaces(
     Ok((f, overlap))
 }
 
+/// A robot grasp as drawn: the scene, a caption and the numbers behind them.
+#[derive(Debug, Clone)]
+pub struct RobotGrasp {
+    /// What to draw.
+    pub scene: Scene,
+    /// One line: distance, angle, outcome.
+    pub caption: String,
+    /// The contact report.
+    pub report: crate::contact::ContactReport,
+    /// Thumb joints (model convention, clamped).
+    pub thumb: [f64; 5],
+    /// Index joints (model convention, safe).
+    pub ff: Vec<f64>,
+    /// Thumb tip, mm.
+    pub tip: DVec3,
+}
+
 /// One robot grasp: the readings through the map and the profile, the contact
 /// report, and its primitives with a tip marker. Returns the scene and a caption.
 pub fn robot_grasp_scene(
@@ -380,6 +397,18 @@ pub fn robot_grasp_scene(
     readings: &[f64; 8],
     object_mm: f64,
 ) -> Result<(Scene, String), SceneError> {
+    let g = robot_grasp(hand, profile, map, readings, object_mm)?;
+    Ok((g.scene, g.caption))
+}
+
+/// [`robot_grasp_scene`] with the numbers.
+pub fn robot_grasp(
+    hand: &Hand,
+    profile: &Profile,
+    map: &ThumbMap,
+    readings: &[f64; 8],
+    object_mm: f64,
+) -> Result<RobotGrasp, SceneError> {
     let thumb = hand.chain("thumb")?;
     let ff = hand.chain("ff")?;
     let geo = GraspGeometry::of_hand(hand).ok_or_else(|| SceneError::Missing {
@@ -436,7 +465,14 @@ pub fn robot_grasp_scene(
         r.normal_angle_deg,
         r.outcome.name()
     );
-    Ok((s, caption))
+    Ok(RobotGrasp {
+        scene: s,
+        caption,
+        report: r,
+        thumb: qt,
+        ff: qf,
+        tip,
+    })
 }
 
 /// The human hand for glove readings as the profile reads them (the average

@@ -80,6 +80,20 @@ impl Gpu {
         })
     }
 
+    /// The device of an existing wgpu setup (the viewer's window).
+    pub fn from_device(adapter: &wgpu::Adapter, device: wgpu::Device, queue: wgpu::Queue) -> Gpu {
+        let msaa4 = adapter
+            .get_texture_format_features(super::FORMAT)
+            .flags
+            .sample_count_supported(4);
+        Gpu {
+            device,
+            queue,
+            info: adapter.get_info(),
+            msaa4,
+        }
+    }
+
     /// One line for logs: `llvmpipe (LLVM 15.0.6, 256 bits) (Vulkan, Cpu)`.
     pub fn describe(&self) -> String {
         format!(

@@ -444,6 +444,27 @@ impl Renderer {
         Ok(canvas)
     }
 
+    /// Draws a frame into `target` (a `FORMAT` texture of `width`×`height`) and
+    /// submits the work: the viewer's path (its text comes from egui).
+    pub fn render_to(
+        &mut self,
+        gpu: &Gpu,
+        frame: &Frame,
+        target: &wgpu::TextureView,
+        width: u32,
+        height: u32,
+        msaa: bool,
+    ) {
+        let samples = if msaa && gpu.msaa4 { 4 } else { 1 };
+        let mut encoder = gpu
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("viewport"),
+            });
+        self.encode(gpu, frame, target, width, height, samples, &mut encoder);
+        gpu.queue.submit([encoder.finish()]);
+    }
+
     /// Records the drawing of a frame into `target` (a `FORMAT` texture of
     /// `width`×`height`): the viewer's path. No text overlay.
     #[allow(clippy::too_many_arguments)]

@@ -1,0 +1,74 @@
+//! `glovemap view`: the interactive viewer.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+
+use glovemap::viewer::{self, ScreenshotPlan, Startup, ViewError};
+
+use crate::cli::BadInput;
+
+#[derive(clap::Args, Debug)]
+pub struct ViewArgs {
+    /// Session to load (default: the bundled calibration session).
+    #[arg(long)]
+    pub session: Option<PathBuf>,
+    /// Glove profile (default: the bundled one).
+    #[arg(long)]
+    pub glove: Option<PathBuf>,
+    /// Calibration to apply (default: the profile's initial map).
+    #[arg(long)]
+    pub calibration: Option<PathBuf>,
+    /// Attach to a live glove stream, `udp://127.0.0.1:PORT` (e.g. `glovemap stream --tee`).
+    #[arg(long)]
+    pub live: Option<String>,
+    /// Render --frames frames in the window, save its image here and exit.
+    #[arg(long)]
+    pub screenshot: Option<PathBuf>,
+    /// Frames before the --screenshot is taken.
+    #[arg(long, default_value_t = 10)]
+    pub frames: u64,
+    /// Window width, logical pixels.
+    #[arg(long, default_value_t = 1280.0)]
+    pub width: f32,
+    /// Window height, logical pixels.
+    #[arg(long, default_value_t = 720.0)]
+    pub height: f32,
+    /// Points per workspace cloud.
+    #[arg(long, default_value_t = 100_000)]
+    pub workspace_samples: usize,
+    /// Start with both workspace clouds (Figs. 5 and 7) shown.
+    #[arg(long)]
+    pub workspaces: bool,
+}
+
+pub fn view(a: ViewArgs) -> Result<()> {
+    if !(a.width >= 320.0 && a.height >= 200.0 && a.width <= 8192.0 && a.height <= 8192.0) {
+        return Err(BadInput(format!(
+            "--width/--height {}x{}: must be 320x200 to 8192x8192",
+            a.width, a.height
+        ))
+        .into());
+    }
+    if a.frames == 0 {
+        return Err(BadInput("--frames must be at least 1".into()).into());
+    }
+    let startup = Startup {
+        session: a.session,
+        glove: a.glove,
+        calibration: a.calibration,
+        live: a.live,
+        screenshot: a.screenshot.map(|path| ScreenshotPlan {
+            path,
+            frames: a.frames,
+            exit: true,
+        }),
+        workspace_samples: a.workspace_samples,
+        show_workspaces: a.workspaces,
+    };
+    match viewer::run(startup, [a.width, a.height]) {
+        Ok(()) => Ok(()),
+        Err(ViewError::Input(m)) => Err(BadInput(m).into()),
+        Err(e) => Err(e.into()),
+    }
+}

@@ -1,0 +1,1253 @@
+//! The viewer's state and panels. `ViewerApp::ui` draws everything into an
+//! `egui::Ui`: the eframe window and the egui_kittest tests call the same code.
+
+use std::collections::VecDeque;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::Receiver;
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use glam::DVec3;
+
+use super::live::LiveInput;
+use super::viewport::{interact, overlay, Viewport3d};
+use crate::calibrate::{self, Calibration, Metric, Options, Problem};
+use crate::glove::{fmt_num, Grasp, Profile, Session, SENSORS};
+use crate::hand::Hand;
+use crate::mapping::ThumbMap;
+use crate::scene::{Camera, Colormap, Frame, PointCloud, PointData, Scene, View, BACKGROUND};
+use crate::scenes::{self, ShadowLimits};
+
+/// Where the glove readings come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InputMode {
+    /// The eight sliders.
+    Sliders,
+    /// A session file, per grasp or per sample.
+    Playback,
+    /// A live glove stream (UDP).
+    Live,
+}
+
+/// What the viewport shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Layout {
+    /// The Shadow hand only.
+    Shadow,
+    /// The human hand only.
+    Human,
+    /// Human and Shadow side by side, linked cameras.
+    SideBySide,
+}
+
+/// Session playback.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Playback {
+    /// Current grasp.
+    pub grasp: usize,
+    /// Current sample within it (per-sample mode).
+    pub sample: usize,
+    /// Advancing by itself.
+    pub playing: bool,
+    /// Show single samples rather than grasp means.
+    pub per_sample: bool,
+    /// Samples (or grasps) per second while playing.
+    pub rate_hz: f64,
+    accumulator: f64,
+}
+
+/// A screenshot to take after some frames (`--screenshot FILE --frames N`), then exit.
+#[derive(Debug, Clone)]
+pub struct ScreenshotPlan {
+    /// Where.
+    pub path: PathBuf,
+    /// After this many frames.
+    pub frames: u64,
+    /// Close the window once saved.
+    pub exit: bool,
+}
+
+/// Settings the window starts with.
+#[derive(Debug, Clone, Default)]
+pub struct Startup {
+    /// Session to load (default: the bundled calibration session).
+    pub session: Option<PathBuf>,
+    /// Glove profile (default: the bundled one).
+    pub glove: Option<PathBuf>,
+    /// Calibration to apply (default: the profile's initial map).
+    pub calibration: Option<PathBuf>,
+    /// Live stream to attach to.
+    pub live: Option<String>,
+    /// Screenshot plan.
+    pub screenshot: Option<ScreenshotPlan>,
+    /// Workspace samples per cloud.
+    pub workspace_samples: usize,
+    /// Start with the Fig. 5 and Fig. 7 clouds shown.
+    pub show_workspaces: bool,
+}
+
+type Job = Receiver<Result<(Calibration, Vec<f64>), String>>;
+
+/// Everything the viewer knows.
+pub struct ViewerApp {
+    hand: Hand,
+    profile: Profile,
+    profile_path: String,
+    session: Session,
+    session_name: String,
+    session_path: String,
+    grasps: Vec<Grasp>,
+    /// Active input.
+    pub input: InputMode,
+    /// Slider readings (SENSORS order), counts.
+    pub sliders: [f64; 8],
+    /// Object length of the slider and live inputs, mm.
+    pub object_mm: f64,
+    /// Playback state.
+    pub playback: Playback,
+    live: Option<LiveInput>,
+    live_addr: String,
+    /// The thumb map applied to the Shadow hand.
+    pub map: ThumbMap,
+    map_name: String,
+    /// The accepted calibration, if any.
+    pub calibration: Option<Calibration>,
+    /// A finished calibration not yet accepted, with the errors before it.
+    pub candidate: Option<(Calibration, Vec<f64>)>,
+    compare: Option<(String, Calibration)>,
+    compare_path: String,
+    metric: Metric,
+    job: Option<(Job, Instant)>,
+    save_path: String,
+    status: String,
+    /// Worst and RMS error of the applied map on the loaded session, mm.
+    pub session_errors: (f64, f64, Vec<f64>),
+    /// Viewport layout.
+    pub layout: Layout,
+    /// The camera of the Shadow view (the human view shares its angles and distance).
+    pub camera: Camera,
+    human_target: DVec3,
+    camera_set: bool,
+    show_human_ws: bool,
+    show_shadow_ws: bool,
+    show_mapped_ws: bool,
+    clouds: Option<(PointCloud, PointCloud)>,
+    mapped: Option<([f64; 17], PointCloud)>,
+    workspace_samples: usize,
+    msaa: bool,
+    viewport: Option<Viewport3d>,
+    /// The robot grasp of the current input, as last drawn.
+    pub robot: Option<scenes::RobotGrasp>,
+    frame_times: VecDeque<f64>,
+    last_frame: Option<Instant>,
+    /// Frames drawn.
+    pub frames: u64,
+    show_help: bool,
+    screenshot_path: String,
+    plan: Option<ScreenshotPlan>,
+    screenshot_done: Arc<AtomicBool>,
+    screenshot_msg: Arc<Mutex<Option<String>>>,
+    /// Set when a `--screenshot` plan has saved its image and the window should close.
+    pub close_requested: bool,
+}
+
+fn grasp_readings(g: &Grasp) -> [f64; 8] {
+    [
+        g.thumb[0], g.thumb[1], g.thumb[2], g.thumb[3], g.index[0], g.index[1], g.index[2],
+        g.index[3],
+    ]
+}
+
+/// Errors of a map on a session's grasps: worst, RMS, per grasp.
+fn session_errors(
+    hand: &Hand,
+    profile: &Profile,
+    session: &Session,
+    map: &ThumbMap,
+) -> (f64, f64, Vec<f64>) {
+    match Problem::from_session(hand, profile, session, "session") {
+        Ok(p) => {
+            let e: Vec<f64> = p.report(map).iter().map(|g| g.error_mm).collect();
+            let worst = e.iter().copied().fold(0.0, f64::max);
+            let rms = (e.iter().map(|v| v * v).sum::<f64>() / e.len().max(1) as f64).sqrt();
+            (worst, rms, e)
+        }
+        Err(_) => (f64::NAN, f64::NAN, Vec::new()),
+    }
+}
+
+impl ViewerApp {
+    /// The viewer with its defaults and the startup files; errors name the file.
+    pub fn new(s: &Startup) -> Result<ViewerApp, String> {
+        let hand = Hand::load("shadow-e-2013").map_err(|e| e.to_string())?;
+        let profile = Profile::load(s.glove.as_deref()).map_err(|e| e.to_string())?;
+        let (session, session_name) = match &s.session {
+            Some(p) => (
+                Session::from_file(p).map_err(|e| e.to_string())?,
+                p.display().to_string(),
+            ),
+            None => {
+                let (f, t) = crate::assets::CALIBRATION_SESSION;
+                (
+                    Session::parse(t, f).map_err(|e| e.to_string())?,
+                    f.to_string(),
+                )
+            }
+        };
+        let (map, map_name, calibration) = match &s.calibration {
+            Some(p) => {
+                let c = Calibration::from_file(p).map_err(|e| e.to_string())?;
+                (
+                    c.map,
+                    format!("{} ({})", p.display(), c.metric.name()),
+                    Some(c),
+                )
+            }
+            None => (
+                Problem::initial_map(&profile),
+                "initial map (profile)".to_string(),
+                None,
+            ),
+        };
+        let grasps = session.grasps();
+        let sliders = grasps.first().map(grasp_readings).unwrap_or([128.0; 8]);
+        let object_mm = grasps.first().map(|g| g.object_mm).unwrap_or(50.0);
+        let errors = session_errors(&hand, &profile, &session, &map);
+        let mut app = ViewerApp {
+            hand,
+            profile,
+            profile_path: s
+                .glove
+                .as_ref()
+                .map(|p| p.display().to_string())
+                .unwrap_or_default(),
+            session_path: s
+                .session
+                .as_ref()
+                .map(|p| p.display().to_string())
+                .unwrap_or_default(),
+            session,
+            session_name,
+            grasps,
+            input: InputMode::Sliders,
+            sliders,
+            object_mm,
+            playback: Playback {
+                grasp: 0,
+                sample: 0,
+                playing: false,
+                per_sample: false,
+                rate_hz: 2.0,
+                accumulator: 0.0,
+            },
+            live: None,
+            live_addr: s
+                .live
+                .clone()
+                .unwrap_or_else(|| "udp://127.0.0.1:9101".into()),
+            map,
+            map_name,
+            calibration,
+            candidate: None,
+            compare: None,
+            compare_path: String::new(),
+            metric: Metric::Minimax,
+            job: None,
+            save_path: "calibration.json".into(),
+            status: String::new(),
+            session_errors: errors,
+            layout: Layout::SideBySide,
+            camera: Camera::default(),
+            human_target: DVec3::ZERO,
+            camera_set: false,
+            show_human_ws: s.show_workspaces,
+            show_shadow_ws: s.show_workspaces,
+            show_mapped_ws: false,
+            clouds: None,
+            mapped: None,
+            workspace_samples: s.workspace_samples.max(1000),
+            msaa: true,
+            viewport: None,
+            robot: None,
+            frame_times: VecDeque::new(),
+            last_frame: None,
+            frames: 0,
+            show_help: false,
+            screenshot_path: "glovemap-view.png".into(),
+            plan: s.screenshot.clone(),
+            screenshot_done: Arc::new(AtomicBool::new(false)),
+            screenshot_msg: Arc::new(Mutex::new(None)),
+            close_requested: false,
+        };
+        if let Some(addr) = &s.live {
+            app.connect_live(addr.clone());
+        }
+        Ok(app)
+    }
+
+    /// The readings and object of the active input, and where they come from.
+    pub fn current(&self) -> ([f64; 8], f64, String) {
+        match self.input {
+            InputMode::Sliders => (self.sliders, self.object_mm, "sliders".into()),
+            InputMode::Playback => {
+                let Some(g) = self.grasps.get(self.playback.grasp) else {
+                    return (self.sliders, self.object_mm, "no grasp".into());
+                };
+                if self.playback.per_sample {
+                    let rows: Vec<_> = self
+                        .session
+                        .rows
+                        .iter()
+                        .filter(|r| r.object_mm == g.object_mm && r.trial == g.trial)
+                        .collect();
+                    if let Some(r) =
+                        rows.get(self.playback.sample.min(rows.len().saturating_sub(1)))
+                    {
+                        return (
+                            self.session.frame(r),
+                            g.object_mm,
+                            format!("{} line {}", self.session_name, r.line),
+                        );
+                    }
+                }
+                (
+                    grasp_readings(g),
+                    g.object_mm,
+                    format!("grasp {} of {}", self.playback.grasp + 1, self.grasps.len()),
+                )
+            }
+            InputMode::Live => match self.live.as_ref().and_then(|l| l.latest()) {
+                Some((f, age)) => (
+                    f.readings,
+                    self.object_mm,
+                    format!("live, {:.0} ms ago", age * 1e3),
+                ),
+                None => (
+                    self.sliders,
+                    self.object_mm,
+                    "live: no frame yet (showing sliders)".into(),
+                ),
+            },
+        }
+    }
+
+    fn samples_in_grasp(&self) -> usize {
+        self.grasps
+            .get(self.playback.grasp)
+            .map(|g| g.samples)
+            .unwrap_or(1)
+            .max(1)
+    }
+
+    fn step(&mut self, forward: bool) {
+        let n = self.grasps.len().max(1);
+        if self.playback.per_sample {
+            let m = self.samples_in_grasp();
+            if forward {
+                self.playback.sample += 1;
+                if self.playback.sample >= m {
+                    self.playback.sample = 0;
+                    self.playback.grasp = (self.playback.grasp + 1) % n;
+                }
+            } else if self.playback.sample > 0 {
+                self.playback.sample -= 1;
+            } else {
+                self.playback.grasp = (self.playback.grasp + n - 1) % n;
+                self.playback.sample = self.samples_in_grasp() - 1;
+            }
+        } else {
+            self.playback.grasp = if forward {
+                (self.playback.grasp + 1) % n
+            } else {
+                (self.playback.grasp + n - 1) % n
+            };
+            self.playback.sample = 0;
+        }
+    }
+
+    fn connect_live(&mut self, addr: String) {
+        match LiveInput::connect(&addr) {
+            Ok(l) => {
+                self.status = format!("listening on {addr}");
+                self.live = Some(l);
+                self.input = InputMode::Live;
+            }
+            Err(e) => self.status = e,
+        }
+    }
+
+    fn apply_map(&mut self, map: ThumbMap, name: String) {
+        self.map = map;
+        self.map_name = name;
+        self.session_errors = session_errors(&self.hand, &self.profile, &self.session, &self.map);
+    }
+
+    fn load_session(&mut self) {
+        let p = PathBuf::from(self.session_path.trim());
+        match Session::from_file(&p) {
+            Ok(s) => {
+                self.grasps = s.grasps();
+                self.session = s;
+                self.session_name = p.display().to_string();
+                self.playback.grasp = 0;
+                self.playback.sample = 0;
+                self.session_errors =
+                    session_errors(&self.hand, &self.profile, &self.session, &self.map);
+                self.status = format!("loaded {} ({} grasps)", p.display(), self.grasps.len());
+            }
+            Err(e) => self.status = e.to_string(),
+        }
+    }
+
+    fn load_profile(&mut self) {
+        let path = self.profile_path.trim().to_string();
+        let r = if path.is_empty() {
+            Profile::bundled()
+        } else {
+            Profile::from_file(Path::new(&path))
+        };
+        match r {
+            Ok(p) => {
+                self.profile = p;
+                self.session_errors =
+                    session_errors(&self.hand, &self.profile, &self.session, &self.map);
+                self.status = format!("profile {}", self.profile.name);
+            }
+            Err(e) => self.status = e.to_string(),
+        }
+    }
+
+    /// Starts the calibrator on a worker thread (the UI keeps drawing).
+    pub fn start_calibration(&mut self) {
+        if self.job.is_some() {
+            return;
+        }
+        let (tx, rx) = std::sync::mpsc::channel();
+        let (hand, profile, session, metric) = (
+            self.hand.clone(),
+            self.profile.clone(),
+            self.session.clone(),
+            self.metric,
+        );
+        std::thread::spawn(move || {
+            let r = Problem::from_session(&hand, &profile, &session, "session")
+                .map_err(|e| e.to_string())
+                .map(|p| {
+                    let initial = Problem::initial_map(&profile);
+                    let before: Vec<f64> = p.report(&initial).iter().map(|g| g.error_mm).collect();
+                    (
+                        calibrate::calibrate(&p, &profile, metric, &Options::default()),
+                        before,
+                    )
+                });
+            let _ = tx.send(r);
+        });
+        self.job = Some((rx, Instant::now()));
+        self.status = format!("calibrating ({})…", self.metric.name());
+    }
+
+    /// Whether the calibrator is running.
+    pub fn calibrating(&self) -> bool {
+        self.job.is_some()
+    }
+
+    fn poll_job(&mut self) {
+        let Some((rx, t0)) = &self.job else { return };
+        match rx.try_recv() {
+            Ok(Ok((cal, before))) => {
+                self.status = format!(
+                    "{} calibration: worst {:.2} mm, rms {:.2} mm in {:.1} ms (wall {:.0} ms)",
+                    cal.metric.name(),
+                    cal.worst_error_mm,
+                    cal.rms_error_mm,
+                    cal.solve_ms,
+                    t0.elapsed().as_secs_f64() * 1e3
+                );
+                self.candidate = Some((cal, before));
+                self.job = None;
+            }
+            Ok(Err(e)) => {
+                self.status = format!("calibration failed: {e}");
+                self.job = None;
+            }
+            Err(std::sync::mpsc::TryRecvError::Empty) => {}
+            Err(std::sync::mpsc::TryRecvError::Disconnected) => {
+                self.status = "calibration thread ended without a result".into();
+                self.job = None;
+            }
+        }
+    }
+
+    /// Applies the finished calibration.
+    pub fn accept_candidate(&mut self) {
+        if let Some((c, _)) = self.candidate.take() {
+            let name = format!("{} calibration (this session)", c.metric.name());
+            self.apply_map(c.map, name);
+            self.calibration = Some(c);
+        }
+    }
+
+    fn save_calibration(&mut self) {
+        let Some(c) = &self.calibration else {
+            self.status = "no accepted calibration to save".into();
+            return;
+        };
+        let p = PathBuf::from(self.save_path.trim());
+        self.status = match crate::files::write_atomic(&p, c.to_json().as_bytes()) {
+            Ok(()) => format!("wrote {}", p.display()),
+            Err(e) => e.to_string(),
+        };
+    }
+
+    fn load_calibration(&mut self, as_compare: bool) {
+        let path = if as_compare {
+            self.compare_path.clone()
+        } else {
+            self.save_path.clone()
+        };
+        let p = PathBuf::from(path.trim());
+        match Calibration::from_file(&p) {
+            Ok(c) => {
+                if as_compare {
+                    self.compare = Some((p.display().to_string(), c));
+                } else {
+                    self.apply_map(c.map, format!("{} ({})", p.display(), c.metric.name()));
+                    self.calibration = Some(c);
+                }
+                self.status = format!("loaded {}", p.display());
+            }
+            Err(e) => self.status = e.to_string(),
+        }
+    }
+
+    fn clouds(&mut self) -> &(PointCloud, PointCloud) {
+        let n = self.workspace_samples;
+        self.clouds.get_or_insert_with(|| {
+            let pick = |f: Result<Frame, scenes::SceneError>| {
+                f.ok()
+                    .and_then(|f| f.views.into_iter().next())
+                    .and_then(|v| v.scene.clouds.into_iter().next())
+                    .unwrap_or(PointCloud {
+                        data: Arc::new(PointData::default()),
+                        range: (0.0, 1.0),
+                        colormap: Colormap::Viridis,
+                        size_px: 3.0,
+                    })
+            };
+            (
+                pick(scenes::human_workspace(n, 1)),
+                pick(scenes::shadow_workspace(ShadowLimits::Hardware, n, 1)),
+            )
+        })
+    }
+
+    fn mapped_cloud(&mut self) -> Option<PointCloud> {
+        let key = self.map.params();
+        if self.mapped.as_ref().is_none_or(|(k, _)| *k != key) {
+            let pts =
+                scenes::mapped_human_workspace(&self.map, &self.profile, self.workspace_samples, 2)
+                    .ok()?;
+            let c = PointCloud {
+                data: Arc::new(PointData {
+                    values: vec![0.0; pts.len()],
+                    positions: pts,
+                }),
+                range: (0.0, 1.0),
+                colormap: Colormap::Solid(scenes::MAPPED_ONLY),
+                size_px: 3.0,
+            };
+            self.mapped = Some((key, c));
+        }
+        self.mapped.as_ref().map(|(_, c)| c.clone())
+    }
+
+    /// The frame the viewport draws for the current input and settings.
+    pub fn build_frame(&mut self) -> Frame {
+        let (readings, object_mm, _) = self.current();
+        let human = scenes::human_hand_scene(&self.profile, &readings);
+        let robot =
+            scenes::robot_grasp(&self.hand, &self.profile, &self.map, &readings, object_mm).ok();
+        let mut robot_scene = robot.as_ref().map(|r| r.scene.clone()).unwrap_or_default();
+        let caption = robot
+            .as_ref()
+            .map(|r| r.caption.clone())
+            .unwrap_or_else(|| "no robot pose".into());
+        self.robot = robot;
+        if !self.camera_set {
+            self.reset_camera_for(&human, &robot_scene);
+        }
+        let mut human_scene = human;
+        if self.show_human_ws {
+            let c = self.clouds().0.clone();
+            human_scene.clouds.push(c);
+        }
+        if self.show_shadow_ws {
+            let c = self.clouds().1.clone();
+            robot_scene.clouds.push(c);
+        }
+        if self.show_mapped_ws {
+            if let Some(c) = self.mapped_cloud() {
+                robot_scene.clouds.push(c);
+            }
+        }
+        let mut hcam = self.camera;
+        hcam.target = self.human_target;
+        let hv = |rect| View {
+            rect,
+            camera: hcam,
+            scene: human_scene.clone(),
+            caption: Some("human hand (glove, as the profile reads it)".into()),
+        };
+        let rv = |rect| View {
+            rect,
+            camera: self.camera,
+            scene: robot_scene.clone(),
+            caption: Some(format!("Shadow: {caption}")),
+        };
+        let views = match self.layout {
+            Layout::Shadow => vec![rv([0.0, 0.0, 1.0, 1.0])],
+            Layout::Human => vec![hv([0.0, 0.0, 1.0, 1.0])],
+            Layout::SideBySide => vec![hv([0.0, 0.0, 0.5, 1.0]), rv([0.5, 0.0, 0.5, 1.0])],
+        };
+        Frame {
+            views,
+            title: None,
+            legend: None,
+            background: BACKGROUND,
+        }
+    }
+
+    fn reset_camera_for(&mut self, human: &Scene, robot: &Scene) {
+        let frame_on = |s: &Scene| {
+            s.bounds()
+                .map(|(lo, hi)| Camera::framing(lo, hi, -40.0, 20.0))
+        };
+        let r = frame_on(robot).unwrap_or_default();
+        let h = frame_on(human).unwrap_or_default();
+        self.camera = r;
+        self.camera.distance = r.distance.max(h.distance);
+        self.human_target = h.target;
+        self.camera_set = true;
+    }
+
+    /// Resets the camera to frame both hands.
+    pub fn reset_camera(&mut self) {
+        self.camera_set = false;
+    }
+
+    fn frame_stats(&self) -> (f64, f64) {
+        if self.frame_times.is_empty() {
+            return (f64::NAN, f64::NAN);
+        }
+        let mean = self.frame_times.iter().sum::<f64>() / self.frame_times.len() as f64;
+        (mean * 1e3, 1.0 / mean)
+    }
+
+    /// Mean frame time over the last frames, ms.
+    pub fn mean_frame_ms(&self) -> f64 {
+        self.frame_stats().0
+    }
+
+    fn keys(&mut self, ui: &egui::Ui) {
+        if ui.ctx().egui_wants_keyboard_input() {
+            return;
+        }
+        let pressed = |k| ui.input(|i| i.key_pressed(k));
+        if pressed(egui::Key::Space) {
+            self.input = InputMode::Playback;
+            self.playback.playing = !self.playback.playing;
+        }
+        if pressed(egui::Key::ArrowRight) {
+            self.input = InputMode::Playback;
+            self.step(true);
+        }
+        if pressed(egui::Key::ArrowLeft) {
+            self.input = InputMode::Playback;
+            self.step(false);
+        }
+        if pressed(egui::Key::R) {
+            self.reset_camera();
+        }
+        if pressed(egui::Key::Num1) {
+            self.layout = Layout::Shadow;
+        }
+        if pressed(egui::Key::Num2) {
+            self.layout = Layout::Human;
+        }
+        if pressed(egui::Key::Num3) {
+            self.layout = Layout::SideBySide;
+        }
+        if pressed(egui::Key::C) {
+            self.start_calibration();
+        }
+        if pressed(egui::Key::W) {
+            self.show_shadow_ws = !self.show_shadow_ws;
+        }
+        if pressed(egui::Key::M) {
+            self.show_mapped_ws = !self.show_mapped_ws;
+        }
+        if pressed(egui::Key::H) || pressed(egui::Key::F1) {
+            self.show_help = !self.show_help;
+        }
+        if pressed(egui::Key::S) {
+            self.request_screenshot(ui.ctx(), PathBuf::from(&self.screenshot_path), false);
+        }
+    }
+
+    fn request_screenshot(&mut self, ctx: &egui::Context, path: PathBuf, exit: bool) {
+        let done = self.screenshot_done.clone();
+        let msg = self.screenshot_msg.clone();
+        let ctx2 = ctx.clone();
+        ctx.send_viewport_cmd(egui::ViewportCommand::Screenshot(
+            egui::ScreenshotCallback::new(move |img| {
+                let text = match save_color_image(&img, &path) {
+                    Ok(()) => format!("saved {} ({}x{})", path.display(), img.size[0], img.size[1]),
+                    Err(e) => format!("screenshot: {e}"),
+                };
+                eprintln!("view: {text}");
+                if let Ok(mut m) = msg.lock() {
+                    *m = Some(text);
+                }
+                if exit {
+                    done.store(true, Ordering::SeqCst);
+                }
+                ctx2.request_repaint();
+            }),
+        ));
+    }
+
+    /// Advances time-based things (playback, jobs, frame clock).
+    fn tick(&mut self, ui: &egui::Ui) {
+        let now = Instant::now();
+        if let Some(t) = self.last_frame {
+            let dt = (now - t).as_secs_f64();
+            self.frame_times.push_back(dt);
+            if self.frame_times.len() > 120 {
+                self.frame_times.pop_front();
+            }
+            if self.input == InputMode::Playback && self.playback.playing {
+                self.playback.accumulator += dt * self.playback.rate_hz;
+                while self.playback.accumulator >= 1.0 {
+                    self.playback.accumulator -= 1.0;
+                    self.step(true);
+                }
+            }
+        }
+        self.last_frame = Some(now);
+        self.frames += 1;
+        self.poll_job();
+        if let Ok(mut m) = self.screenshot_msg.lock() {
+            if let Some(t) = m.take() {
+                self.status = t;
+            }
+        }
+        if let Some(p) = &self.plan {
+            if self.frames == p.frames {
+                let p = p.clone();
+                self.request_screenshot(ui.ctx(), p.path.clone(), p.exit);
+            }
+        }
+        if self.screenshot_done.load(Ordering::SeqCst) {
+            self.close_requested = true;
+            ui.ctx().send_viewport_cmd(egui::ViewportCommand::Close);
+        }
+        let busy = self.job.is_some()
+            || (self.input == InputMode::Playback && self.playback.playing)
+            || self.input == InputMode::Live
+            || self.plan.is_some();
+        if busy {
+            ui.ctx().request_repaint();
+        }
+    }
+
+    /// Draws the whole viewer into `ui`; `rs` is egui's wgpu state (None draws
+    /// the panels without the 3D viewport).
+    pub fn ui(&mut self, ui: &mut egui::Ui, rs: Option<&egui_wgpu::RenderState>) {
+        self.tick(ui);
+        self.keys(ui);
+        egui::Panel::top("menu").show(ui, |ui| self.top_bar(ui));
+        egui::Panel::bottom("status").show(ui, |ui| self.status_bar(ui));
+        egui::Panel::left("inputs")
+            .resizable(true)
+            .default_size(300.0)
+            .show(ui, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| self.input_panel(ui));
+            });
+        egui::Panel::right("calibration")
+            .resizable(true)
+            .default_size(330.0)
+            .show(ui, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| {
+                    self.contact_panel(ui);
+                    ui.separator();
+                    self.calibration_panel(ui);
+                });
+            });
+        egui::CentralPanel::default().show(ui, |ui| self.viewport_ui(ui, rs));
+        if self.show_help {
+            let mut open = true;
+            egui::Window::new("Help: keyboard and mouse")
+                .open(&mut open)
+                .show(ui.ctx(), help);
+            self.show_help = open;
+        }
+    }
+
+    fn top_bar(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal(|ui| {
+            ui.strong("glovemap view");
+            ui.separator();
+            ui.label("layout:");
+            ui.selectable_value(&mut self.layout, Layout::SideBySide, "side by side (3)");
+            ui.selectable_value(&mut self.layout, Layout::Shadow, "Shadow (1)");
+            ui.selectable_value(&mut self.layout, Layout::Human, "human (2)");
+            ui.separator();
+            ui.checkbox(&mut self.show_human_ws, "Fig. 5 cloud");
+            ui.checkbox(&mut self.show_shadow_ws, "Fig. 7 cloud (W)");
+            ui.checkbox(&mut self.show_mapped_ws, "mapped human (M)");
+            ui.checkbox(&mut self.msaa, "MSAA");
+            ui.separator();
+            if ui.button("reset camera (R)").clicked() {
+                self.reset_camera();
+            }
+            if ui.button("help (H)").clicked() {
+                self.show_help = !self.show_help;
+            }
+        });
+    }
+
+    fn status_bar(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal(|ui| {
+            let (ms, fps) = self.frame_stats();
+            let render = self.viewport.as_ref().map_or(0.0, |v| v.last_render_ms);
+            ui.label(format!(
+                "frame {ms:.1} ms ({fps:.0} fps), 3D {render:.1} ms"
+            ));
+            ui.separator();
+            if let Some(v) = &self.viewport {
+                ui.label(v.describe());
+                ui.separator();
+            }
+            ui.label(&self.status);
+        });
+    }
+
+    fn input_panel(&mut self, ui: &mut egui::Ui) {
+        ui.heading("Input");
+        ui.horizontal(|ui| {
+            ui.selectable_value(&mut self.input, InputMode::Sliders, "sliders");
+            ui.selectable_value(&mut self.input, InputMode::Playback, "session playback");
+            ui.selectable_value(&mut self.input, InputMode::Live, "live");
+        });
+        let (readings, object, source) = self.current();
+        ui.label(format!("source: {source}"));
+        ui.separator();
+        match self.input {
+            InputMode::Sliders => {
+                for (k, name) in SENSORS.iter().enumerate() {
+                    ui.add(
+                        egui::Slider::new(&mut self.sliders[k], 0.0..=255.0)
+                            .text(*name)
+                            .step_by(1.0),
+                    );
+                }
+                ui.add(egui::Slider::new(&mut self.object_mm, 5.0..=100.0).text("object_mm"));
+                if ui.button("sliders from the current grasp").clicked() {
+                    if let Some(g) = self.grasps.get(self.playback.grasp) {
+                        self.sliders = grasp_readings(g);
+                        self.object_mm = g.object_mm;
+                    }
+                }
+            }
+            InputMode::Playback => {
+                ui.horizontal(|ui| {
+                    if ui.button("previous").on_hover_text("left arrow").clicked() {
+                        self.step(false);
+                    }
+                    let label = if self.playback.playing {
+                        "pause"
+                    } else {
+                        "play"
+                    };
+                    if ui.button(label).on_hover_text("space").clicked() {
+                        self.playback.playing = !self.playback.playing;
+                    }
+                    if ui.button("next").on_hover_text("right arrow").clicked() {
+                        self.step(true);
+                    }
+                });
+                ui.checkbox(
+                    &mut self.playback.per_sample,
+                    "per sample (else grasp means)",
+                );
+                ui.add(
+                    egui::Slider::new(&mut self.playback.rate_hz, 0.5..=50.0)
+                        .logarithmic(true)
+                        .text("steps / s"),
+                );
+                let n = self.grasps.len();
+                if n > 0 {
+                    let mut g = self.playback.grasp;
+                    ui.add(egui::Slider::new(&mut g, 0..=n - 1).text("grasp"));
+                    if g != self.playback.grasp {
+                        self.playback.grasp = g;
+                        self.playback.sample = 0;
+                    }
+                }
+                for (k, name) in SENSORS.iter().enumerate() {
+                    ui.label(format!("{name}: {}", fmt_num(readings[k])));
+                }
+                ui.label(format!("object: {} mm", fmt_num(object)));
+            }
+            InputMode::Live => {
+                field(ui, "address", &mut self.live_addr);
+                ui.horizontal(|ui| {
+                    if ui.button("listen").clicked() {
+                        let a = self.live_addr.clone();
+                        self.connect_live(a);
+                    }
+                    if ui.button("stop").clicked() {
+                        self.live = None;
+                        self.status = "live input closed".into();
+                    }
+                });
+                if let Some(l) = &self.live {
+                    ui.label(format!("{} frames, {} dropped", l.frames(), l.dropped()));
+                }
+                ui.label("Feed it with `glovemap stream --tee udp://127.0.0.1:9101 …` or `glovemap glove-feed --to udp://127.0.0.1:9101`.");
+                ui.add(egui::Slider::new(&mut self.object_mm, 5.0..=100.0).text("object_mm"));
+            }
+        }
+        ui.separator();
+        ui.heading("Files");
+        field(ui, "session", &mut self.session_path);
+        if ui.button("load session").clicked() {
+            self.load_session();
+        }
+        ui.label(format!(
+            "loaded: {} ({} grasps)",
+            self.session_name,
+            self.grasps.len()
+        ));
+        field(ui, "glove", &mut self.profile_path);
+        if ui.button("load profile (empty: bundled)").clicked() {
+            self.load_profile();
+        }
+        field(ui, "screenshot", &mut self.screenshot_path);
+        if ui.button("save screenshot (S)").clicked() {
+            let p = PathBuf::from(&self.screenshot_path);
+            self.request_screenshot(ui.ctx(), p, false);
+        }
+    }
+
+    fn contact_panel(&mut self, ui: &mut egui::Ui) {
+        ui.heading("Contact (Shadow)");
+        let Some(r) = &self.robot else {
+            ui.label("no robot pose");
+            return;
+        };
+        let c = &r.report;
+        egui::Grid::new("contact").num_columns(2).show(ui, |ui| {
+            ui.label("thumb tip");
+            ui.label(format!("{:.1}, {:.1}, {:.1} mm", r.tip.x, r.tip.y, r.tip.z));
+            ui.end_row();
+            ui.label("tip distance");
+            ui.label(format!(
+                "{:.1} mm (object {} mm)",
+                c.tip_distance_mm,
+                fmt_num(c.object_mm)
+            ));
+            ui.end_row();
+            ui.label("pad distance");
+            ui.label(format!("{:.1} mm", c.pad_distance_mm));
+            ui.end_row();
+            ui.label("normal angle");
+            ui.label(format!("{:.1}°", c.normal_angle_deg));
+            ui.end_row();
+            for (name, f) in [("thumb", &c.thumb), ("finger", &c.finger)] {
+                ui.label(format!("{name} contact"));
+                ui.label(format!(
+                    "{:?}, {:.0}° to squeeze, {}",
+                    f.side,
+                    f.cone_angle_deg,
+                    if f.in_cone { "in cone" } else { "outside cone" }
+                ));
+                ui.end_row();
+            }
+            ui.label("collisions");
+            ui.label(if c.collisions.is_empty() {
+                "none".to_string()
+            } else {
+                c.collisions
+                    .iter()
+                    .map(|k| format!("{} x {} {:.1} mm", k.thumb_link, k.other, k.depth_mm))
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            });
+            ui.end_row();
+            ui.label("outcome");
+            ui.strong(c.outcome.name());
+            ui.end_row();
+        });
+    }
+
+    fn calibration_panel(&mut self, ui: &mut egui::Ui) {
+        ui.heading("Calibration");
+        ui.label(format!("applied: {}", self.map_name));
+        let (worst, rms, errors) = self.session_errors.clone();
+        ui.label(format!(
+            "worst error: {worst:.2} mm, rms {rms:.2} mm on this session"
+        ));
+        ui.horizontal(|ui| {
+            ui.selectable_value(&mut self.metric, Metric::Minimax, "minimax");
+            ui.selectable_value(&mut self.metric, Metric::LeastSquares, "least squares");
+        });
+        if self.calibrating() {
+            ui.horizontal(|ui| {
+                ui.spinner();
+                ui.label("calibrating…");
+            });
+        } else if ui.button("run calibration (C)").clicked() {
+            self.start_calibration();
+        }
+        let mut accept = false;
+        if let Some((cand, before)) = &self.candidate {
+            ui.label(format!(
+                "result: {} worst {:.2} mm (initial {:.2} mm), rms {:.2} mm, {:.1} ms",
+                cand.metric.name(),
+                cand.worst_error_mm,
+                before.iter().copied().fold(0.0, f64::max),
+                cand.rms_error_mm,
+                cand.solve_ms
+            ));
+            let after: Vec<f64> = cand.grasps.iter().map(|g| g.error_mm).collect();
+            let labels: Vec<String> = cand.grasps.iter().map(|g| fmt_num(g.object_mm)).collect();
+            bar_chart(
+                ui,
+                &labels,
+                &[
+                    ("initial", before, egui::Color32::from_rgb(150, 150, 150)),
+                    ("calibrated", &after, egui::Color32::from_rgb(0, 114, 178)),
+                ],
+            );
+            accept = ui.button("accept").clicked();
+        }
+        if accept {
+            self.accept_candidate();
+        }
+        field(ui, "file", &mut self.save_path);
+        ui.horizontal(|ui| {
+            if ui.button("save").clicked() {
+                self.save_calibration();
+            }
+            if ui.button("load").clicked() {
+                self.load_calibration(false);
+            }
+        });
+        ui.separator();
+        let l = ui.label("compare with (B)");
+        ui.horizontal(|ui| {
+            ui.add(
+                egui::TextEdit::singleline(&mut self.compare_path)
+                    .hint_text("calibration B (JSON)"),
+            )
+            .labelled_by(l.id);
+            if ui.button("load B").clicked() {
+                self.load_calibration(true);
+            }
+        });
+        if let Some((name, b)) = &self.compare {
+            let a_err = errors.clone();
+            let b_err: Vec<f64> =
+                session_errors(&self.hand, &self.profile, &self.session, &b.map).2;
+            let labels: Vec<String> = self.grasps.iter().map(|g| fmt_num(g.object_mm)).collect();
+            egui::Grid::new("compare")
+                .num_columns(3)
+                .striped(true)
+                .show(ui, |ui| {
+                    ui.label("");
+                    ui.strong("A (applied)");
+                    ui.strong(format!("B {}", b.metric.name()));
+                    ui.end_row();
+                    ui.label("worst");
+                    ui.label(format!(
+                        "{:.2} mm",
+                        a_err.iter().copied().fold(0.0, f64::max)
+                    ));
+                    ui.label(format!(
+                        "{:.2} mm",
+                        b_err.iter().copied().fold(0.0, f64::max)
+                    ));
+                    ui.end_row();
+                    for (k, l) in labels.iter().enumerate() {
+                        ui.label(format!("{l} mm"));
+                        ui.label(format!("{:.2}", a_err.get(k).copied().unwrap_or(f64::NAN)));
+                        ui.label(format!("{:.2}", b_err.get(k).copied().unwrap_or(f64::NAN)));
+                        ui.end_row();
+                    }
+                });
+            ui.label(name);
+            bar_chart(
+                ui,
+                &labels,
+                &[
+                    ("A", &a_err, egui::Color32::from_rgb(0, 114, 178)),
+                    ("B", &b_err, egui::Color32::from_rgb(213, 94, 0)),
+                ],
+            );
+        }
+    }
+
+    fn viewport_ui(&mut self, ui: &mut egui::Ui, rs: Option<&egui_wgpu::RenderState>) {
+        let size = ui.available_size();
+        let (rect, response) = ui.allocate_exact_size(size, egui::Sense::click_and_drag());
+        let mut extra = [self.human_target];
+        if interact(&response, ui, &mut self.camera, &mut extra) {
+            self.human_target = extra[0];
+        }
+        if response.double_clicked() {
+            self.reset_camera();
+        }
+        let frame = self.build_frame();
+        let Some(rs) = rs else {
+            ui.painter()
+                .rect_filled(rect, 0.0, egui::Color32::from_gray(235));
+            overlay(ui.painter(), rect, &frame);
+            return;
+        };
+        let ppp = ui.ctx().pixels_per_point();
+        let px = [
+            (rect.width() * ppp).round() as u32,
+            (rect.height() * ppp).round() as u32,
+        ];
+        if px[0] == 0 || px[1] == 0 {
+            return;
+        }
+        if self.viewport.is_none() {
+            let vp = Viewport3d::new(rs);
+            // 4x MSAA costs a software rasterizer more than it gives.
+            self.msaa = !vp.is_software();
+            self.viewport = Some(vp);
+        }
+        let Some(vp) = self.viewport.as_mut() else {
+            return;
+        };
+        let id = vp.draw(rs, &frame, px, self.msaa);
+        ui.painter().image(
+            id,
+            rect,
+            egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
+            egui::Color32::WHITE,
+        );
+        overlay(ui.painter(), rect, &frame);
+    }
+}
+
+/// A labelled one-line text field (the label names it for screen readers too).
+fn field(ui: &mut egui::Ui, label: &str, value: &mut String) {
+    ui.horizontal(|ui| {
+        let l = ui.label(label);
+        ui.text_edit_singleline(value).labelled_by(l.id);
+    });
+}
+
+fn help(ui: &mut egui::Ui) {
+    egui::Grid::new("help")
+        .num_columns(2)
+        .striped(true)
+        .show(ui, |ui| {
+            for (k, what) in [
+                ("drag", "orbit the camera"),
+                ("right/middle drag, shift+drag", "pan"),
+                ("scroll", "zoom"),
+                ("double click, R", "reset the camera"),
+                ("1 / 2 / 3", "Shadow / human / side by side"),
+                ("space", "play / pause the session"),
+                ("Left / Right arrow", "previous / next grasp or sample"),
+                ("C", "run the calibration"),
+                ("W", "Fig. 7 workspace cloud"),
+                ("M", "mapped human workspace cloud"),
+                ("S", "save a screenshot"),
+                ("H, F1", "this help"),
+            ] {
+                ui.strong(k);
+                ui.label(what);
+                ui.end_row();
+            }
+        });
+}
+
+/// A grouped bar chart of per-grasp values, drawn with egui's painter.
+fn bar_chart(ui: &mut egui::Ui, labels: &[String], series: &[(&str, &[f64], egui::Color32)]) {
+    let width = ui.available_width().clamp(120.0, 600.0);
+    let (rect, _) = ui.allocate_exact_size(egui::vec2(width, 140.0), egui::Sense::hover());
+    let p = ui.painter_at(rect);
+    p.rect_filled(rect, 2.0, egui::Color32::from_gray(248));
+    let max = series
+        .iter()
+        .flat_map(|s| s.1.iter().copied())
+        .filter(|v| v.is_finite())
+        .fold(1e-9, f64::max);
+    let plot = egui::Rect::from_min_max(
+        rect.min + egui::vec2(30.0, 18.0),
+        rect.max - egui::vec2(4.0, 16.0),
+    );
+    let n = labels.len().max(1);
+    let group = plot.width() / n as f32;
+    let bw = (group * 0.8) / series.len().max(1) as f32;
+    let small = egui::FontId::proportional(10.0);
+    for (k, l) in labels.iter().enumerate() {
+        let x0 = plot.min.x + k as f32 * group + group * 0.1;
+        for (j, (_, vals, col)) in series.iter().enumerate() {
+            if let Some(v) = vals.get(k).filter(|v| v.is_finite()) {
+                let h = (*v / max) as f32 * plot.height();
+                let r = egui::Rect::from_min_max(
+                    egui::pos2(x0 + j as f32 * bw, plot.max.y - h),
+                    egui::pos2(x0 + (j as f32 + 1.0) * bw - 1.0, plot.max.y),
+                );
+                p.rect_filled(r, 0.0, *col);
+            }
+        }
+        p.text(
+            egui::pos2(x0 + group * 0.4, plot.max.y + 1.0),
+            egui::Align2::CENTER_TOP,
+            l,
+            small.clone(),
+            egui::Color32::from_gray(60),
+        );
+    }
+    p.text(
+        plot.min - egui::vec2(26.0, 14.0),
+        egui::Align2::LEFT_TOP,
+        format!("{max:.1} mm"),
+        small.clone(),
+        egui::Color32::from_gray(60),
+    );
+    let mut x = plot.min.x + 40.0;
+    for (name, _, col) in series {
+        p.rect_filled(
+            egui::Rect::from_min_size(egui::pos2(x, rect.min.y + 4.0), egui::vec2(8.0, 8.0)),
+            0.0,
+            *col,
+        );
+        p.text(
+            egui::pos2(x + 11.0, rect.min.y + 2.0),
+            egui::Align2::LEFT_TOP,
+            *name,
+            small.clone(),
+            egui::Color32::from_gray(40),
+        );
+        x += 80.0;
+    }
+}
+
+/// Writes an egui screenshot as PNG, whole or not at all.
+pub fn save_color_image(img: &egui::ColorImage, path: &Path) -> Result<(), String> {
+    let [w, h] = img.size;
+    let mut c = crate::plot::Canvas::new(w, h);
+    for (i, px) in img.pixels.iter().enumerate() {
+        c.pixels[i * 4..i * 4 + 4].copy_from_slice(&px.to_array());
+    }
+    crate::files::write_atomic(path, &c.to_png()).map_err(|e| e.to_string())
+}

@@ -1,0 +1,95 @@
+//! A live glove stream for the viewer: a UDP socket on loopback, read on its
+//! own thread with the stream's parser (CSV under a header, or JSON frames, as
+//! `glovemap stream --tee` and `glovemap glove-feed` send).
+
+use std::net::UdpSocket;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use crate::stream::{FrameParser, GloveFrame, Parsed};
+
+type Latest = Arc<Mutex<Option<(GloveFrame, Instant)>>>;
+
+/// A listening live input; dropping it stops the thread.
+pub struct LiveInput {
+    latest: Latest,
+    frames: Arc<AtomicU64>,
+    dropped: Arc<AtomicU64>,
+    stop: Arc<AtomicBool>,
+}
+
+impl LiveInput {
+    /// Binds `udp://127.0.0.1:PORT` (loopback only) and starts reading.
+    pub fn connect(addr: &str) -> Result<LiveInput, String> {
+        let a = crate::stream_io::parse_udp("live input", addr).map_err(|e| e.to_string())?;
+        if !a.ip().is_loopback() {
+            return Err(format!(
+                "live input {addr}: the viewer listens on loopback only (127.0.0.1)"
+            ));
+        }
+        let sock = UdpSocket::bind(a).map_err(|e| format!("live input {addr}: {e}"))?;
+        sock.set_read_timeout(Some(Duration::from_millis(100)))
+            .map_err(|e| format!("live input {addr}: {e}"))?;
+        let latest: Latest = Arc::new(Mutex::new(None));
+        let frames = Arc::new(AtomicU64::new(0));
+        let dropped = Arc::new(AtomicU64::new(0));
+        let stop = Arc::new(AtomicBool::new(false));
+        let (l, f, d, s) = (
+            latest.clone(),
+            frames.clone(),
+            dropped.clone(),
+            stop.clone(),
+        );
+        std::thread::spawn(move || {
+            let mut parser = FrameParser::new();
+            let mut buf = vec![0u8; 65536];
+            while !s.load(Ordering::Relaxed) {
+                let Ok(n) = sock.recv(&mut buf) else { continue };
+                let text = String::from_utf8_lossy(&buf[..n]);
+                for line in text.lines() {
+                    match parser.parse(line) {
+                        Parsed::Frame(frame) => {
+                            f.fetch_add(1, Ordering::Relaxed);
+                            if let Ok(mut g) = l.lock() {
+                                *g = Some((frame, Instant::now()));
+                            }
+                        }
+                        Parsed::Dropped(_) => {
+                            d.fetch_add(1, Ordering::Relaxed);
+                        }
+                        Parsed::Control => {}
+                    }
+                }
+            }
+        });
+        Ok(LiveInput {
+            latest,
+            frames,
+            dropped,
+            stop,
+        })
+    }
+
+    /// The newest valid frame and its age in seconds.
+    pub fn latest(&self) -> Option<(GloveFrame, f64)> {
+        let g = self.latest.lock().ok()?;
+        g.as_ref().map(|(f, t)| (*f, t.elapsed().as_secs_f64()))
+    }
+
+    /// Valid frames received.
+    pub fn frames(&self) -> u64 {
+        self.frames.load(Ordering::Relaxed)
+    }
+
+    /// Bad frames dropped.
+    pub fn dropped(&self) -> u64 {
+        self.dropped.load(Ordering::Relaxed)
+    }
+}
+
+impl Drop for LiveInput {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+    }
+}

@@ -1,0 +1,71 @@
+//! `glovemap view`: the interactive viewer. A winit window (through eframe)
+//! with egui panels around the wgpu 3D viewport of [`crate::render`]. UI layer:
+//! depends on the core, never the reverse.
+
+mod app;
+mod live;
+mod viewport;
+
+pub use app::{InputMode, Layout, Playback, ScreenshotPlan, Startup, ViewerApp};
+pub use live::LiveInput;
+
+/// Why the viewer cannot run.
+#[derive(Debug, thiserror::Error)]
+pub enum ViewError {
+    /// No display to open a window on.
+    #[error("no display: $DISPLAY and $WAYLAND_DISPLAY are unset, so glovemap view cannot open a window. Use `glovemap render SCENE --out FILE.png` for pictures without a display, or run under `xvfb-run -a`.")]
+    NoDisplay,
+    /// A startup file is bad.
+    #[error("{0}")]
+    Input(String),
+    /// The window or GPU failed.
+    #[error("the viewer window failed: {0}")]
+    Window(String),
+}
+
+/// Whether a window can be opened here.
+pub fn display_available() -> bool {
+    let set = |k: &str| std::env::var_os(k).is_some_and(|v| !v.is_empty());
+    set("DISPLAY") || set("WAYLAND_DISPLAY")
+}
+
+struct Host {
+    app: ViewerApp,
+}
+
+impl eframe::App for Host {
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        let rs = frame.wgpu_render_state().cloned();
+        self.app.ui(ui, rs.as_ref());
+    }
+
+    fn on_exit(&mut self) {
+        eprintln!(
+            "view: {} frames, mean frame time over the last 120: {:.1} ms",
+            self.app.frames,
+            self.app.mean_frame_ms()
+        );
+    }
+}
+
+/// Opens the window and runs until it is closed.
+pub fn run(startup: Startup, size: [f32; 2]) -> Result<(), ViewError> {
+    if !display_available() {
+        return Err(ViewError::NoDisplay);
+    }
+    let app = ViewerApp::new(&startup).map_err(ViewError::Input)?;
+    let options = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default()
+            .with_title("glovemap view")
+            .with_inner_size(size)
+            .with_min_inner_size([640.0, 400.0]),
+        renderer: eframe::Renderer::Wgpu,
+        ..Default::default()
+    };
+    eframe::run_native(
+        "glovemap view",
+        options,
+        Box::new(move |_cc| Ok(Box::new(Host { app }))),
+    )
+    .map_err(|e| ViewError::Window(e.to_string()))
+}

@@ -1,0 +1,299 @@
+#![allow(clippy::unwrap_used)]
+//! The viewer's panels under egui_kittest (the same `ViewerApp::ui` the window
+//! runs, with the 3D viewport drawn by our renderer on kittest's wgpu device),
+//! and the real window under Xvfb with `--screenshot`.
+//!
+//! Snapshots: tests/snapshots/viewer-*.png; update with
+//! `UPDATE_SNAPSHOTS=1 cargo test --release --test viewer`.
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use egui_kittest::kittest::Queryable;
+use egui_kittest::{Harness, SnapshotOptions};
+use glovemap::viewer::{Startup, ViewerApp};
+
+fn render_state() -> egui_wgpu::RenderState {
+    egui_kittest::wgpu::create_render_state(
+        egui_kittest::wgpu::default_wgpu_setup(),
+        egui_wgpu::RendererOptions::PREDICTABLE,
+    )
+}
+
+fn harness(app: ViewerApp) -> Harness<'static, ViewerApp> {
+    let rs = render_state();
+    let rs2 = rs.clone();
+    Harness::builder()
+        .with_size([1280.0, 720.0])
+        .with_max_steps(20)
+        .renderer(egui_kittest::wgpu::WgpuTestRenderer::from_render_state(rs))
+        .build_ui_state(move |ui, app: &mut ViewerApp| app.ui(ui, Some(&rs2)), app)
+}
+
+fn snapshot_options() -> SnapshotOptions {
+    // Text and the 3D view are anti-aliased differently by different rasterizers.
+    SnapshotOptions::default()
+        .threshold(2.0)
+        .max_failed_pixels(4000)
+}
+
+fn app() -> ViewerApp {
+    ViewerApp::new(&Startup {
+        workspace_samples: 20_000,
+        ..Startup::default()
+    })
+    .unwrap()
+}
+
+#[test]
+fn a_slider_moves_the_shadow_thumb() {
+    let mut h = harness(app());
+    h.run();
+    let before = h.state().robot.as_ref().unwrap().tip;
+    let before_theta = h.state().robot.as_ref().unwrap().thumb;
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "thumb_rotation")
+        .set_value_accesskit(200.0);
+    h.run();
+    assert_eq!(h.state().sliders[0], 200.0);
+    let after = h.state().robot.as_ref().unwrap().tip;
+    let after_theta = h.state().robot.as_ref().unwrap().thumb;
+    assert!(
+        (after - before).length() > 2.0,
+        "tip moved {:.2} mm",
+        (after - before).length()
+    );
+    assert_ne!(before_theta, after_theta);
+    // The contact panel shows the new tip.
+    let text = format!("{:.1}, {:.1}, {:.1} mm", after.x, after.y, after.z);
+    assert!(h.query_by_label(&text).is_some(), "panel shows {text}");
+    h.try_snapshot_options("viewer-slider", &snapshot_options())
+        .unwrap();
+}
+
+#[test]
+fn running_the_calibration_lowers_the_shown_worst_error() {
+    let mut h = harness(app());
+    h.run();
+    let before = h.state().session_errors.0;
+    assert!(h
+        .query_by_label_contains(&format!("worst error: {before:.2} mm"))
+        .is_some());
+    h.get_by_label("run calibration (C)").click();
+    // The calibrator runs on its own thread: the UI keeps stepping meanwhile.
+    let t0 = Instant::now();
+    let mut frames_while_busy = 0;
+    h.step();
+    while h.state().calibrating() {
+        h.step();
+        frames_while_busy += 1;
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "calibration did not finish"
+        );
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    eprintln!("{frames_while_busy} frames drawn while the calibrator ran");
+    h.run();
+    assert!(h.state().candidate.is_some());
+    h.get_by_label("accept").click();
+    h.run();
+    let after = h.state().session_errors.0;
+    assert!(
+        after < before * 0.5,
+        "worst error {before:.2} -> {after:.2} mm"
+    );
+    assert!(h
+        .query_by_label_contains(&format!("worst error: {after:.2} mm"))
+        .is_some());
+    assert!(h
+        .query_by_label_contains(&format!("worst error: {before:.2} mm"))
+        .is_none());
+    h.try_snapshot_options("viewer-calibrated", &snapshot_options())
+        .unwrap();
+}
+
+#[test]
+fn playback_steps_through_the_session_grasps() {
+    let mut h = harness(app());
+    h.run();
+    h.get_by_label("session playback").click();
+    h.run();
+    let first = h.state().current();
+    h.key_press(egui::Key::ArrowRight);
+    h.run();
+    let second = h.state().current();
+    assert_eq!(h.state().playback.grasp, 1);
+    assert_ne!(first.1, second.1, "the next grasp holds another object");
+}
+
+fn xvfb_run() -> Option<PathBuf> {
+    std::env::var_os("PATH").and_then(|p| {
+        std::env::split_paths(&p)
+            .map(|d| d.join("xvfb-run"))
+            .find(|f| f.exists())
+    })
+}
+
+#[test]
+fn the_real_window_under_xvfb_saves_a_screenshot_of_the_hands() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("window.png");
+    let bin = env!("CARGO_BIN_EXE_glovemap");
+    let args = [
+        "view",
+        "--frames",
+        "5",
+        "--width",
+        "900",
+        "--height",
+        "560",
+        "--screenshot",
+    ];
+    let status = match xvfb_run() {
+        Some(x) => std::process::Command::new(x)
+            .args(["-a", "-s", "-screen 0 1280x1024x24", bin])
+            .args(args)
+            .arg(&out)
+            .output()
+            .unwrap(),
+        None => {
+            assert!(
+                std::env::var_os("DISPLAY").is_some(),
+                "this test needs xvfb-run (apt-get install xvfb xauth) or a display"
+            );
+            std::process::Command::new(bin)
+                .args(args)
+                .arg(&out)
+                .output()
+                .unwrap()
+        }
+    };
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+    let img = glovemap::render::snapshot::read_png(&out).unwrap();
+    assert_eq!((img.width, img.height), (900, 560), "the window's size");
+    // Not blank: many colours.
+    let mut colours = std::collections::HashSet::new();
+    let (mut skin, mut robot) = (0, 0);
+    for px in img.pixels.chunks(4) {
+        colours.insert([px[0] / 8, px[1] / 8, px[2] / 8]);
+        let (r, g, b) = (px[0] as i32, px[1] as i32, px[2] as i32);
+        // The human hand's skin tone, lit: red over green over blue.
+        if r > g + 15 && g > b + 10 && r > 120 {
+            skin += 1;
+        }
+        // The Shadow's blue-grey links.
+        if b > r + 25 && b > 70 && g > r {
+            robot += 1;
+        }
+    }
+    assert!(colours.len() > 50, "{} colours: blank?", colours.len());
+    assert!(skin > 300, "human hand pixels: {skin}");
+    assert!(robot > 300, "Shadow hand pixels: {robot}");
+    let err = String::from_utf8_lossy(&status.stderr);
+    assert!(err.contains("mean frame time"), "{err}");
+}
+
+#[test]
+fn without_a_display_view_names_render() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_glovemap"))
+        .arg("view")
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("glovemap render"), "{err}");
+}
+
+#[test]
+fn the_help_panel_and_workspace_layers_draw_with_every_glyph() {
+    // kittest panics on a glyph the fonts lack: every label must render as text.
+    let mut h = harness(app());
+    h.run();
+    h.key_press(egui::Key::H);
+    h.key_press(egui::Key::W);
+    h.key_press(egui::Key::M);
+    h.run();
+    assert!(h.query_by_label("orbit the camera").is_some());
+    h.get_by_label("Fig. 5 cloud").click();
+    h.run();
+    let frame = h.state_mut().build_frame();
+    // Side by side: the human view has the Fig. 5 cloud, the Shadow view Fig. 7 and the mapped one.
+    assert_eq!(frame.views[0].scene.clouds.len(), 1);
+    assert_eq!(frame.views[1].scene.clouds.len(), 2);
+    h.try_snapshot_options("viewer-help-layers", &snapshot_options())
+        .unwrap();
+}
+
+#[test]
+fn the_viewer_attaches_to_a_stream_tee_and_shows_the_live_hands() {
+    let dir = tempfile::tempdir().unwrap();
+    let bin = env!("CARGO_BIN_EXE_glovemap");
+    let cal = dir.path().join("cal.json");
+    assert!(std::process::Command::new(bin)
+        .args(["calibrate", "--out"])
+        .arg(&cal)
+        .stdout(std::process::Stdio::null())
+        .status()
+        .unwrap()
+        .success());
+    let port = std::net::UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let addr = format!("udp://127.0.0.1:{port}");
+    let mut h = harness(
+        ViewerApp::new(&Startup {
+            live: Some(addr.clone()),
+            workspace_samples: 20_000,
+            ..Startup::default()
+        })
+        .unwrap(),
+    );
+    // Live input repaints continuously: step, never run to a settled state.
+    h.run_steps(2);
+    let session =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/sessions/example-test.csv");
+    let mut stream = std::process::Command::new(bin)
+        .args(["stream", "--quiet", "--rate", "100", "--calibration"])
+        .arg(&cal)
+        .arg("--input")
+        .arg(&session)
+        .args(["--tee", &addr])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    while !h.state().current().2.starts_with("live,") {
+        h.step();
+        assert!(
+            t0.elapsed() < Duration::from_secs(20),
+            "no live frame arrived"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let _ = stream.kill();
+    let _ = stream.wait();
+    // Let the live thread take what was already in flight.
+    std::thread::sleep(Duration::from_millis(300));
+    h.run_steps(2);
+    let (readings, object, _) = h.state().current();
+    let hand = glovemap::hand::Hand::load("shadow-e-2013").unwrap();
+    let thumb = &hand.chain("thumb").unwrap().chain;
+    let want = glovemap::calibrate::robot_theta(
+        thumb,
+        &h.state().map,
+        &[readings[0], readings[1], readings[2], readings[3]],
+    );
+    let robot = h.state().robot.as_ref().unwrap();
+    assert_eq!(robot.thumb, want, "the Shadow thumb follows the live frame");
+    assert_eq!(robot.report.object_mm, object);
+    assert!(readings.iter().all(|v| (0.0..=255.0).contains(v)));
+}
