@@ -621,7 +621,11 @@ fn reproduce(a: ReproduceArgs) -> Result<()> {
             w.iter().copied().fold(0.0, f64::max)
         );
     }
-    println!("wrote {} (report.md and 3 charts)", a.out.display());
+    println!(
+        "wrote {} (report.md and {} figures)",
+        a.out.display(),
+        files.len() - 1
+    );
     Ok(())
 }
 
