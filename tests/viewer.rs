@@ -297,3 +297,37 @@ fn the_viewer_attaches_to_a_stream_tee_and_shows_the_live_hands() {
     assert_eq!(robot.report.object_mm, object);
     assert!(readings.iter().all(|v| (0.0..=255.0).contains(v)));
 }
+
+#[test]
+fn two_calibrations_compare_side_by_side() {
+    // A fixed relative path (tests run in the package root), so the snapshot's
+    // text does not change from run to run.
+    let b = PathBuf::from("target/viewer-test/ls.json");
+    assert!(std::process::Command::new(env!("CARGO_BIN_EXE_glovemap"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(["calibrate", "--metric", "least-squares", "--out"])
+        .arg(&b)
+        .stdout(std::process::Stdio::null())
+        .status()
+        .unwrap()
+        .success());
+    assert!(std::env::current_dir().unwrap().join(&b).exists());
+    let mut h = harness(app());
+    h.run();
+    let field = h.get_by_role_and_label(egui::accesskit::Role::TextInput, "compare with (B)");
+    field.focus();
+    field.type_text(b.to_str().unwrap());
+    h.run();
+    h.get_by_label("load B").click();
+    h.run();
+    assert_eq!(h.state().layout, glovemap::viewer::Layout::CompareAB);
+    let frame = h.state_mut().build_frame();
+    assert_eq!(frame.views.len(), 2);
+    let tip = |k: usize| frame.views[k].scene.markers[0].position;
+    // The initial map (A) and the least-squares calibration (B) put the thumb elsewhere.
+    assert!((tip(0) - tip(1)).length() > 1.0);
+    assert!(frame.views[1].caption.as_ref().unwrap().starts_with("B "));
+    assert!(h.query_by_label("A (applied)").is_some());
+    h.try_snapshot_options("viewer-compare", &snapshot_options())
+        .unwrap();
+}

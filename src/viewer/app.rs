@@ -39,6 +39,9 @@ pub enum Layout {
     Human,
     /// Human and Shadow side by side, linked cameras.
     SideBySide,
+    /// The Shadow hand under the applied calibration (A) and under the comparison
+    /// one (B), side by side, linked cameras.
+    CompareAB,
 }
 
 /// Session playback.
@@ -511,6 +514,7 @@ impl ViewerApp {
             Ok(c) => {
                 if as_compare {
                     self.compare = Some((p.display().to_string(), c));
+                    self.layout = Layout::CompareAB;
                 } else {
                     self.apply_map(c.map, format!("{} ({})", p.display(), c.metric.name()));
                     self.calibration = Some(c);
@@ -605,10 +609,31 @@ impl ViewerApp {
             scene: robot_scene.clone(),
             caption: Some(format!("Shadow: {caption}")),
         };
-        let views = match self.layout {
-            Layout::Shadow => vec![rv([0.0, 0.0, 1.0, 1.0])],
-            Layout::Human => vec![hv([0.0, 0.0, 1.0, 1.0])],
-            Layout::SideBySide => vec![hv([0.0, 0.0, 0.5, 1.0]), rv([0.5, 0.0, 0.5, 1.0])],
+        let views = match (self.layout, &self.compare) {
+            (Layout::Shadow, _) | (Layout::CompareAB, None) => vec![rv([0.0, 0.0, 1.0, 1.0])],
+            (Layout::Human, _) => vec![hv([0.0, 0.0, 1.0, 1.0])],
+            (Layout::SideBySide, _) => vec![hv([0.0, 0.0, 0.5, 1.0]), rv([0.5, 0.0, 0.5, 1.0])],
+            (Layout::CompareAB, Some((_, b))) => {
+                let mut a = rv([0.0, 0.0, 0.5, 1.0]);
+                a.caption = Some(format!("A (applied): {caption}"));
+                let rb =
+                    scenes::robot_grasp(&self.hand, &self.profile, &b.map, &readings, object_mm)
+                        .ok();
+                let mut scene_b = rb.as_ref().map(|r| r.scene.clone()).unwrap_or_default();
+                scene_b.clouds = robot_scene.clouds.clone();
+                let cap_b = rb
+                    .map(|r| r.caption)
+                    .unwrap_or_else(|| "no robot pose".into());
+                vec![
+                    a,
+                    View {
+                        rect: [0.5, 0.0, 0.5, 1.0],
+                        camera: self.camera,
+                        scene: scene_b,
+                        caption: Some(format!("B ({}): {cap_b}", b.metric.name())),
+                    },
+                ]
+            }
         };
         Frame {
             views,
@@ -677,6 +702,9 @@ impl ViewerApp {
         }
         if pressed(egui::Key::Num3) {
             self.layout = Layout::SideBySide;
+        }
+        if pressed(egui::Key::Num4) && self.compare.is_some() {
+            self.layout = Layout::CompareAB;
         }
         if pressed(egui::Key::C) {
             self.start_calibration();
@@ -802,6 +830,10 @@ impl ViewerApp {
             ui.selectable_value(&mut self.layout, Layout::SideBySide, "side by side (3)");
             ui.selectable_value(&mut self.layout, Layout::Shadow, "Shadow (1)");
             ui.selectable_value(&mut self.layout, Layout::Human, "human (2)");
+            ui.add_enabled_ui(self.compare.is_some(), |ui| {
+                ui.selectable_value(&mut self.layout, Layout::CompareAB, "A | B (4)")
+                    .on_disabled_hover_text("load a calibration B in the calibration panel");
+            });
             ui.separator();
             ui.checkbox(&mut self.show_human_ws, "Fig. 5 cloud");
             ui.checkbox(&mut self.show_shadow_ws, "Fig. 7 cloud (W)");
@@ -1162,7 +1194,10 @@ fn help(ui: &mut egui::Ui) {
                 ("right/middle drag, shift+drag", "pan"),
                 ("scroll", "zoom"),
                 ("double click, R", "reset the camera"),
-                ("1 / 2 / 3", "Shadow / human / side by side"),
+                (
+                    "1 / 2 / 3 / 4",
+                    "Shadow / human / side by side / calibrations A | B",
+                ),
                 ("space", "play / pause the session"),
                 ("Left / Right arrow", "previous / next grasp or sample"),
                 ("C", "run the calibration"),
