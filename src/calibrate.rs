@@ -16,8 +16,9 @@
 //! under an exact L1 penalty so every subproblem is feasible. Steps are accepted
 //! by the ratio of actual to predicted decrease of the merit
 //! `max_i Δd_i + M Σ max(0, c_i + ½)`. **Least squares** is the same machinery
-//! with `Σ |r_i + J_i s|²` (a QP). Subproblems are solved by Clarabel (interior
-//! point). Derivatives are analytic through the kinematics; a clamped joint has
+//! with `Σ |r_i + J_i s|²` (a QP). Subproblems are solved by the dense
+//! interior-point solver of [`crate::conic`] (Clarabel when it gives up); the
+//! model value at a step is computed from the step itself. Derivatives are analytic through the kinematics; a clamped joint has
 //! zero derivative, which is the robot's own behaviour.
 //!
 //! Phases (see [`calibrate_from`]): a fast Levenberg–Marquardt phase from every
@@ -593,7 +594,7 @@ fn subproblem(evals: &[Eval], metric: Metric, o: &Options, radius: f64) -> Optio
             row[k] = 1e-9;
         }
     } else {
-        // Σ |r + J s|² = sᵀ(ΣJᵀJ)s + 2(ΣJᵀr)ᵀs + const; Clarabel minimises ½sᵀPs + qᵀs.
+        // Σ |r + J s|² = sᵀ(ΣJᵀJ)s + 2(ΣJᵀr)ᵀs + const; the solvers minimise ½sᵀPs + qᵀs.
         for (e, j) in evals.iter().zip(&jr) {
             let r = [e.r.x, e.r.y, e.r.z];
             for a in 0..ns {
@@ -660,8 +661,85 @@ fn subproblem(evals: &[Eval], metric: Metric, o: &Options, radius: f64) -> Optio
             cones.push(SupportedConeT::SecondOrderConeT(4));
         }
     }
-    let a = csc_from_rows(&rows, n);
-    let pm = csc_from_cols(&pcols, n);
+    let z = match dense_solve(
+        &p_dense,
+        &q,
+        &rows,
+        &rhs,
+        n_nonneg,
+        minimax.then_some(evals.len()),
+        n,
+    ) {
+        Some(z) => z,
+        None => clarabel_solve(&pcols, &q, &rows, &rhs, &cones, n)?,
+    };
+    let s: Vec<f64> = z[..ns].to_vec();
+    // Model merit at the step, from the step itself (not the solver's epigraph
+    // variable), so that an inexact solve can only slow the trust region down.
+    let viol: f64 = near
+        .iter()
+        .map(|&k| {
+            let lin = evals[k].c + (0..ns).map(|i| jc[k][i] * s[i]).sum::<f64>();
+            (lin - o.cone_cos()).max(0.0)
+        })
+        .sum();
+    let lin_norms = evals.iter().zip(&jr).map(|(e, j)| {
+        let mut v = [e.r.x, e.r.y, e.r.z];
+        for (c, vc) in v.iter_mut().enumerate() {
+            *vc += (0..ns).map(|i| j[c][i] * s[i]).sum::<f64>();
+        }
+        v[0] * v[0] + v[1] * v[1] + v[2] * v[2]
+    });
+    let model = if minimax {
+        lin_norms.fold(0.0f64, |a, v| a.max(v.sqrt()))
+    } else {
+        lin_norms.sum()
+    };
+    Some((s, model + penalty * viol))
+}
+
+/// The subproblem through the dense interior-point solver of [`crate::conic`]:
+/// `p_dense` covers the first `N_PARAMS` variables, `rows` are `A z + s = b`
+/// with `n_nonneg` nonnegative rows and then, for minimax, `socs` cones of 4.
+fn dense_solve(
+    p_dense: &[Vec<f64>],
+    q: &[f64],
+    rows: &[Vec<(usize, f64)>],
+    rhs: &[f64],
+    n_nonneg: usize,
+    socs: Option<usize>,
+    n: usize,
+) -> Option<Vec<f64>> {
+    let mut p = nalgebra::DMatrix::zeros(n, n);
+    for (a, row) in p_dense.iter().enumerate() {
+        for (b, v) in row.iter().enumerate() {
+            p[(a, b)] = *v;
+        }
+    }
+    let mut g = nalgebra::DMatrix::zeros(rows.len(), n);
+    for (r, row) in rows.iter().enumerate() {
+        for &(c, v) in row {
+            g[(r, c)] += v;
+        }
+    }
+    let cone = crate::conic::Cone {
+        l: n_nonneg,
+        soc: vec![4; socs.unwrap_or(0)],
+    };
+    crate::conic::solve(&p, q, &g, rhs, &cone, 1e-7).ok()
+}
+
+/// The subproblem through Clarabel (the fallback).
+fn clarabel_solve(
+    pcols: &[Vec<(usize, f64)>],
+    q: &[f64],
+    rows: &[Vec<(usize, f64)>],
+    rhs: &[f64],
+    cones: &[SupportedConeT<f64>],
+    n: usize,
+) -> Option<Vec<f64>> {
+    let a = csc_from_rows(rows, n);
+    let pm = csc_from_cols(pcols, n);
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
         .max_iter(100)
@@ -671,32 +749,12 @@ fn subproblem(evals: &[Eval], metric: Metric, o: &Options, radius: f64) -> Optio
         .presolve_enable(false)
         .build()
         .ok()?;
-    let mut solver = DefaultSolver::new(&pm, &q, &a, &rhs, &cones, settings).ok()?;
+    let mut solver = DefaultSolver::new(&pm, q, &a, rhs, cones, settings).ok()?;
     solver.solve();
     match solver.solution.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => {}
-        _ => return None,
+        SolverStatus::Solved | SolverStatus::AlmostSolved => Some(solver.solution.x.clone()),
+        _ => None,
     }
-    let z = &solver.solution.x;
-    let s: Vec<f64> = z[..ns].to_vec();
-    // Model merit at the step.
-    let viol: f64 = (0..m).map(|k| z[iv + k].max(0.0)).sum();
-    let model = if minimax {
-        z[it]
-    } else {
-        evals
-            .iter()
-            .zip(&jr)
-            .map(|(e, j)| {
-                let mut v = [e.r.x, e.r.y, e.r.z];
-                for (c, vc) in v.iter_mut().enumerate() {
-                    *vc += (0..ns).map(|i| j[c][i] * s[i]).sum::<f64>();
-                }
-                v[0] * v[0] + v[1] * v[1] + v[2] * v[2]
-            })
-            .sum()
-    };
-    Some((s, model + penalty * viol))
 }
 
 fn csc_from_rows(rows: &[Vec<(usize, f64)>], n: usize) -> CscMatrix<f64> {

@@ -6,6 +6,7 @@
 
 pub mod assets;
 pub mod calibrate;
+pub mod conic;
 pub mod contact;
 pub mod evaluate;
 pub mod files;
