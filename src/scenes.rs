@@ -131,51 +131,18 @@ fn frame_of(scene: Scene, camera: Camera, title: &str, legend: Option<Legend>) -
     f
 }
 
-/// Fig. 5: the human-thumb model's tip workspace, coloured by height, with the
-/// thumb at mid-range.
-pub fn human_workspace(samples: usize, seed: u64) -> Result<Frame, SceneError> {
-    check_samples(samples)?;
-    let hand = Hand::load("human-thumb")?;
-    let thumb = thumb_of(&hand)?;
-    let ws = Workspace::sample(thumb, Sampling::Random { samples, seed });
-    let (mut s, range) = cloud_scene(&ws, size_for(samples));
-    let names: Vec<String> = thumb.joints.iter().map(|j| j.name.clone()).collect();
-    s.primitives.extend(chain_primitives(
-        thumb,
-        &mid(thumb),
-        &[8.0, 8.0, 7.0, 6.0],
-        Role::Human,
-        &[],
-        &names,
-    ));
-    let cam = Camera::framing(ws.min.min(DVec3::ZERO), ws.max, -55.0, 25.0);
-    Ok(frame_of(
-        s,
-        cam,
-        "Fig. 5: human-thumb tip workspace",
-        Some(Legend {
-            title: "tip z mm".into(),
-            min: range.0,
-            max: range.1,
-            colormap: Colormap::Viridis,
-            entries: vec![],
-        }),
-    ))
-}
-
-/// Fig. 7: the Shadow thumb's tip workspace, with Table 2's printed ranges or the
-/// hardware limits, coloured by height, with the thumb at mid-range.
-pub fn shadow_workspace(
-    limits: ShadowLimits,
+/// A workspace figure: a hand's thumb-tip cloud coloured by height, with the
+/// thumb at mid-range, a ground grid, the axes and a height legend.
+fn workspace_figure(
+    hand_name: &str,
+    role: Role,
+    radii: &[f64],
+    title: &str,
     samples: usize,
     seed: u64,
 ) -> Result<Frame, SceneError> {
     check_samples(samples)?;
-    let (name, what) = match limits {
-        ShadowLimits::Printed => ("shadow-thumb-paper", "printed ranges"),
-        ShadowLimits::Hardware => ("shadow-e-2013", "hardware limits"),
-    };
-    let hand = Hand::load(name)?;
+    let hand = Hand::load(hand_name)?;
     let thumb = thumb_of(&hand)?;
     let ws = Workspace::sample(thumb, Sampling::Random { samples, seed });
     let (mut s, range) = cloud_scene(&ws, size_for(samples));
@@ -183,8 +150,8 @@ pub fn shadow_workspace(
     s.primitives.extend(chain_primitives(
         thumb,
         &mid(thumb),
-        &[8.0, 8.0, 8.0, 7.0, 6.5],
-        Role::Robot,
+        radii,
+        role,
         &[],
         &names,
     ));
@@ -197,7 +164,7 @@ pub fn shadow_workspace(
     Ok(frame_of(
         s,
         cam,
-        &format!("Fig. 7: Shadow thumb-tip workspace, {what}"),
+        title,
         Some(Legend {
             title: "tip z mm".into(),
             min: range.0,
@@ -206,6 +173,40 @@ pub fn shadow_workspace(
             entries: vec![],
         }),
     ))
+}
+
+/// Fig. 5: the human-thumb model's tip workspace, coloured by height, with the
+/// thumb at mid-range.
+pub fn human_workspace(samples: usize, seed: u64) -> Result<Frame, SceneError> {
+    workspace_figure(
+        "human-thumb",
+        Role::Human,
+        &[8.0, 8.0, 7.0, 6.0],
+        "Fig. 5: human-thumb tip workspace",
+        samples,
+        seed,
+    )
+}
+
+/// Fig. 7: the Shadow thumb's tip workspace, with Table 2's printed ranges or the
+/// hardware limits, coloured by height, with the thumb at mid-range.
+pub fn shadow_workspace(
+    limits: ShadowLimits,
+    samples: usize,
+    seed: u64,
+) -> Result<Frame, SceneError> {
+    let (name, what) = match limits {
+        ShadowLimits::Printed => ("shadow-thumb-paper", "printed ranges"),
+        ShadowLimits::Hardware => ("shadow-e-2013", "hardware limits"),
+    };
+    workspace_figure(
+        name,
+        Role::Robot,
+        &[8.0, 8.0, 8.0, 7.0, 6.5],
+        &format!("Fig. 7: Shadow thumb-tip workspace, {what}"),
+        samples,
+        seed,
+    )
 }
 
 /// The human thumb's workspace carried through a linear map onto the Shadow

@@ -326,6 +326,28 @@ fn uniform_layout(
     })
 }
 
+/// A uniform buffer holding `bytes` and its bind group (binding 0 of `layout`).
+fn uniform_bind(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    label: &str,
+    bytes: &[u8],
+) -> wgpu::BindGroup {
+    let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(label),
+        contents: bytes,
+        usage: wgpu::BufferUsages::UNIFORM,
+    });
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(label),
+        layout,
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: buffer.as_entire_binding(),
+        }],
+    })
+}
+
 impl Renderer {
     /// Compiles the shaders and makes the unit meshes.
     pub fn new(gpu: &Gpu) -> Renderer {
@@ -643,19 +665,7 @@ impl Renderer {
                 0.0,
             ],
         };
-        let ubuf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("view uniform"),
-            contents: bytemuck::bytes_of(&u),
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
-        let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("view"),
-            layout: &self.view_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: ubuf.as_entire_binding(),
-            }],
-        });
+        let bind = uniform_bind(device, &self.view_layout, "view", bytemuck::bytes_of(&u));
         let s: &Scene = &v.scene;
         let mut items = Vec::new();
         for p in &s.primitives {
@@ -756,19 +766,7 @@ impl Renderer {
                 ],
                 lut: std::array::from_fn(|i| linear(table[i])),
             };
-            let cbuf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("cloud uniform"),
-                contents: bytemuck::bytes_of(&cu),
-                usage: wgpu::BufferUsages::UNIFORM,
-            });
-            let cbind = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("cloud"),
-                layout: &self.cloud_layout,
-                entries: &[wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: cbuf.as_entire_binding(),
-                }],
-            });
+            let cbind = uniform_bind(device, &self.cloud_layout, "cloud", bytemuck::bytes_of(&cu));
             clouds.push((cbind, key));
         }
         let markers = (!s.markers.is_empty()).then(|| {
