@@ -19,10 +19,7 @@ fn bench(c: &mut Criterion) {
     let p = Problem::from_session(&hand, &profile, &session, file).expect("problem");
     let cal = calibrate::calibrate(&p, &profile, Metric::Minimax, &Options::default());
     let g = &session.grasps()[4];
-    let readings = [
-        g.thumb[0], g.thumb[1], g.thumb[2], g.thumb[3], g.index[0], g.index[1], g.index[2],
-        g.index[3],
-    ];
+    let readings = g.readings();
     let mut frame = scenes::pose(&hand, &profile, &cal.map, &readings, g.object_mm).expect("pose");
     let ws = scenes::shadow_workspace(ShadowLimits::Hardware, 200_000, 1).expect("workspace");
     let cloud = ws.views[0].scene.clouds[0].clone();

@@ -158,10 +158,7 @@ pub fn build_frame(a: &RenderArgs) -> Result<Frame> {
                                 a.object_mm, a.trial
                             ))
                         })?;
-                    [
-                        g.thumb[0], g.thumb[1], g.thumb[2], g.thumb[3], g.index[0], g.index[1],
-                        g.index[2], g.index[3],
-                    ]
+                    g.readings()
                 }
             };
             scenes::pose(&hand, &profile, &cal.map, &readings, a.object_mm)?

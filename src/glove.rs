@@ -155,6 +155,14 @@ fn sensor_known(name: &str) -> bool {
             .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
 }
 
+impl Grasp {
+    /// The eight mean readings in [`SENSORS`] order (thumb, then index).
+    pub fn readings(&self) -> Frame {
+        let (t, i) = (self.thumb, self.index);
+        [t[0], t[1], t[2], t[3], i[0], i[1], i[2], i[3]]
+    }
+}
+
 impl Session {
     /// Reads a session file.
     pub fn from_file(path: &Path) -> Result<Session, GloveError> {

@@ -436,8 +436,10 @@ pub struct PointData {
     pub values: Vec<f64>,
 }
 
-/// A point cloud, drawn as round sprites with depth.
-#[derive(Debug, Clone, PartialEq)]
+/// A point cloud, drawn as round sprites with depth. Two clouds sharing one
+/// `Arc` of data compare equal without reading their points (the viewer compares
+/// every frame with the last).
+#[derive(Debug, Clone)]
 pub struct PointCloud {
     /// The points.
     pub data: std::sync::Arc<PointData>,
@@ -447,6 +449,15 @@ pub struct PointCloud {
     pub colormap: Colormap,
     /// Sprite diameter, pixels (at a 720-pixel-high view; scaled with height).
     pub size_px: f64,
+}
+
+impl PartialEq for PointCloud {
+    fn eq(&self, other: &PointCloud) -> bool {
+        (std::sync::Arc::ptr_eq(&self.data, &other.data) || self.data == other.data)
+            && self.range == other.range
+            && self.colormap == other.colormap
+            && self.size_px == other.size_px
+    }
 }
 
 /// A line segment (grids, axes, traces), 1 pixel wide.

@@ -611,10 +611,7 @@ pub fn calibration(
     let mut views = Vec::with_capacity(n);
     let ff = hand.chain("ff")?;
     for (k, g) in grasps.iter().enumerate() {
-        let readings = [
-            g.thumb[0], g.thumb[1], g.thumb[2], g.thumb[3], g.index[0], g.index[1], g.index[2],
-            g.index[3],
-        ];
+        let readings = g.readings();
         let (scene, _) = robot_grasp_scene(hand, profile, &cal.map, &readings, g.object_mm)?;
         let q = index_joints(profile, ff, &g.index);
         let (f, z) = ff.chain.tip_and_normal(&q);

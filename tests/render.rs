@@ -48,10 +48,7 @@ fn test_readings(object_mm: f64) -> [f64; 8] {
         .into_iter()
         .find(|g| g.object_mm == object_mm)
         .unwrap();
-    [
-        g.thumb[0], g.thumb[1], g.thumb[2], g.thumb[3], g.index[0], g.index[1], g.index[2],
-        g.index[3],
-    ]
+    g.readings()
 }
 
 fn frames() -> Vec<(&'static str, Frame)> {

@@ -49,6 +49,15 @@ fn joints_of(v: &serde_json::Value, names: &[String; N_JOINTS]) -> [f64; N_JOINT
     std::array::from_fn(|k| v[&names[k]].as_f64().unwrap())
 }
 
+/// A frame with all eight readings at `v` counts, no time stamp or sequence.
+fn frame(v: f64) -> GloveFrame {
+    GloveFrame {
+        readings: [v; 8],
+        t_s: None,
+        seq: None,
+    }
+}
+
 fn assert_safe(c: &RobotChains, j: &[f64; N_JOINTS]) {
     for (k, (lo, hi)) in c.limits().iter().enumerate() {
         assert!(
@@ -110,16 +119,8 @@ fn velocity_limit_bounds_every_step_and_converges() {
     let opts = Pipeline::default_options(&c);
     let vmax = opts.max_velocity;
     let mut p = Pipeline::new(c.clone(), cal_map, Profile::bundled().unwrap(), opts);
-    let a = GloveFrame {
-        readings: [40.0; 8],
-        t_s: None,
-        seq: None,
-    };
-    let b = GloveFrame {
-        readings: [220.0; 8],
-        t_s: None,
-        seq: None,
-    };
+    let a = frame(40.0);
+    let b = frame(220.0);
     let first = p.step(&a, 0.0).joints;
     let target = c.target(&cal_map, &Profile::bundled().unwrap(), &b.readings);
     let mut prev = first;
@@ -160,16 +161,8 @@ fn lowpass_smooths_a_step() {
         max_dt: 0.05,
     };
     let mut p = Pipeline::new(c.clone(), map, profile.clone(), opts);
-    let a = GloveFrame {
-        readings: [100.0; 8],
-        t_s: None,
-        seq: None,
-    };
-    let b = GloveFrame {
-        readings: [140.0; 8],
-        t_s: None,
-        seq: None,
-    };
+    let a = frame(100.0);
+    let b = frame(140.0);
     let ja = p.step(&a, 0.0).joints;
     let jb = c.target(&map, &profile, &b.readings);
     let j1 = p.step(&b, 0.01).joints;

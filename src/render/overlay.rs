@@ -28,6 +28,18 @@ fn shade_box(c: &mut Canvas, x0: i64, y0: i64, x1: i64, y1: i64) {
     }
 }
 
+/// Text at (x, y) on a lightened box one font pixel wider all round.
+fn boxed_text(c: &mut Canvas, x: i64, y: i64, text: &str, s: i64, color: [u8; 3]) {
+    shade_box(
+        c,
+        x - s,
+        y - s,
+        x + Canvas::text_width(text, s) + s,
+        y + 8 * s,
+    );
+    c.text(x, y, text, s, color);
+}
+
 /// Draws every text item of `frame` onto `canvas` (the frame's own render).
 pub fn draw(canvas: &mut Canvas, frame: &Frame) {
     let (w, h) = (canvas.width as f64, canvas.height as f64);
@@ -54,27 +66,13 @@ pub fn draw(canvas: &mut Canvas, frame: &Frame) {
                     l.color.rgb_bytes(),
                     0,
                 );
-                shade_box(
-                    canvas,
-                    tx - s,
-                    ty - s,
-                    tx + Canvas::text_width(&text, s) + s,
-                    ty + 8 * s,
-                );
-                canvas.text(tx, ty, &text, s, l.color.rgb_bytes());
+                boxed_text(canvas, tx, ty, &text, s, l.color.rgb_bytes());
             }
         }
         if let Some(cap) = &v.caption {
             let text = cap.to_uppercase();
             let (tx, ty) = (x0 as i64 + 4 * s, y0 as i64 + 4 * s);
-            shade_box(
-                canvas,
-                tx - s,
-                ty - s,
-                tx + Canvas::text_width(&text, s) + s,
-                ty + 8 * s,
-            );
-            canvas.text(tx, ty, &text, s, INK);
+            boxed_text(canvas, tx, ty, &text, s, INK);
         }
     }
     if let Some(t) = &frame.title {

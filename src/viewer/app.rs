@@ -118,7 +118,8 @@ pub struct ViewerApp {
     pub calibration: Option<Calibration>,
     /// A finished calibration not yet accepted, with the errors before it.
     pub candidate: Option<(Calibration, Vec<f64>)>,
-    compare: Option<(String, Calibration)>,
+    /// Calibration B: its file, itself, its per-grasp errors on the session.
+    compare: Option<(String, Calibration, Vec<f64>)>,
     compare_path: String,
     metric: Metric,
     job: Option<(Job, Instant)>,
@@ -155,14 +156,8 @@ pub struct ViewerApp {
     pub close_requested: bool,
 }
 
-fn grasp_readings(g: &Grasp) -> [f64; 8] {
-    [
-        g.thumb[0], g.thumb[1], g.thumb[2], g.thumb[3], g.index[0], g.index[1], g.index[2],
-        g.index[3],
-    ]
-}
-
-/// Errors of a map on a session's grasps: worst, RMS, per grasp.
+/// Errors of a map on a session's grasps (the pose the robot takes): worst,
+/// RMS, per grasp.
 fn session_errors(
     hand: &Hand,
     profile: &Profile,
@@ -171,10 +166,9 @@ fn session_errors(
 ) -> (f64, f64, Vec<f64>) {
     match Problem::from_session(hand, profile, session, "session") {
         Ok(p) => {
-            let e: Vec<f64> = p.report(map).iter().map(|g| g.error_mm).collect();
-            let worst = e.iter().copied().fold(0.0, f64::max);
-            let rms = (e.iter().map(|v| v * v).sum::<f64>() / e.len().max(1) as f64).sqrt();
-            (worst, rms, e)
+            let c = calibrate::calibrate_from(&p, Metric::Initial, *map, &Options::default());
+            let e = c.grasps.iter().map(|g| g.error_mm).collect();
+            (c.worst_error_mm, c.rms_error_mm, e)
         }
         Err(_) => (f64::NAN, f64::NAN, Vec::new()),
     }
@@ -214,7 +208,7 @@ impl ViewerApp {
             ),
         };
         let grasps = session.grasps();
-        let sliders = grasps.first().map(grasp_readings).unwrap_or([128.0; 8]);
+        let sliders = grasps.first().map(Grasp::readings).unwrap_or([128.0; 8]);
         let object_mm = grasps.first().map(|g| g.object_mm).unwrap_or(50.0);
         let errors = session_errors(&hand, &profile, &session, &map);
         let mut app = ViewerApp {
@@ -315,7 +309,7 @@ impl ViewerApp {
                     }
                 }
                 (
-                    grasp_readings(g),
+                    g.readings(),
                     g.object_mm,
                     format!("grasp {} of {}", self.playback.grasp + 1, self.grasps.len()),
                 )
@@ -383,7 +377,16 @@ impl ViewerApp {
     fn apply_map(&mut self, map: ThumbMap, name: String) {
         self.map = map;
         self.map_name = name;
+        self.refresh_errors();
+    }
+
+    /// Recomputes the errors of the applied map and of calibration B on the
+    /// session: after the map, the session or the profile changed (not every frame).
+    fn refresh_errors(&mut self) {
         self.session_errors = session_errors(&self.hand, &self.profile, &self.session, &self.map);
+        if let Some((_, b, errors)) = &mut self.compare {
+            *errors = session_errors(&self.hand, &self.profile, &self.session, &b.map).2;
+        }
     }
 
     fn load_session(&mut self) {
@@ -395,8 +398,7 @@ impl ViewerApp {
                 self.session_name = p.display().to_string();
                 self.playback.grasp = 0;
                 self.playback.sample = 0;
-                self.session_errors =
-                    session_errors(&self.hand, &self.profile, &self.session, &self.map);
+                self.refresh_errors();
                 self.status = format!("loaded {} ({} grasps)", p.display(), self.grasps.len());
             }
             Err(e) => self.status = e.to_string(),
@@ -413,8 +415,7 @@ impl ViewerApp {
         match r {
             Ok(p) => {
                 self.profile = p;
-                self.session_errors =
-                    session_errors(&self.hand, &self.profile, &self.session, &self.map);
+                self.refresh_errors();
                 self.status = format!("profile {}", self.profile.name);
             }
             Err(e) => self.status = e.to_string(),
@@ -513,7 +514,8 @@ impl ViewerApp {
         match Calibration::from_file(&p) {
             Ok(c) => {
                 if as_compare {
-                    self.compare = Some((p.display().to_string(), c));
+                    let errors = session_errors(&self.hand, &self.profile, &self.session, &c.map).2;
+                    self.compare = Some((p.display().to_string(), c, errors));
                     self.layout = Layout::CompareAB;
                 } else {
                     self.apply_map(c.map, format!("{} ({})", p.display(), c.metric.name()));
@@ -613,7 +615,7 @@ impl ViewerApp {
             (Layout::Shadow, _) | (Layout::CompareAB, None) => vec![rv([0.0, 0.0, 1.0, 1.0])],
             (Layout::Human, _) => vec![hv([0.0, 0.0, 1.0, 1.0])],
             (Layout::SideBySide, _) => vec![hv([0.0, 0.0, 0.5, 1.0]), rv([0.5, 0.0, 0.5, 1.0])],
-            (Layout::CompareAB, Some((_, b))) => {
+            (Layout::CompareAB, Some((_, b, _))) => {
                 let mut a = rv([0.0, 0.0, 0.5, 1.0]);
                 a.caption = Some(format!("A (applied): {caption}"));
                 let rb =
@@ -887,7 +889,7 @@ impl ViewerApp {
                 ui.add(egui::Slider::new(&mut self.object_mm, 5.0..=100.0).text("object_mm"));
                 if ui.button("sliders from the current grasp").clicked() {
                     if let Some(g) = self.grasps.get(self.playback.grasp) {
-                        self.sliders = grasp_readings(g);
+                        self.sliders = g.readings();
                         self.object_mm = g.object_mm;
                     }
                 }
@@ -1089,10 +1091,8 @@ impl ViewerApp {
                 self.load_calibration(true);
             }
         });
-        if let Some((name, b)) = &self.compare {
+        if let Some((name, b, b_err)) = &self.compare {
             let a_err = errors.clone();
-            let b_err: Vec<f64> =
-                session_errors(&self.hand, &self.profile, &self.session, &b.map).2;
             let labels: Vec<String> = self.grasps.iter().map(|g| fmt_num(g.object_mm)).collect();
             egui::Grid::new("compare")
                 .num_columns(3)
@@ -1125,7 +1125,7 @@ impl ViewerApp {
                 &labels,
                 &[
                     ("A", &a_err, egui::Color32::from_rgb(0, 114, 178)),
-                    ("B", &b_err, egui::Color32::from_rgb(213, 94, 0)),
+                    ("B", b_err, egui::Color32::from_rgb(213, 94, 0)),
                 ],
             );
         }
