@@ -259,17 +259,18 @@ impl Problem {
             .collect()
     }
 
-    fn eval(&self, map: &ThumbMap, t: &Target, grad: bool) -> Eval {
-        self.eval_with(map, t, grad, None)
+    fn eval(&self, map: &ThumbMap, t: &Target) -> Eval {
+        self.eval_with(map, t, None)
     }
 
-    /// [`Problem::eval`] with the clamp exact (`None`: what the robot does) or
-    /// smoothed over `Some(width)` radians (softplus on both limits), which the
-    /// fast phase uses so that it does not stall where a joint meets its limit.
-    fn eval_with(&self, map: &ThumbMap, t: &Target, grad: bool, smooth: Option<f64>) -> Eval {
+    /// The joints a map gives for a grasp and `dθ/d raw` per joint, with the
+    /// clamp exact (`None`: what the robot does; the gain is 0 or 1) or
+    /// smoothed over `Some(width)` radians (softplus on both limits; the gain is
+    /// a sigmoid difference), which the fast phase uses so that it does not
+    /// stall where a joint meets its limit.
+    fn joints(&self, map: &ThumbMap, t: &Target, smooth: Option<f64>) -> ([f64; 5], [f64; 5]) {
         let raw = map.apply(&t.beta);
         let mut th = [0.0; 5];
-        // d θ / d raw per joint: 0 or 1 when exact, a sigmoid difference when smooth.
         let mut gain = [0.0; 5];
         for (k, j) in self.thumb.chain.joints.iter().enumerate() {
             match smooth {
@@ -282,26 +283,34 @@ impl Problem {
                     };
                 }
                 Some(w) => {
-                    let sp = |z: f64| if z > 30.0 { z } else { z.exp().ln_1p() };
-                    let sig = |z: f64| 1.0 / (1.0 + (-z).exp());
                     let (a, b) = ((raw[k] - j.lower) / w, (raw[k] - j.upper) / w);
-                    th[k] = j.lower + w * (sp(a) - sp(b));
-                    gain[k] = sig(a) - sig(b);
+                    let (spa, sga) = softplus_sigmoid(a);
+                    let (spb, sgb) = softplus_sigmoid(b);
+                    th[k] = j.lower + w * (spa - spb);
+                    gain[k] = sga - sgb;
                 }
             }
         }
+        (th, gain)
+    }
+
+    /// The residual `p − target` and the cone value `c` of a grasp (no derivatives).
+    fn value_with(&self, map: &ThumbMap, t: &Target, smooth: Option<f64>) -> (DVec3, f64) {
+        let (th, _) = self.joints(map, t, smooth);
+        let (p, z) = self.thumb.chain.tip_and_normal(&th);
+        (p - t.target, z.dot(t.ff_normal))
+    }
+
+    /// The residual, the cone value and their derivatives with respect to the
+    /// 17 parameters, with the clamp as in [`Problem::joints`].
+    fn eval_with(&self, map: &ThumbMap, t: &Target, smooth: Option<f64>) -> Eval {
+        let (th, gain) = self.joints(map, t, smooth);
         let mut e = Eval {
             r: DVec3::ZERO,
             c: 0.0,
             dr: [[0.0; N_PARAMS]; 3],
             dc: [0.0; N_PARAMS],
         };
-        if !grad {
-            let (p, z) = self.thumb.chain.tip_and_normal(&th);
-            e.r = p - t.target;
-            e.c = z.dot(t.ff_normal);
-            return e;
-        }
         let jac = self.thumb.chain.jacobian(&th);
         e.r = jac.tip - t.target;
         e.c = jac.normal.dot(t.ff_normal);
@@ -343,8 +352,8 @@ impl Problem {
         self.targets
             .iter()
             .map(|t| {
-                let e = self.eval(map, t, false);
-                (e.r.length(), e.c)
+                let (r, c) = self.value_with(map, t, None);
+                (r.length(), c)
             })
             .unzip()
     }
@@ -355,7 +364,7 @@ impl Problem {
         self.targets
             .iter()
             .map(|t| {
-                let e = self.eval(map, t, true);
+                let e = self.eval(map, t);
                 let d = e.r.length();
                 let mut gd = [0.0; N_PARAMS];
                 if d > 0.0 {
@@ -373,6 +382,26 @@ impl Problem {
     pub fn initial_map(profile: &Profile) -> ThumbMap {
         NOMINAL.initial_map(profile)
     }
+}
+
+/// softplus `ln(1 + eᶻ)` and its derivative, the logistic sigmoid, from one
+/// exponential; past |z| = 40 both are their limits to within 1e-17.
+fn softplus_sigmoid(z: f64) -> (f64, f64) {
+    if z > 40.0 {
+        return (z, 1.0);
+    }
+    if z < -40.0 {
+        return (0.0, 0.0);
+    }
+    // e = e^(−|z|) ∈ (0, 1]: no overflow on either side.
+    let e = (-z.abs()).exp();
+    let sp = z.max(0.0) + e.ln_1p();
+    let sig = if z >= 0.0 {
+        1.0 / (1.0 + e)
+    } else {
+        e / (1.0 + e)
+    };
+    (sp, sig)
 }
 
 /// `clamp(A (β − b))`: the Table 2 joints the robot takes for thumb readings.
@@ -527,14 +556,30 @@ fn penalty_for(metric: Metric, o: &Options) -> f64 {
 }
 
 fn merit(p: &Problem, map: &ThumbMap, metric: Metric, o: &Options) -> f64 {
+    merit_parts(p, map, metric, o).0
+}
+
+/// The merit and the total cone violation it includes.
+fn merit_parts(p: &Problem, map: &ThumbMap, metric: Metric, o: &Options) -> (f64, f64) {
     let penalty = penalty_for(metric, o);
-    let cone = o.cone_cos();
+    let cone = solver_cone(o);
     let (d, c) = p.residuals(map);
     let viol: f64 = c.iter().map(|c| (c - cone).max(0.0)).sum();
-    match metric {
+    let value = match metric {
         Metric::LeastSquares => d.iter().map(|v| v * v).sum::<f64>() + penalty * viol,
         _ => d.iter().copied().fold(0.0, f64::max) + penalty * viol,
-    }
+    };
+    (value, viol)
+}
+
+/// The exact solvers aim this far (in cos, about 0.003°) inside the cone: the
+/// penalty leaves violations of order 1e-5 at convergence, and a calibration
+/// reported at 119.999° would be flagged as outside the cone it was asked for.
+const FEASIBILITY_MARGIN: f64 = 5e-5;
+
+/// The bound on `z_T · z_I` the exact solvers use.
+fn solver_cone(o: &Options) -> f64 {
+    o.cone_cos() - FEASIBILITY_MARGIN
 }
 
 /// How close (in cos) to its bound a cone must be to enter a subproblem.
@@ -550,7 +595,7 @@ fn subproblem(evals: &[Eval], metric: Metric, o: &Options, radius: f64) -> Optio
     // cannot be reached inside the trust region's first steps, and the merit
     // (which counts every cone) rejects any step that does reach it.
     let near: Vec<usize> = (0..evals.len())
-        .filter(|&k| evals[k].c > o.cone_cos() - NEAR_CONE)
+        .filter(|&k| evals[k].c > solver_cone(o) - NEAR_CONE)
         .collect();
     let m = near.len();
     // Variables: s (17), [t], v (one per near cone).
@@ -629,7 +674,7 @@ fn subproblem(evals: &[Eval], metric: Metric, o: &Options, radius: f64) -> Optio
             .collect();
         row.push((iv + slot, -1.0));
         rows.push(row);
-        rhs.push(o.cone_cos() - evals[k].c);
+        rhs.push(solver_cone(o) - evals[k].c);
     }
     for k in 0..m {
         rows.push(vec![(iv + k, -1.0)]);
@@ -680,7 +725,7 @@ fn subproblem(evals: &[Eval], metric: Metric, o: &Options, radius: f64) -> Optio
         .iter()
         .map(|&k| {
             let lin = evals[k].c + (0..ns).map(|i| jc[k][i] * s[i]).sum::<f64>();
-            (lin - o.cone_cos()).max(0.0)
+            (lin - solver_cone(o)).max(0.0)
         })
         .sum();
     let lin_norms = evals.iter().zip(&jr).map(|(e, j)| {
@@ -710,23 +755,22 @@ fn dense_solve(
     socs: Option<usize>,
     n: usize,
 ) -> Option<Vec<f64>> {
-    let mut p = nalgebra::DMatrix::zeros(n, n);
+    let mut p = vec![0.0; n * n];
     for (a, row) in p_dense.iter().enumerate() {
-        for (b, v) in row.iter().enumerate() {
-            p[(a, b)] = *v;
-        }
-    }
-    let mut g = nalgebra::DMatrix::zeros(rows.len(), n);
-    for (r, row) in rows.iter().enumerate() {
-        for &(c, v) in row {
-            g[(r, c)] += v;
-        }
+        p[a * n..a * n + row.len()].copy_from_slice(row);
     }
     let cone = crate::conic::Cone {
         l: n_nonneg,
         soc: vec![4; socs.unwrap_or(0)],
     };
-    crate::conic::solve(&p, q, &g, rhs, &cone, 1e-7).ok()
+    let prog = crate::conic::Program {
+        p: &p,
+        q,
+        g: rows,
+        h: rhs,
+        cone: &cone,
+    };
+    crate::conic::solve(&prog, SUBPROBLEM_TOLERANCE).ok()
 }
 
 /// The subproblem through Clarabel (the fallback).
@@ -785,14 +829,33 @@ fn csc_from_cols(cols: &[Vec<(usize, f64)>], nrows: usize) -> CscMatrix<f64> {
     CscMatrix::new(nrows, cols.len(), colptr, rowval, nzval)
 }
 
+/// Relative accuracy of the subproblem solves: the trust region reads the
+/// model's value from the step itself, so a looser solve can only slow it
+/// down, and 1e-6 saves a sixth of the interior-point iterations of 1e-7.
+const SUBPROBLEM_TOLERANCE: f64 = 1e-6;
+
+/// First trust radius (scaled units) of the least-squares polish: it starts
+/// from the converged fast phase, where only small steps pay.
+const POLISH_RADIUS: f64 = 0.01;
+
+/// First trust radius of the minimax run from the least-squares optimum (a
+/// radius of 1 was rejected twice in a row on typical sessions).
+const MINIMAX_RADIUS: f64 = 0.1;
+
 /// Iterations the stall test looks back over.
-const STALL_WINDOW: usize = 5;
+const STALL_WINDOW: usize = 3;
 
 /// One trust-region run from a start; returns the map and the iterations used.
-fn run(p: &Problem, start: ThumbMap, metric: Metric, o: &Options) -> (ThumbMap, usize) {
+fn run(
+    p: &Problem,
+    start: ThumbMap,
+    metric: Metric,
+    o: &Options,
+    radius0: f64,
+) -> (ThumbMap, usize) {
     let mut map = start;
-    let mut phi = merit(p, &map, metric, o);
-    let mut radius = 1.0;
+    let (mut phi, mut viol) = merit_parts(p, &map, metric, o);
+    let mut radius = radius0;
     let mut iters = 0;
     // Merit after each iteration, for the stall test below.
     let mut history: Vec<f64> = Vec::with_capacity(o.max_iterations);
@@ -800,14 +863,16 @@ fn run(p: &Problem, start: ThumbMap, metric: Metric, o: &Options) -> (ThumbMap, 
         iters += 1;
         // Past the fast phase, steps that move a joint across its clamp are
         // alternately rejected and accepted and the merit creeps: stop when the
-        // last `STALL_WINDOW` iterations gained less than `o.stall` of it.
-        if history.len() >= STALL_WINDOW
+        // last `STALL_WINDOW` iterations gained less than `o.stall` of it, and
+        // no cone is violated (a violation is worth its iterations).
+        if viol == 0.0
+            && history.len() >= STALL_WINDOW
             && history[history.len() - STALL_WINDOW] - phi < o.stall * phi.abs().max(1e-12)
         {
             break;
         }
         history.push(phi);
-        let evals: Vec<Eval> = p.targets.iter().map(|t| p.eval(&map, t, true)).collect();
+        let evals: Vec<Eval> = p.targets.iter().map(|t| p.eval(&map, t)).collect();
         let Some((s, model)) = subproblem(&evals, metric, o, radius) else {
             radius *= 0.25;
             if radius < 1e-9 {
@@ -824,12 +889,13 @@ fn run(p: &Problem, start: ThumbMap, metric: Metric, o: &Options) -> (ThumbMap, 
             x[k] += SCALE[k] * s[k];
         }
         let trial = ThumbMap::from_params(&x);
-        let phi_new = merit(p, &trial, metric, o);
+        let (phi_new, viol_new) = merit_parts(p, &trial, metric, o);
         let rho = (phi - phi_new) / predicted;
         let step = s.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         if rho > 1e-4 && phi_new.is_finite() {
             map = trial;
             phi = phi_new;
+            viol = viol_new;
             if rho > 0.75 && step > 0.9 * radius {
                 radius = (radius * 2.0).min(50.0);
             }
@@ -878,64 +944,82 @@ fn lm(
     max_steps: usize,
     wc: f64,
 ) -> (ThumbMap, usize) {
-    use nalgebra::{SMatrix, SVector};
-    type M17 = SMatrix<f64, N_PARAMS, N_PARAMS>;
-    type V17 = SVector<f64, N_PARAMS>;
+    use crate::conic::dot4;
+    const NN: usize = N_PARAMS * N_PARAMS;
+    // Four rows per grasp (x, y, z, cone), padded for the inner products.
+    let rb = (4 * p.targets.len()).div_ceil(4) * 4;
     let cone = o.cone_cos() - CONE_MARGIN;
-    let cost_of = |m: &ThumbMap| -> f64 {
-        p.targets
-            .iter()
-            .zip(weights)
-            .map(|(t, w)| {
-                let e = p.eval_with(m, t, false, Some(SMOOTH_CLAMP));
-                w * e.r.length_squared() + wc * (e.c - cone).max(0.0).powi(2)
-            })
-            .sum()
+    // Evaluates every grasp with derivatives: fills the stacked rows √w J
+    // (scaled, column by column: jt[k * rb + row]) and residuals √w r, and
+    // returns the cost Σ w |r|² + W Σ max(0, c − cone)² = |rv|². A trial is
+    // evaluated this way too, so that an accepted one brings its Jacobian along.
+    let fill = |m: &ThumbMap, jt: &mut [f64], rv: &mut [f64]| -> f64 {
+        let swc = wc.sqrt();
+        for (i, (t, &w)) in p.targets.iter().zip(weights).enumerate() {
+            let e = p.eval_with(m, t, Some(SMOOTH_CLAMP));
+            let sw = w.sqrt();
+            let r = [e.r.x, e.r.y, e.r.z];
+            for c in 0..3 {
+                let row = 4 * i + c;
+                rv[row] = sw * r[c];
+                for k in 0..N_PARAMS {
+                    jt[k * rb + row] = sw * e.dr[c][k] * SCALE[k];
+                }
+            }
+            let viol = e.c - cone;
+            let row = 4 * i + 3;
+            let on = if viol > 0.0 { swc } else { 0.0 };
+            rv[row] = on * viol;
+            for k in 0..N_PARAMS {
+                jt[k * rb + row] = on * e.dc[k] * SCALE[k];
+            }
+        }
+        dot4(rv, rv)
     };
+    let mut jt = vec![0.0; N_PARAMS * rb];
+    let mut rv = vec![0.0; rb];
+    let mut jt_trial = jt.clone();
+    let mut rv_trial = rv.clone();
     let mut map = start;
-    let mut cost = cost_of(&map);
+    let mut cost = fill(&map, &mut jt, &mut rv);
     let mut lambda = 1e-3;
     let mut steps = 0;
     while steps < max_steps {
         steps += 1;
-        let mut h = M17::zeros();
-        let mut g = V17::zeros();
-        for (t, &w) in p.targets.iter().zip(weights) {
-            let e = p.eval_with(&map, t, true, Some(SMOOTH_CLAMP));
-            let r = [e.r.x, e.r.y, e.r.z];
-            for c in 0..3 {
-                let row = V17::from_fn(|k, _| e.dr[c][k] * SCALE[k]);
-                h += w * row * row.transpose();
-                g += w * r[c] * row;
-            }
-            let viol = e.c - cone;
-            if viol > 0.0 {
-                let row = V17::from_fn(|k, _| e.dc[k] * SCALE[k]);
-                h += wc * row * row.transpose();
-                g += wc * viol * row;
+        // Gauss–Newton: h = Σ w JᵀJ (lower triangle, row-major), g = Σ w Jᵀr.
+        let mut h = [0.0; NN];
+        let mut g = [0.0; N_PARAMS];
+        for b in 0..N_PARAMS {
+            let cb = &jt[b * rb..(b + 1) * rb];
+            g[b] = dot4(cb, &rv);
+            for a in 0..=b {
+                h[b * N_PARAMS + a] = dot4(cb, &jt[a * rb..(a + 1) * rb]);
             }
         }
         let mut improved = false;
         for _ in 0..12 {
             let mut a = h;
             for k in 0..N_PARAMS {
-                a[(k, k)] += lambda * h[(k, k)].max(1e-9) + 1e-12;
+                a[k * N_PARAMS + k] += lambda * h[k * N_PARAMS + k].max(1e-9) + 1e-12;
             }
-            let Some(chol) = a.cholesky() else {
+            if !cholesky_fixed(&mut a) {
                 lambda *= 10.0;
                 continue;
-            };
-            let step = chol.solve(&(-g));
+            }
+            let mut step = g.map(|v| -v);
+            cholesky_solve_fixed(&a, &mut step);
             let mut x = map.params();
             for k in 0..N_PARAMS {
                 x[k] += SCALE[k] * step[k];
             }
             let trial = ThumbMap::from_params(&x);
-            let c_new = cost_of(&trial);
+            let c_new = fill(&trial, &mut jt_trial, &mut rv_trial);
             if c_new < cost {
                 let gain = cost - c_new;
                 map = trial;
                 cost = c_new;
+                std::mem::swap(&mut jt, &mut jt_trial);
+                std::mem::swap(&mut rv, &mut rv_trial);
                 lambda = (lambda * 0.3).max(1e-9);
                 improved = gain > 1e-10 * (1.0 + cost);
                 break;
@@ -947,6 +1031,50 @@ fn lm(
         }
     }
     (map, steps)
+}
+
+/// [`crate::conic::cholesky`] for the 17 × 17 Gauss–Newton matrix: with the
+/// size known the loops unroll and lose their bounds checks.
+fn cholesky_fixed(a: &mut [f64; N_PARAMS * N_PARAMS]) -> bool {
+    const N: usize = N_PARAMS;
+    for j in 0..N {
+        let mut d = a[j * N + j];
+        for p in 0..j {
+            d -= a[j * N + p] * a[j * N + p];
+        }
+        if !(d > 0.0 && d.is_finite()) {
+            return false;
+        }
+        let ljj = d.sqrt();
+        a[j * N + j] = ljj;
+        for i in j + 1..N {
+            let mut s = a[i * N + j];
+            for p in 0..j {
+                s -= a[i * N + p] * a[j * N + p];
+            }
+            a[i * N + j] = s / ljj;
+        }
+    }
+    true
+}
+
+/// [`crate::conic::cholesky_solve`] for a factor from [`cholesky_fixed`].
+fn cholesky_solve_fixed(l: &[f64; N_PARAMS * N_PARAMS], b: &mut [f64; N_PARAMS]) {
+    const N: usize = N_PARAMS;
+    for i in 0..N {
+        let mut s = b[i];
+        for p in 0..i {
+            s -= l[i * N + p] * b[p];
+        }
+        b[i] = s / l[i * N + i];
+    }
+    for i in (0..N).rev() {
+        let mut s = b[i];
+        for k in i + 1..N {
+            s -= l[k * N + i] * b[k];
+        }
+        b[i] = s / l[i * N + i];
+    }
 }
 
 /// Width of the fast phase's smoothed joint clamp, radians.
@@ -1001,12 +1129,12 @@ pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Option
         })
         .collect();
     let ls_fast = pick(fast, Metric::LeastSquares, &mut iters).unwrap_or(initial);
-    let (ls, it) = run(p, ls_fast, Metric::LeastSquares, o);
+    let (ls, it) = run(p, ls_fast, Metric::LeastSquares, o, POLISH_RADIUS);
     iters += it;
     let map = if metric == Metric::LeastSquares {
         ls
     } else {
-        let (mm, it) = run(p, ls, Metric::Minimax, o);
+        let (mm, it) = run(p, ls, Metric::Minimax, o, MINIMAX_RADIUS);
         iters += it;
         mm
     };
@@ -1132,5 +1260,69 @@ impl Calibration {
             message: e.to_string(),
         })?;
         Calibration::from_json(&text, &file)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// softplus and sigmoid from one exponential: the direct formulas where
+    /// those are safe, the sigmoid as the softplus' derivative, and no overflow
+    /// far out.
+    #[test]
+    fn softplus_and_sigmoid_are_exact_and_finite_everywhere() {
+        for k in -400..=400 {
+            let z = k as f64 * 0.1;
+            let (sp, sg) = softplus_sigmoid(z);
+            let direct_sp = z.exp().ln_1p();
+            let direct_sg = 1.0 / (1.0 + (-z).exp());
+            assert!(
+                (sp - direct_sp).abs() <= 1e-12 * (1.0 + direct_sp),
+                "softplus({z})"
+            );
+            assert!((sg - direct_sg).abs() <= 1e-15, "sigmoid({z})");
+            let h = 1e-5;
+            let fd = (softplus_sigmoid(z + h).0 - softplus_sigmoid(z - h).0) / (2.0 * h);
+            assert!((fd - sg).abs() < 1e-8, "d softplus({z}) = {fd} vs {sg}");
+        }
+        for z in [-1e6, -745.0, 745.0, 1e6] {
+            let (sp, sg) = softplus_sigmoid(z);
+            assert!(sp.is_finite() && sg.is_finite(), "{z}");
+        }
+        assert_eq!(softplus_sigmoid(1e6), (1e6, 1.0));
+        assert_eq!(softplus_sigmoid(-1e6), (0.0, 0.0));
+    }
+
+    /// The fixed-size Gauss–Newton factor agrees with the general one and solves.
+    #[test]
+    fn fixed_cholesky_agrees_with_the_general_one() {
+        const N: usize = N_PARAMS;
+        let m: Vec<f64> = (0..N * N)
+            .map(|i| ((i * 53 % 29) as f64 - 14.0) / 7.0)
+            .collect();
+        let mut a = [0.0; N * N];
+        for i in 0..N {
+            for j in 0..N {
+                a[i * N + j] = (0..N).map(|k| m[k * N + i] * m[k * N + j]).sum::<f64>()
+                    + if i == j { 0.1 } else { 0.0 };
+            }
+        }
+        let mut l = a;
+        let mut l2 = a.to_vec();
+        assert!(cholesky_fixed(&mut l));
+        assert!(crate::conic::cholesky(&mut l2, N));
+        for i in 0..N {
+            for j in 0..=i {
+                assert!((l[i * N + j] - l2[i * N + j]).abs() < 1e-10);
+            }
+        }
+        let b: [f64; N] = std::array::from_fn(|i| (i as f64).sin());
+        let mut x = b;
+        cholesky_solve_fixed(&l, &mut x);
+        for i in 0..N {
+            let ax: f64 = (0..N).map(|j| a[i * N + j] * x[j]).sum();
+            assert!((ax - b[i]).abs() < 1e-8, "row {i}");
+        }
     }
 }

@@ -7,11 +7,20 @@
 //!
 //! A primal-dual interior-point method with Nesterov–Todd scaling and
 //! Mehrotra's predictor-corrector (the method of CVXOPT's `coneqp`,
-//! Vandenberghe 2010), on dense matrices: the subproblems have ~20 variables
-//! and ~90 cone rows, where a general sparse solver spends most of its time on
-//! set-up. The caller falls back to Clarabel when this returns `None`.
-
-use nalgebra::{DMatrix, DVector};
+//! Vandenberghe 2010). The subproblems have ~20 variables and ~90 cone rows,
+//! where a general sparse solver spends most of its time on set-up, so this one
+//! is built for that size:
+//!
+//! - G is kept as sparse rows; rows with one entry (bounds, slack signs) add to
+//!   the diagonal of the reduced Newton matrix directly;
+//! - the NT scaling of a second-order cone is kept as its point (η, v) and
+//!   applied in O(m), never as a matrix;
+//! - the reduced matrix `P + Gᵀ W⁻² G` is `P + diag + BᵀB` with `B = W⁻¹ G` over
+//!   the dense rows only, formed column-contiguous so that its inner products
+//!   vectorise, and factored by an in-place Cholesky;
+//! - every buffer is allocated once per solve.
+//!
+//! The caller falls back to Clarabel when this returns an error.
 
 /// Why the solver gave up (the caller falls back to a general solver).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -22,6 +31,8 @@ pub enum ConicFailure {
     MaxIterations,
     /// A non-finite value appeared.
     NotFinite,
+    /// The data's sizes disagree with each other or with the cone.
+    Shape,
 }
 
 /// The cone: `l` nonnegative rows first, then second-order cones of the given sizes.
@@ -34,7 +45,8 @@ pub struct Cone {
 }
 
 impl Cone {
-    fn rows(&self) -> usize {
+    /// Rows of `G` (and entries of `h`, `s`, `z`) the cone covers.
+    pub fn rows(&self) -> usize {
         self.l + self.soc.iter().sum::<usize>()
     }
     fn degree(&self) -> f64 {
@@ -42,79 +54,86 @@ impl Cone {
     }
 }
 
-/// Per-block Nesterov–Todd scaling: `W` and `W⁻¹` (symmetric), dense per SOC.
-struct Scaling {
-    /// Nonnegative part: w_i = sqrt(s_i / z_i).
-    d: Vec<f64>,
-    /// SOC blocks: (W, W⁻¹).
-    blocks: Vec<(DMatrix<f64>, DMatrix<f64>)>,
-    /// SOC blocks: (η, v) with W = η (2vvᵀ − J).
-    points: Vec<(f64, Vec<f64>)>,
+/// A cone program in the form the solver reads.
+#[derive(Debug, Clone, Copy)]
+pub struct Program<'a> {
+    /// `P`, n × n row-major, symmetric positive semidefinite.
+    pub p: &'a [f64],
+    /// `q`, n.
+    pub q: &'a [f64],
+    /// `G` as sparse rows: `(column, value)`; repeated columns add.
+    pub g: &'a [Vec<(usize, f64)>],
+    /// `h`, one per row.
+    pub h: &'a [f64],
+    /// The cone over the rows.
+    pub cone: &'a Cone,
 }
 
 fn soc_det(u: &[f64]) -> f64 {
     u[0] * u[0] - u[1..].iter().map(|v| v * v).sum::<f64>()
 }
 
+/// Nesterov–Todd scaling: `w_i = sqrt(s_i / z_i)` on the nonnegative rows; per
+/// second-order block the point (η, v) with `W = η (2vvᵀ − J)`, `vᵀJv = 1`, and
+/// so `W⁻¹ = (2 Jv (Jv)ᵀ − J) / η` (J = diag(1, −1, …)).
+struct Scaling {
+    d: Vec<f64>,
+    eta: Vec<f64>,
+    /// The blocks' v, in row order (length rows − l).
+    v: Vec<f64>,
+}
+
 impl Scaling {
-    fn new(c: &Cone, s: &[f64], z: &[f64]) -> Option<Scaling> {
-        let d: Vec<f64> = (0..c.l).map(|i| (s[i] / z[i]).sqrt()).collect();
-        let mut blocks = Vec::with_capacity(c.soc.len());
-        let mut points = Vec::with_capacity(c.soc.len());
-        let mut o = c.l;
+    /// W = I: d = 1, η = 1, v = e (2eeᵀ − J = I).
+    fn identity(c: &Cone) -> Scaling {
+        let mut v = Vec::with_capacity(c.rows() - c.l);
         for &m in &c.soc {
+            v.push(1.0);
+            v.extend(std::iter::repeat_n(0.0, m - 1));
+        }
+        Scaling {
+            d: vec![1.0; c.l],
+            eta: vec![1.0; c.soc.len()],
+            v,
+        }
+    }
+
+    /// The scaling of (s, z); false if either is outside the cone's interior.
+    fn update(&mut self, c: &Cone, s: &[f64], z: &[f64]) -> bool {
+        for i in 0..c.l {
+            self.d[i] = (s[i] / z[i]).sqrt();
+        }
+        let mut o = c.l;
+        for (k, &m) in c.soc.iter().enumerate() {
             let (sb, zb) = (&s[o..o + m], &z[o..o + m]);
             let (ds, dz) = (soc_det(sb), soc_det(zb));
             if !(ds > 0.0 && dz > 0.0) {
-                return None;
+                return false;
             }
             let (sn, zn) = (ds.sqrt(), dz.sqrt());
-            let sbar: Vec<f64> = sb.iter().map(|v| v / sn).collect();
-            let zbar: Vec<f64> = zb.iter().map(|v| v / zn).collect();
-            let dot: f64 = sbar.iter().zip(&zbar).map(|(a, b)| a * b).sum();
+            // s̄ = s/√det s, z̄ = z/√det z, γ = √((1 + s̄ᵀz̄)/2).
+            let dot: f64 = sb.iter().zip(zb).map(|(a, b)| a * b).sum::<f64>() / (sn * zn);
             let gamma = ((1.0 + dot) / 2.0).sqrt();
-            // w̄ = (s̄ + J z̄) / (2γ), J = diag(1, −1, …).
-            let wbar: Vec<f64> = (0..m)
-                .map(|k| (sbar[k] + if k == 0 { zbar[k] } else { -zbar[k] }) / (2.0 * gamma))
-                .collect();
-            let eta = (sn / zn).sqrt();
-            // W² maps z to s: W² = η² (2 w̄w̄ᵀ − J), the quadratic representation of
-            // w̄; W itself is that of its square root v = (w̄ + e) / √(2(w̄₀ + 1)).
-            let scale = (2.0 * (wbar[0] + 1.0)).sqrt();
-            let v: Vec<f64> = (0..m)
-                .map(|k| (wbar[k] + if k == 0 { 1.0 } else { 0.0 }) / scale)
-                .collect();
-            let wbar = v;
-            let mut w = DMatrix::zeros(m, m);
-            let mut wi = DMatrix::zeros(m, m);
-            let jw: Vec<f64> = (0..m)
-                .map(|k| if k == 0 { wbar[0] } else { -wbar[k] })
-                .collect();
-            for a in 0..m {
-                for b in 0..m {
-                    let jab = if a == b {
-                        if a == 0 {
-                            1.0
-                        } else {
-                            -1.0
-                        }
-                    } else {
-                        0.0
-                    };
-                    w[(a, b)] = eta * (2.0 * wbar[a] * wbar[b] - jab);
-                    wi[(a, b)] = (2.0 * jw[a] * jw[b] - jab) / eta;
-                }
+            self.eta[k] = (sn / zn).sqrt();
+            // w̄ = (s̄ + J z̄) / (2γ): W² = η² (2w̄w̄ᵀ − J) maps z to s; W is the
+            // quadratic representation of its square root v = (w̄ + e)/√(2(w̄₀ + 1)).
+            let vb = &mut self.v[o - c.l..o - c.l + m];
+            for j in 0..m {
+                let jz = if j == 0 { zb[0] } else { -zb[j] };
+                vb[j] = (sb[j] / sn + jz / zn) / (2.0 * gamma);
             }
-            blocks.push((w, wi));
-            points.push((eta, wbar));
+            let scale = (2.0 * (vb[0] + 1.0)).sqrt();
+            vb[0] += 1.0;
+            for x in vb.iter_mut() {
+                *x /= scale;
+            }
             o += m;
         }
-        Some(Scaling { d, blocks, points })
+        true
     }
 
     /// y = W x (or W⁻¹ x).
-    fn apply(&self, c: &Cone, x: &[f64], inverse: bool) -> Vec<f64> {
-        let mut y = vec![0.0; x.len()];
+    fn apply(&self, c: &Cone, x: &[f64], y: &mut [f64], inverse: bool) {
         for i in 0..c.l {
             y[i] = if inverse {
                 x[i] / self.d[i]
@@ -124,23 +143,37 @@ impl Scaling {
         }
         let mut o = c.l;
         for (k, &m) in c.soc.iter().enumerate() {
-            let mat = if inverse {
-                &self.blocks[k].1
+            let v = &self.v[o - c.l..o - c.l + m];
+            let (xb, yb) = (&x[o..o + m], &mut y[o..o + m]);
+            let eta = self.eta[k];
+            if inverse {
+                // (2 u (uᵀx) − Jx)/η with u = Jv.
+                let ux = v[0] * xb[0] - (1..m).map(|j| v[j] * xb[j]).sum::<f64>();
+                yb[0] = (2.0 * v[0] * ux - xb[0]) / eta;
+                for j in 1..m {
+                    yb[j] = (-2.0 * v[j] * ux + xb[j]) / eta;
+                }
             } else {
-                &self.blocks[k].0
-            };
-            for a in 0..m {
-                y[o + a] = (0..m).map(|b| mat[(a, b)] * x[o + b]).sum();
+                // η (2 v (vᵀx) − Jx).
+                let vx: f64 = v.iter().zip(xb.iter()).map(|(a, b)| a * b).sum();
+                yb[0] = eta * (2.0 * v[0] * vx - xb[0]);
+                for j in 1..m {
+                    yb[j] = eta * (2.0 * v[j] * vx + xb[j]);
+                }
             }
             o += m;
         }
-        y
+    }
+
+    /// y = W⁻² x, through `tmp`.
+    fn apply_inv2(&self, c: &Cone, x: &[f64], tmp: &mut [f64], y: &mut [f64]) {
+        self.apply(c, x, tmp, true);
+        self.apply(c, tmp, y, true);
     }
 }
 
-/// u ∘ v, the Jordan product of the cone.
-fn jordan(c: &Cone, u: &[f64], v: &[f64]) -> Vec<f64> {
-    let mut y = vec![0.0; u.len()];
+/// y = u ∘ v, the Jordan product of the cone.
+fn jordan(c: &Cone, u: &[f64], v: &[f64], y: &mut [f64]) {
     for i in 0..c.l {
         y[i] = u[i] * v[i];
     }
@@ -153,12 +186,10 @@ fn jordan(c: &Cone, u: &[f64], v: &[f64]) -> Vec<f64> {
         }
         o += m;
     }
-    y
 }
 
 /// x with λ ∘ x = y.
-fn jordan_solve(c: &Cone, lambda: &[f64], y: &[f64]) -> Vec<f64> {
-    let mut x = vec![0.0; y.len()];
+fn jordan_solve(c: &Cone, lambda: &[f64], y: &[f64], x: &mut [f64]) {
     for i in 0..c.l {
         x[i] = y[i] / lambda[i];
     }
@@ -174,7 +205,6 @@ fn jordan_solve(c: &Cone, lambda: &[f64], y: &[f64]) -> Vec<f64> {
         }
         o += m;
     }
-    x
 }
 
 /// Largest α ≥ 0 (capped at `cap`) with u + α d in the cone.
@@ -221,6 +251,7 @@ fn max_step(c: &Cone, u: &[f64], d: &[f64], cap: f64) -> f64 {
     a.max(0.0)
 }
 
+/// The cone's identity e: ones on the nonnegative rows, (1, 0, …) per block.
 fn identity(c: &Cone) -> Vec<f64> {
     let mut e = vec![1.0; c.l];
     for &m in &c.soc {
@@ -231,7 +262,7 @@ fn identity(c: &Cone) -> Vec<f64> {
 }
 
 /// Moves `u` into the cone's interior: u + (1 + α) e where α is how far outside it is.
-fn shift_inside(c: &Cone, u: &mut [f64]) {
+fn shift_inside(c: &Cone, e: &[f64], u: &mut [f64]) {
     let mut worst = f64::NEG_INFINITY;
     for v in u.iter().take(c.l) {
         worst = worst.max(-v);
@@ -243,7 +274,6 @@ fn shift_inside(c: &Cone, u: &mut [f64]) {
         o += m;
     }
     if worst >= -1e-8 {
-        let e = identity(c);
         for (v, ek) in u.iter_mut().zip(e) {
             *v += (1.0 + worst.max(0.0)) * ek;
         }
@@ -254,146 +284,319 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// Solves the cone program; returns x. `g` is row-major (rows × n).
-pub fn solve(
-    p: &DMatrix<f64>,
-    q: &[f64],
-    g: &DMatrix<f64>,
-    h: &[f64],
-    cone: &Cone,
-    tolerance: f64,
-) -> Result<Vec<f64>, ConicFailure> {
-    let n = q.len();
-    let rows = cone.rows();
-    debug_assert_eq!(g.nrows(), rows);
-    debug_assert_eq!(g.ncols(), n);
-    let qv = DVector::from_column_slice(q);
-    let hv = DVector::from_column_slice(h);
-    // Nonzeros of each row of G, found once: the Newton matrix is assembled from them.
-    let nz: Vec<Vec<(usize, f64)>> = (0..rows)
-        .map(|r| {
-            (0..n)
-                .filter(|&c| g[(r, c)] != 0.0)
-                .map(|c| (c, g[(r, c)]))
-                .collect()
-        })
-        .collect();
-    // G x and Gᵀ y through the nonzeros.
-    let g_mul = |x: &DVector<f64>| -> DVector<f64> {
-        DVector::from_iterator(
-            rows,
-            nz.iter()
-                .map(|row| row.iter().map(|&(c, v)| v * x[c]).sum::<f64>()),
-        )
-    };
-    let gt_mul = |y: &[f64]| -> DVector<f64> {
-        let mut out = DVector::zeros(n);
-        for (row, &yr) in nz.iter().zip(y) {
-            if yr != 0.0 {
-                for &(c, v) in row {
-                    out[c] += v * yr;
-                }
-            }
-        }
-        out
-    };
-    // G_bᵀG_b of every second-order block, row-major.
-    let soc_gram: Vec<Vec<f64>> = {
+/// `a · b` (over the shorter) with four running sums, so that the loop vectorises.
+#[inline]
+pub(crate) fn dot4(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in ca.zip(cb) {
+        acc[0] += x[0] * y[0];
+        acc[1] += x[1] * y[1];
+        acc[2] += x[2] * y[2];
+        acc[3] += x[3] * y[3];
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
+fn norm(a: &[f64]) -> f64 {
+    dot(a, a).sqrt()
+}
+
+/// One second-order block of G, as the reduced matrix needs it.
+struct Block {
+    /// The columns its rows touch, ascending.
+    cols: Vec<usize>,
+    /// `G_bᵀ G_b` over `cols`, lower triangle packed: (i, j ≤ i) at i(i+1)/2 + j.
+    gram: Vec<f64>,
+}
+
+/// The reduced Newton matrix `P + Gᵀ W⁻² G` and its Cholesky factor.
+struct Reduced<'a> {
+    n: usize,
+    cone: &'a Cone,
+    g: &'a [Vec<(usize, f64)>],
+    p: &'a [f64],
+    /// Nonnegative rows with more than one entry (rank-one terms).
+    dense_nonneg: Vec<usize>,
+    blocks: Vec<Block>,
+    /// Lower triangle, row-major n × n; the factor L after `factor`.
+    l: Vec<f64>,
+    a: Vec<f64>,
+    b: Vec<f64>,
+}
+
+impl<'a> Reduced<'a> {
+    /// `g`'s rows must be sorted by column (as [`tidy_rows`] leaves them).
+    fn new(n: usize, cone: &'a Cone, g: &'a [Vec<(usize, f64)>], p: &'a [f64]) -> Reduced<'a> {
+        let dense_nonneg: Vec<usize> = (0..cone.l).filter(|&i| g[i].len() > 1).collect();
+        let mut blocks = Vec::with_capacity(cone.soc.len());
         let mut o = cone.l;
-        cone.soc
-            .iter()
-            .map(|&sz| {
-                let mut cmat = vec![0.0; n * n];
-                for r in o..o + sz {
-                    for &(i, gi) in &nz[r] {
-                        for &(j, gj) in &nz[r] {
-                            cmat[i * n + j] += gi * gj;
-                        }
+        let mut dense = vec![0.0; n];
+        for &m in &cone.soc {
+            let mut cols: Vec<usize> = g[o..o + m].iter().flatten().map(|e| e.0).collect();
+            cols.sort_unstable();
+            cols.dedup();
+            let k = cols.len();
+            let mut gram = vec![0.0; k * (k + 1) / 2];
+            for row in &g[o..o + m] {
+                for &(c, v) in row {
+                    dense[c] = v;
+                }
+                for (i, &ci) in cols.iter().enumerate() {
+                    for (j, &cj) in cols[..=i].iter().enumerate() {
+                        gram[i * (i + 1) / 2 + j] += dense[ci] * dense[cj];
                     }
                 }
-                o += sz;
-                cmat
-            })
-            .collect()
-    };
-    // Reduced Newton matrix for a scaling: P + Gᵀ W⁻² G, block by block, in a
-    // flat row-major buffer (the inner loops vectorise).
-    let p_flat: Vec<f64> = (0..n * n).map(|i| p[(i / n, i % n)]).collect();
-    let reduced = |w: &Scaling| -> Result<nalgebra::Cholesky<f64, nalgebra::Dyn>, ConicFailure> {
-        let mut m = p_flat.clone();
+                for &(c, _) in row {
+                    dense[c] = 0.0;
+                }
+            }
+            blocks.push(Block { cols, gram });
+            o += m;
+        }
+        Reduced {
+            n,
+            cone,
+            g,
+            p,
+            dense_nonneg,
+            blocks,
+            l: vec![0.0; n * n],
+            a: vec![0.0; n],
+            b: vec![0.0; n],
+        }
+    }
+
+    /// Forms `P + Gᵀ W⁻² G` for a scaling and factors it.
+    fn factor(&mut self, w: &Scaling) -> Result<(), ConicFailure> {
+        let (n, cone, g) = (self.n, self.cone, self.g);
+        self.l.copy_from_slice(self.p);
         for i in 0..cone.l {
-            let wi = 1.0 / (w.d[i] * w.d[i]);
-            for &(a, ga) in &nz[i] {
-                let row = &mut m[a * n..(a + 1) * n];
-                for &(b, gb) in &nz[i] {
-                    row[b] += wi * ga * gb;
+            if let [(c, v)] = g[i][..] {
+                let gw = v / w.d[i];
+                self.l[c * n + c] += gw * gw;
+            }
+        }
+        // Rank-one terms (g/w)(g/w)ᵀ; the row's columns ascend, so (ci, cj ≤ ci)
+        // is in the lower triangle.
+        for &i in &self.dense_nonneg {
+            let s = 1.0 / (w.d[i] * w.d[i]);
+            let row = &g[i];
+            for (k, &(ci, vi)) in row.iter().enumerate() {
+                let svi = s * vi;
+                let lrow = &mut self.l[ci * n..ci * n + ci + 1];
+                for &(cj, vj) in &row[..=k] {
+                    lrow[cj] += svi * vj;
                 }
             }
         }
-        // SOC block b with W = η(2vvᵀ − J), vᵀJv = 1:
+        // A second-order block with W = η(2vvᵀ − J), vᵀJv = 1:
         // W⁻² = η⁻² (I + 4(vᵀv)(Jv)(Jv)ᵀ − 2(Jv)vᵀ − 2v(Jv)ᵀ), so
         // G_bᵀW⁻²G_b = η⁻² (C_b + 4(vᵀv) a aᵀ − 2(a bᵀ + b aᵀ)),
         // a = G_bᵀJv, b = G_bᵀv, C_b = G_bᵀG_b (fixed, computed once).
         let mut o = cone.l;
-        let mut a = vec![0.0; n];
-        let mut b = vec![0.0; n];
-        for (k, &sz) in cone.soc.iter().enumerate() {
-            let (eta, v) = &w.points[k];
-            let c = 1.0 / (eta * eta);
-            a.iter_mut().for_each(|x| *x = 0.0);
-            b.iter_mut().for_each(|x| *x = 0.0);
-            for r in 0..sz {
+        for (k, &m) in cone.soc.iter().enumerate() {
+            let v = &w.v[o - cone.l..o - cone.l + m];
+            let blk = &self.blocks[k];
+            let c = 1.0 / (w.eta[k] * w.eta[k]);
+            for &col in &blk.cols {
+                self.a[col] = 0.0;
+                self.b[col] = 0.0;
+            }
+            for r in 0..m {
                 let jv = if r == 0 { v[0] } else { -v[r] };
-                for &(col, gv) in &nz[o + r] {
-                    a[col] += jv * gv;
-                    b[col] += v[r] * gv;
+                for &(col, gv) in &g[o + r] {
+                    self.a[col] += jv * gv;
+                    self.b[col] += v[r] * gv;
                 }
             }
-            let vv: f64 = v.iter().map(|x| x * x).sum();
-            let four = 4.0 * vv;
-            for (i, (row, cb)) in m.chunks_mut(n).zip(soc_gram[k].chunks(n)).enumerate() {
-                let (ai, bi) = (a[i], b[i]);
-                for j in 0..n {
-                    row[j] += c * (cb[j] + four * ai * a[j] - 2.0 * (ai * b[j] + bi * a[j]));
+            let four = 4.0 * v.iter().map(|x| x * x).sum::<f64>();
+            for (i, &ci) in blk.cols.iter().enumerate() {
+                let (ai, bi) = (self.a[ci], self.b[ci]);
+                let (fa, ta, tb) = (four * ai, 2.0 * ai, 2.0 * bi);
+                let gram = &blk.gram[i * (i + 1) / 2..i * (i + 1) / 2 + i + 1];
+                let lrow = &mut self.l[ci * n..ci * n + ci + 1];
+                for (&cj, &cb) in blk.cols[..=i].iter().zip(gram) {
+                    let (aj, bj) = (self.a[cj], self.b[cj]);
+                    lrow[cj] += c * (cb + fa * aj - ta * bj - tb * aj);
                 }
             }
-            o += sz;
+            o += m;
         }
         for k in 0..n {
-            m[k * n + k] += 1e-13 * (1.0 + m[k * n + k].abs());
+            self.l[k * n + k] += 1e-13 * (1.0 + self.l[k * n + k].abs());
         }
-        DMatrix::from_row_slice(n, n, &m)
-            .cholesky()
-            .ok_or(ConicFailure::Singular)
-    };
+        if cholesky(&mut self.l, n) {
+            Ok(())
+        } else {
+            Err(ConicFailure::Singular)
+        }
+    }
+
+    /// Solves `L Lᵀ x = b` in place.
+    fn solve(&self, b: &mut [f64]) {
+        cholesky_solve(&self.l, self.n, b);
+    }
+}
+
+/// The Cholesky factor `L` (A = L Lᵀ) of a symmetric n × n matrix, in place: `a`
+/// is row-major and only its lower triangle is read and written. False if `A`
+/// is not (numerically) positive definite.
+pub(crate) fn cholesky(a: &mut [f64], n: usize) -> bool {
+    for j in 0..n {
+        let (upto, after) = a.split_at_mut((j + 1) * n);
+        let rowj = &mut upto[j * n..];
+        let d = rowj[j] - dot4(&rowj[..j], &rowj[..j]);
+        if !(d > 0.0 && d.is_finite()) {
+            return false;
+        }
+        rowj[j] = d.sqrt();
+        let rowj = &*rowj;
+        for rowi in after.chunks_exact_mut(n) {
+            rowi[j] = (rowi[j] - dot4(&rowi[..j], &rowj[..j])) / rowj[j];
+        }
+    }
+    true
+}
+
+/// Solves `L Lᵀ x = b` in place for a factor from [`cholesky`].
+pub(crate) fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
+    for i in 0..n {
+        let row = &l[i * n..(i + 1) * n];
+        b[i] = (b[i] - dot4(&row[..i], &b[..i])) / row[i];
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for k in i + 1..n {
+            s -= l[k * n + i] * b[k];
+        }
+        b[i] = s / l[i * n + i];
+    }
+}
+
+/// Buffers of one Newton solve.
+struct Step {
+    dx: Vec<f64>,
+    ds: Vec<f64>,
+    dz: Vec<f64>,
+}
+
+impl Step {
+    fn new(n: usize, rows: usize) -> Step {
+        Step {
+            dx: vec![0.0; n],
+            ds: vec![0.0; rows],
+            dz: vec![0.0; rows],
+        }
+    }
+}
+
+/// y = G x.
+fn g_mul(g: &[Vec<(usize, f64)>], x: &[f64], y: &mut [f64]) {
+    for (yr, row) in y.iter_mut().zip(g) {
+        *yr = row.iter().map(|&(c, v)| v * x[c]).sum();
+    }
+}
+
+/// out += Gᵀ y.
+fn gt_mul_add(g: &[Vec<(usize, f64)>], y: &[f64], out: &mut [f64]) {
+    for (row, &yr) in g.iter().zip(y) {
+        if yr != 0.0 {
+            for &(c, v) in row {
+                out[c] += v * yr;
+            }
+        }
+    }
+}
+
+/// Merges repeated columns of each row and drops zeros.
+fn tidy_rows(g: &[Vec<(usize, f64)>]) -> Vec<Vec<(usize, f64)>> {
+    g.iter()
+        .map(|row| {
+            let mut r = row.clone();
+            r.sort_by_key(|e| e.0);
+            let mut out: Vec<(usize, f64)> = Vec::with_capacity(r.len());
+            for (c, v) in r {
+                match out.last_mut() {
+                    Some(last) if last.0 == c => last.1 += v,
+                    _ => out.push((c, v)),
+                }
+            }
+            out.retain(|e| e.1 != 0.0);
+            out
+        })
+        .collect()
+}
+
+/// Solves the cone program; returns x.
+pub fn solve(prog: &Program, tolerance: f64) -> Result<Vec<f64>, ConicFailure> {
+    let (q, h, cone) = (prog.q, prog.h, prog.cone);
+    let n = q.len();
+    let rows = cone.rows();
+    if prog.p.len() != n * n
+        || prog.g.len() != rows
+        || h.len() != rows
+        || prog.g.iter().flatten().any(|&(c, _)| c >= n)
+        || cone.soc.iter().any(|&m| m < 2)
+    {
+        return Err(ConicFailure::Shape);
+    }
+    // Rows already in order (ascending, distinct, nonzero columns) are used as given.
+    let tidy = prog
+        .g
+        .iter()
+        .any(|row| row.windows(2).any(|w| w[0].0 >= w[1].0) || row.iter().any(|e| e.1 == 0.0))
+        .then(|| tidy_rows(prog.g));
+    let g = tidy.as_deref().unwrap_or(prog.g);
+    // The reduced system reads only the lower triangle of P.
+    let mut kkt = Reduced::new(n, cone, g, prog.p);
+    // P by its nonzeros (in the minimax subproblem it is a tiny diagonal).
+    let p_rows: Vec<Vec<(usize, f64)>> = prog
+        .p
+        .chunks_exact(n.max(1))
+        .map(|row| {
+            row.iter()
+                .enumerate()
+                .filter(|e| *e.1 != 0.0)
+                .map(|(c, v)| (c, *v))
+                .collect()
+        })
+        .collect();
+    let p_mul = |x: &[f64], y: &mut [f64]| g_mul(&p_rows, x, y);
+    let e = identity(cone);
+    let qn = norm(q);
+    let hn = norm(h);
+    let mut w = Scaling::identity(cone);
     // Initial point (W = I): (P + GᵀG) x = −q + Gᵀh, s = h − Gx, z = Gx − h, shifted inside.
-    let ones = Scaling {
-        d: vec![1.0; cone.l],
-        blocks: cone
-            .soc
-            .iter()
-            .map(|&m| (DMatrix::identity(m, m), DMatrix::identity(m, m)))
-            .collect(),
-        // W = I is η = 1, v = e: 2eeᵀ − J = I.
-        points: cone
-            .soc
-            .iter()
-            .map(|&m| {
-                (
-                    1.0,
-                    (0..m).map(|k| if k == 0 { 1.0 } else { 0.0 }).collect(),
-                )
-            })
-            .collect(),
-    };
-    let chol = reduced(&ones)?;
-    let mut x = chol.solve(&(-&qv + gt_mul(h)));
-    let gx = g_mul(&x);
+    kkt.factor(&w)?;
+    let mut x: Vec<f64> = q.iter().map(|v| -v).collect();
+    gt_mul_add(g, h, &mut x);
+    kkt.solve(&mut x);
+    let mut gx = vec![0.0; rows];
+    g_mul(g, &x, &mut gx);
     let mut s: Vec<f64> = (0..rows).map(|i| h[i] - gx[i]).collect();
     let mut z: Vec<f64> = (0..rows).map(|i| gx[i] - h[i]).collect();
-    shift_inside(cone, &mut s);
-    shift_inside(cone, &mut z);
+    shift_inside(cone, &e, &mut s);
+    shift_inside(cone, &e, &mut z);
     let deg = cone.degree();
+    let mut px = vec![0.0; n];
+    let mut rx = vec![0.0; n];
+    let mut gtz = vec![0.0; n];
+    let mut rz = vec![0.0; rows];
+    let mut lambda = vec![0.0; rows];
+    let mut ll = vec![0.0; rows];
+    let mut rhs = vec![0.0; rows];
+    let (mut t1, mut t2, mut t3) = (vec![0.0; rows], vec![0.0; rows], vec![0.0; rows]);
+    let mut aff = Step::new(n, rows);
+    let mut step = Step::new(n, rows);
     // The best iterate seen (largest of the relative residuals and gap): near
     // the end the normal equations lose accuracy, and a point a little short of
     // the tolerance beats none.
@@ -403,78 +606,98 @@ pub fn solve(
         _ => Err(why),
     };
     for _ in 0..60 {
-        let xs: Vec<f64> = x.iter().copied().collect();
-        let gx = g_mul(&x);
-        let px = p * &x;
-        let zv = DVector::from_column_slice(&z);
+        g_mul(g, &x, &mut gx);
+        p_mul(&x, &mut px);
         // Residuals.
-        let rx = -(&px + &qv + gt_mul(zv.as_slice()));
-        let rz: Vec<f64> = (0..rows).map(|i| -(gx[i] + s[i] - h[i])).collect();
+        for i in 0..n {
+            rx[i] = -(px[i] + q[i]);
+        }
+        gtz.iter_mut().for_each(|v| *v = 0.0);
+        gt_mul_add(g, &z, &mut gtz);
+        for i in 0..n {
+            rx[i] -= gtz[i];
+        }
+        for i in 0..rows {
+            rz[i] = -(gx[i] + s[i] - h[i]);
+        }
         let gap = dot(&s, &z);
         let mu = gap / deg;
-        let pres = rz.iter().map(|v| v * v).sum::<f64>().sqrt() / (1.0 + hv.norm());
-        let dres = rx.norm() / (1.0 + qv.norm());
-        let pobj = 0.5 * dot(&xs, px.as_slice()) + dot(&xs, q);
+        let pres = norm(&rz) / (1.0 + hn);
+        let dres = norm(&rx) / (1.0 + qn);
+        let pobj = 0.5 * dot(&x, &px) + dot(&x, q);
         let rgap = gap.min(gap / (1.0 + pobj.abs()));
         let score = pres.max(dres).max(rgap);
         if score < tolerance {
-            return Ok(xs);
+            return Ok(x);
         }
         if score.is_finite() && best.as_ref().is_none_or(|(b, _)| score < *b) {
-            best = Some((score, xs.clone()));
+            best = Some((score, x.clone()));
         }
         if !(mu.is_finite() && pres.is_finite() && dres.is_finite()) {
             return give_up(best, ConicFailure::NotFinite);
         }
-        let Some(w) = Scaling::new(cone, &s, &z) else {
+        if !w.update(cone, &s, &z) {
             return give_up(best, ConicFailure::NotFinite);
-        };
-        let lambda = w.apply(cone, &z, false);
-        let chol = match reduced(&w) {
-            Ok(c) => c,
-            Err(e) => return give_up(best, e),
-        };
+        }
+        w.apply(cone, &z, &mut lambda, false);
+        if let Err(e) = kkt.factor(&w) {
+            return give_up(best, e);
+        }
         // Solves the Newton system for a complementarity right-hand side ds
-        // (λ ∘ (WΔz + W⁻¹Δs) = ds), returning (Δx, Δs, Δz).
-        let newton = |ds: &[f64]| -> (DVector<f64>, Vec<f64>, Vec<f64>) {
-            let lds = jordan_solve(cone, &lambda, ds);
-            let wlds = w.apply(cone, &lds, false);
-            // Δx from (P + GᵀW⁻²G)Δx = rx + GᵀW⁻²(rz − W(λ⋄ds)).
-            let t: Vec<f64> = (0..rows).map(|i| rz[i] - wlds[i]).collect();
-            let t = w.apply(cone, &w.apply(cone, &t, true), true);
-            let dx = chol.solve(&(&rx + gt_mul(&t)));
-            let gdx = g_mul(&dx);
-            // Δz = W⁻²(GΔx + W(λ⋄ds) − rz); Δs = W(λ⋄ds) − W²Δz.
-            let u: Vec<f64> = (0..rows).map(|i| gdx[i] + wlds[i] - rz[i]).collect();
-            let dz = w.apply(cone, &w.apply(cone, &u, true), true);
-            let w2dz = w.apply(cone, &w.apply(cone, &dz, false), false);
-            let dsv: Vec<f64> = (0..rows).map(|i| wlds[i] - w2dz[i]).collect();
-            (dx, dsv, dz)
-        };
+        // (λ ∘ (WΔz + W⁻¹Δs) = ds) into `out`.
+        let newton =
+            |ds: &[f64], out: &mut Step, t1: &mut [f64], t2: &mut [f64], t3: &mut [f64]| {
+                // t1 = W(λ⋄ds).
+                jordan_solve(cone, &lambda, ds, t2);
+                w.apply(cone, t2, t1, false);
+                // Δx from (P + GᵀW⁻²G)Δx = rx + GᵀW⁻²(rz − W(λ⋄ds)).
+                for i in 0..rows {
+                    t2[i] = rz[i] - t1[i];
+                }
+                w.apply_inv2(cone, t2, t3, &mut out.dz);
+                out.dx.copy_from_slice(&rx);
+                gt_mul_add(g, &out.dz, &mut out.dx);
+                kkt.solve(&mut out.dx);
+                // Δz = W⁻²(GΔx + W(λ⋄ds) − rz); Δs = W(λ⋄ds) − W²Δz.
+                g_mul(g, &out.dx, t2);
+                for i in 0..rows {
+                    t2[i] += t1[i] - rz[i];
+                }
+                w.apply_inv2(cone, t2, t3, &mut out.dz);
+                w.apply(cone, &out.dz, t3, false);
+                w.apply(cone, t3, t2, false);
+                for i in 0..rows {
+                    out.ds[i] = t1[i] - t2[i];
+                }
+            };
         // Predictor: ds = −λ∘λ.
-        let ll = jordan(cone, &lambda, &lambda);
-        let ds_aff: Vec<f64> = ll.iter().map(|v| -v).collect();
-        let (_, dsa, dza) = newton(&ds_aff);
-        let alpha_aff = max_step(cone, &s, &dsa, 1.0).min(max_step(cone, &z, &dza, 1.0));
+        jordan(cone, &lambda, &lambda, &mut ll);
+        for i in 0..rows {
+            rhs[i] = -ll[i];
+        }
+        newton(&rhs, &mut aff, &mut t1, &mut t2, &mut t3);
+        let alpha_aff = max_step(cone, &s, &aff.ds, 1.0).min(max_step(cone, &z, &aff.dz, 1.0));
         let sigma = (1.0 - alpha_aff).powi(3);
         // Corrector: ds = −λ∘λ − (W⁻¹Δs_a)∘(WΔz_a) + σμe.
-        let wis = w.apply(cone, &dsa, true);
-        let wz = w.apply(cone, &dza, false);
-        let cross = jordan(cone, &wis, &wz);
-        let e = identity(cone);
-        let ds: Vec<f64> = (0..rows)
-            .map(|i| -ll[i] - cross[i] + sigma * mu * e[i])
-            .collect();
-        let (dx, dsv, dz) = newton(&ds);
-        let alpha =
-            (0.99 * max_step(cone, &s, &dsv, 1e6).min(max_step(cone, &z, &dz, 1e6))).min(1.0);
+        w.apply(cone, &aff.ds, &mut t1, true);
+        w.apply(cone, &aff.dz, &mut t2, false);
+        jordan(cone, &t1, &t2, &mut t3);
+        for i in 0..rows {
+            rhs[i] = -ll[i] - t3[i] + sigma * mu * e[i];
+        }
+        newton(&rhs, &mut step, &mut t1, &mut t2, &mut t3);
+        let alpha = (0.99
+            * max_step(cone, &s, &step.ds, 1e6).min(max_step(cone, &z, &step.dz, 1e6)))
+        .min(1.0);
         if !(alpha.is_finite() && alpha > 0.0) {
             return give_up(best, ConicFailure::NotFinite);
         }
-        x += alpha * dx;
+        for i in 0..n {
+            x[i] += alpha * step.dx[i];
+        }
         for i in 0..rows {
-            s[i] += alpha * dsv[i];
-            z[i] += alpha * dz[i];
+            s[i] += alpha * step.ds[i];
+            z[i] += alpha * step.dz[i];
         }
     }
     give_up(best, ConicFailure::MaxIterations)
@@ -483,6 +706,204 @@ pub fn solve(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::{DMatrix, DVector};
+
+    /// [`solve`] on dense P and G.
+    fn solve_dense(
+        p: &DMatrix<f64>,
+        q: &[f64],
+        g: &DMatrix<f64>,
+        h: &[f64],
+        cone: &Cone,
+        tolerance: f64,
+    ) -> Result<Vec<f64>, ConicFailure> {
+        let n = q.len();
+        let p: Vec<f64> = (0..n * n).map(|i| p[(i / n, i % n)]).collect();
+        let g: Vec<Vec<(usize, f64)>> = (0..g.nrows())
+            .map(|r| (0..n).map(|c| (c, g[(r, c)])).collect())
+            .collect();
+        solve(
+            &Program {
+                p: &p,
+                q,
+                g: &g,
+                h,
+                cone,
+            },
+            tolerance,
+        )
+    }
+
+    /// Random QPs with dense inequality rows (the rank-one path of the reduced
+    /// matrix), rows given out of order and with repeated columns (which add),
+    /// and one second-order cone: the same optimum as Clarabel.
+    #[test]
+    fn dense_rows_and_repeated_columns_agree_with_clarabel() {
+        use clarabel::algebra::CscMatrix;
+        use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SupportedConeT};
+        let mut seed = 777u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        for _ in 0..20 {
+            let n = 5;
+            // P = MᵀM + I/2, q random.
+            let m: Vec<f64> = (0..n * n).map(|_| rnd()).collect();
+            let mut p = vec![0.0; n * n];
+            for i in 0..n {
+                for j in 0..n {
+                    p[i * n + j] = (0..n).map(|k| m[k * n + i] * m[k * n + j]).sum::<f64>()
+                        + if i == j { 0.5 } else { 0.0 };
+                }
+            }
+            let q: Vec<f64> = (0..n).map(|_| 3.0 * rnd()).collect();
+            // Six dense rows a·x ≤ 0.3 (each written backwards, its first
+            // entry split in two), then ‖x₁..x₃‖ ≤ 1 + x₀/4.
+            let mut dense: Vec<Vec<f64>> = Vec::new();
+            let mut g: Vec<Vec<(usize, f64)>> = Vec::new();
+            let mut h = Vec::new();
+            for _ in 0..6 {
+                let a: Vec<f64> = (0..n).map(|_| rnd()).collect();
+                let mut row: Vec<(usize, f64)> = (0..n).rev().map(|c| (c, a[c])).collect();
+                row.push((0, 0.0));
+                let half = row[n - 1].1 / 2.0;
+                row[n - 1].1 = half;
+                row.push((0, half));
+                g.push(row);
+                dense.push(a);
+                h.push(0.3);
+            }
+            let soc_rows: [(Vec<(usize, f64)>, f64); 4] = [
+                (vec![(0, -0.25)], 1.0),
+                (vec![(1, -1.0)], 0.0),
+                (vec![(2, -1.0)], 0.0),
+                (vec![(3, -1.0)], 0.0),
+            ];
+            for (row, hv) in soc_rows {
+                let mut d = vec![0.0; n];
+                for &(c, v) in &row {
+                    d[c] = v;
+                }
+                dense.push(d);
+                g.push(row);
+                h.push(hv);
+            }
+            let cone = Cone { l: 6, soc: vec![4] };
+            let x = solve(
+                &Program {
+                    p: &p,
+                    q: &q,
+                    g: &g,
+                    h: &h,
+                    cone: &cone,
+                },
+                1e-9,
+            )
+            .unwrap();
+            // Clarabel on the same data.
+            let rows = dense.len();
+            let mut colptr = vec![0];
+            let (mut rowval, mut nzval) = (Vec::new(), Vec::new());
+            for c in 0..n {
+                for (r, d) in dense.iter().enumerate() {
+                    if d[c] != 0.0 {
+                        rowval.push(r);
+                        nzval.push(d[c]);
+                    }
+                }
+                colptr.push(rowval.len());
+            }
+            let a = CscMatrix::new(rows, n, colptr, rowval, nzval);
+            let mut pcol = vec![0];
+            let (mut prow, mut pval) = (Vec::new(), Vec::new());
+            for c in 0..n {
+                for r in 0..=c {
+                    prow.push(r);
+                    pval.push(p[r * n + c]);
+                }
+                pcol.push(prow.len());
+            }
+            let pc = CscMatrix::new(n, n, pcol, prow, pval);
+            let cones = [
+                SupportedConeT::NonnegativeConeT(6),
+                SupportedConeT::SecondOrderConeT(4),
+            ];
+            let settings = DefaultSettingsBuilder::default()
+                .verbose(false)
+                .build()
+                .unwrap();
+            let mut sv = DefaultSolver::new(&pc, &q, &a, &h, &cones, settings).unwrap();
+            sv.solve();
+            let obj = |x: &[f64]| {
+                let mut v = 0.0;
+                for i in 0..n {
+                    v += q[i] * x[i];
+                    for j in 0..n {
+                        v += 0.5 * x[i] * p[i * n + j] * x[j];
+                    }
+                }
+                v
+            };
+            let viol = |x: &[f64]| {
+                let r: Vec<f64> = dense
+                    .iter()
+                    .zip(&h)
+                    .map(|(d, hv)| hv - (0..n).map(|c| d[c] * x[c]).sum::<f64>())
+                    .collect();
+                let lin = r[..6].iter().fold(0.0f64, |a, v| a.max(-v));
+                let soc = (r[7] * r[7] + r[8] * r[8] + r[9] * r[9]).sqrt() - r[6];
+                lin.max(soc)
+            };
+            let (mine, theirs) = (obj(&x), obj(&sv.solution.x));
+            assert!(viol(&x) < 1e-7, "infeasible by {}", viol(&x));
+            assert!(
+                (mine - theirs).abs() < 1e-6 * (1.0 + theirs.abs()),
+                "{mine} vs {theirs}"
+            );
+        }
+    }
+
+    /// The in-place Cholesky factor and solve against a direct check A x = b.
+    #[test]
+    fn cholesky_solves_a_positive_definite_system() {
+        let n = 9;
+        let m: Vec<f64> = (0..n * n)
+            .map(|i| ((i * 37 % 17) as f64 - 8.0) / 5.0)
+            .collect();
+        let mut a = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..n {
+                a[i * n + j] = (0..n).map(|k| m[k * n + i] * m[k * n + j]).sum::<f64>()
+                    + if i == j { 1.0 } else { 0.0 };
+            }
+        }
+        let b: Vec<f64> = (0..n).map(|i| i as f64 - 3.0).collect();
+        let mut l = a.clone();
+        assert!(cholesky(&mut l, n));
+        let mut x = b.clone();
+        cholesky_solve(&l, n, &mut x);
+        for i in 0..n {
+            let ax: f64 = (0..n).map(|j| a[i * n + j] * x[j]).sum();
+            assert!((ax - b[i]).abs() < 1e-9, "row {i}: {ax} vs {}", b[i]);
+        }
+        // Not positive definite: refused.
+        let mut bad = a.clone();
+        bad[4 * n + 4] = -1.0;
+        assert!(!cholesky(&mut bad, n));
+        // Shapes that disagree are refused, not indexed out of bounds.
+        let cone = Cone { l: 2, soc: vec![] };
+        let prog = Program {
+            p: &[1.0],
+            q: &[0.0],
+            g: &[vec![(3, 1.0)], vec![(0, -1.0)]],
+            h: &[1.0, 1.0],
+            cone: &cone,
+        };
+        assert_eq!(solve(&prog, 1e-8), Err(ConicFailure::Shape));
+    }
 
     #[test]
     fn box_qp() {
@@ -491,7 +912,7 @@ mod tests {
         let q = [-6.0, 4.0];
         let g = DMatrix::from_row_slice(4, 2, &[1.0, 0.0, -1.0, 0.0, 0.0, 1.0, 0.0, -1.0]);
         let h = [1.0, 1.0, 1.0, 1.0];
-        let x = solve(&p, &q, &g, &h, &Cone { l: 4, soc: vec![] }, 1e-8).unwrap();
+        let x = solve_dense(&p, &q, &g, &h, &Cone { l: 4, soc: vec![] }, 1e-8).unwrap();
         assert!(
             (x[0] - 1.0).abs() < 1e-6 && (x[1] + 1.0).abs() < 1e-6,
             "{x:?}"
@@ -545,7 +966,7 @@ mod tests {
                 l: 2 * nx,
                 soc: vec![4; k],
             };
-            let x = solve(&p, &q, &g, &h, &cone, 1e-8).unwrap();
+            let x = solve_dense(&p, &q, &g, &h, &cone, 1e-8).unwrap();
             // Clarabel on the same data.
             let mut colptr = vec![0];
             let (mut rowval, mut nzval) = (Vec::new(), Vec::new());
@@ -596,7 +1017,7 @@ mod tests {
         }
         let g = DMatrix::from_row_slice(9, n, &rows);
         let p = DMatrix::from_diagonal(&DVector::from_vec(vec![1e-9; 3]));
-        let x = solve(
+        let x = solve_dense(
             &p,
             &[0.0, 0.0, 1.0],
             &g,

@@ -236,3 +236,29 @@ fn an_unreachable_cone_is_reported_and_the_best_map_still_returned() {
     assert!(cal.map.is_finite());
     assert!(cal.to_json().contains("\"cone_satisfied\": false"));
 }
+
+/// The exact solvers aim a little inside the cone, so that a calibration is not
+/// reported a thousandth of a degree outside the cone it was asked for. These
+/// simulated subjects (seed 7) ended at 119.999° before that margin existed.
+#[test]
+fn calibrated_grasps_are_inside_the_cone_not_on_its_edge() {
+    let hand = Hand::load("shadow-e-2013").unwrap();
+    for id in [15, 17, 23, 29] {
+        let d = glovemap::sim::simulate_subject(id, 7, 1);
+        let p = Problem::from_session(&hand, &d.subject.profile, &d.calibration, "sim").unwrap();
+        let c = calibrate_from(
+            &p,
+            Metric::Minimax,
+            Problem::initial_map(&d.subject.profile),
+            &Options::default(),
+        );
+        for g in &c.grasps {
+            assert!(
+                g.in_friction_cone && g.normal_angle_deg >= 120.0,
+                "subject {id}, {} mm: {:.6}°",
+                g.object_mm,
+                g.normal_angle_deg
+            );
+        }
+    }
+}
