@@ -310,140 +310,359 @@ fn norm(a: &[f64]) -> f64 {
     dot(a, a).sqrt()
 }
 
+/// G row by row, each as a dense run of values over the columns `lo..lo + len`
+/// that its entries span (zeros inside the run are stored): the subproblems'
+/// rows are short runs, and contiguous runs let the inner loops vectorise.
+struct Rows {
+    lo: Vec<usize>,
+    /// Row r's values are `val[off[r]..off[r + 1]]`.
+    off: Vec<usize>,
+    val: Vec<f64>,
+}
+
+impl Rows {
+    /// From sparse rows sorted by column.
+    fn new(g: &[Vec<(usize, f64)>]) -> Rows {
+        let mut lo = Vec::with_capacity(g.len());
+        let mut off = Vec::with_capacity(g.len() + 1);
+        let mut val = Vec::new();
+        off.push(0);
+        for row in g {
+            let (l, h) = match (row.first(), row.last()) {
+                (Some(a), Some(b)) => (a.0, b.0 + 1),
+                _ => (0, 0),
+            };
+            let base = val.len();
+            val.resize(base + (h - l), 0.0);
+            for &(c, v) in row {
+                val[base + c - l] = v;
+            }
+            lo.push(l);
+            off.push(val.len());
+        }
+        Rows { lo, off, val }
+    }
+
+    /// Row r: its first column and its run of values.
+    fn row(&self, r: usize) -> (usize, &[f64]) {
+        (self.lo[r], &self.val[self.off[r]..self.off[r + 1]])
+    }
+
+    /// y = G x.
+    fn mul(&self, x: &[f64], y: &mut [f64]) {
+        for (r, yr) in y.iter_mut().enumerate() {
+            *yr = match self.row(r) {
+                (lo, [v]) => v * x[lo],
+                (lo, v) => dot4(v, &x[lo..lo + v.len()]),
+            };
+        }
+    }
+
+    /// out += Gᵀ y.
+    fn tmul_add(&self, y: &[f64], out: &mut [f64]) {
+        for (r, &yr) in y.iter().enumerate() {
+            if yr != 0.0 {
+                match self.row(r) {
+                    (lo, [v]) => out[lo] += yr * v,
+                    (lo, v) => {
+                        for (o, vi) in out[lo..lo + v.len()].iter_mut().zip(v) {
+                            *o += yr * vi;
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
 /// One second-order block of G, as the reduced matrix needs it.
 struct Block {
-    /// The columns its rows touch, ascending.
-    cols: Vec<usize>,
-    /// `G_bᵀ G_b` over `cols`, lower triangle packed: (i, j ≤ i) at i(i+1)/2 + j.
+    /// The columns its rows span: `lo..lo + len`.
+    lo: usize,
+    len: usize,
+    /// `G_bᵀ G_b` over the span, lower triangle packed: (i, j ≤ i) at i(i+1)/2 + j.
     gram: Vec<f64>,
 }
 
-/// The reduced Newton matrix `P + Gᵀ W⁻² G` and its Cholesky factor.
+/// A variable solved for outside the Cholesky factor. Trailing variables with
+/// no off-diagonal entry in P, no second-order row, and at most one
+/// nonnegative row with other entries (their coupling row, holding no other
+/// such variable) have a row and column of the reduced matrix that are a
+/// diagonal `D` plus one rank-one coupling; eliminating one reweights its
+/// row's rank-one term. In the calibrator's subproblems these are the cone
+/// slacks, which makes the factored system 17 or 18 wide instead of up to 27.
+struct Elim {
+    var: usize,
+    /// The coupling row, if any.
+    row: Option<usize>,
+}
+
+/// The reduced Newton matrix `P + Gᵀ W⁻² G` and its Cholesky factor, over the
+/// first `nr` variables once the trailing [`Elim`] ones are eliminated.
 struct Reduced<'a> {
     n: usize,
+    nr: usize,
     cone: &'a Cone,
-    g: &'a [Vec<(usize, f64)>],
+    g: &'a Rows,
     p: &'a [f64],
-    /// Nonnegative rows with more than one entry (rank-one terms).
-    dense_nonneg: Vec<usize>,
+    /// P over the kept variables, row-major nr × nr.
+    p_kept: Vec<f64>,
+    elim: Vec<Elim>,
+    /// Nonnegative rows with more than one value (rank-one terms), with the
+    /// index in `elim` of the variable they couple (`usize::MAX`: none).
+    dense_nonneg: Vec<(usize, usize)>,
     blocks: Vec<Block>,
-    /// Lower triangle, row-major n × n; the factor L after `factor`.
+    /// Lower triangle, row-major nr × nr; the factor L after `factor`.
     l: Vec<f64>,
+    /// Per eliminated variable: its D and its coupling row's weight.
+    d_elim: Vec<f64>,
+    w_elim: Vec<f64>,
     a: Vec<f64>,
     b: Vec<f64>,
 }
 
 impl<'a> Reduced<'a> {
-    /// `g`'s rows must be sorted by column (as [`tidy_rows`] leaves them).
-    fn new(n: usize, cone: &'a Cone, g: &'a [Vec<(usize, f64)>], p: &'a [f64]) -> Reduced<'a> {
-        let dense_nonneg: Vec<usize> = (0..cone.l).filter(|&i| g[i].len() > 1).collect();
-        let mut blocks = Vec::with_capacity(cone.soc.len());
-        let mut o = cone.l;
-        let mut dense = vec![0.0; n];
-        for &m in &cone.soc {
-            let mut cols: Vec<usize> = g[o..o + m].iter().flatten().map(|e| e.0).collect();
-            cols.sort_unstable();
-            cols.dedup();
-            let k = cols.len();
-            let mut gram = vec![0.0; k * (k + 1) / 2];
-            for row in &g[o..o + m] {
-                for &(c, v) in row {
-                    dense[c] = v;
-                }
-                for (i, &ci) in cols.iter().enumerate() {
-                    for (j, &cj) in cols[..=i].iter().enumerate() {
-                        gram[i * (i + 1) / 2 + j] += dense[ci] * dense[cj];
-                    }
-                }
-                for &(c, _) in row {
-                    dense[c] = 0.0;
+    fn new(n: usize, cone: &'a Cone, g: &'a Rows, p: &'a [f64]) -> Reduced<'a> {
+        let dense: Vec<usize> = (0..cone.l).filter(|&i| g.row(i).1.len() > 1).collect();
+        // Per variable, the dense nonnegative rows with a nonzero value in it.
+        let mut coupling: Vec<Vec<usize>> = vec![Vec::new(); n];
+        for &i in &dense {
+            let (lo, v) = g.row(i);
+            for (k, &x) in v.iter().enumerate() {
+                if x != 0.0 {
+                    coupling[lo + k].push(i);
                 }
             }
-            blocks.push(Block { cols, gram });
+        }
+        let mut in_soc = vec![false; n];
+        for r in cone.l..cone.rows() {
+            let (lo, v) = g.row(r);
+            for (k, &x) in v.iter().enumerate() {
+                if x != 0.0 {
+                    in_soc[lo + k] = true;
+                }
+            }
+        }
+        // The eliminated variables: the longest eligible suffix.
+        let mut row_taken = vec![false; cone.l];
+        let mut nr = n;
+        let mut elim = Vec::new();
+        while nr > 0 {
+            let j = nr - 1;
+            let diag_only = (0..n).all(|k| k == j || (p[j * n + k] == 0.0 && p[k * n + j] == 0.0));
+            if !diag_only || in_soc[j] || coupling[j].len() > 1 {
+                break;
+            }
+            let row = coupling[j].first().copied();
+            if let Some(r) = row {
+                if row_taken[r] {
+                    break;
+                }
+                row_taken[r] = true;
+            }
+            elim.push(Elim { var: j, row });
+            nr -= 1;
+        }
+        let dense_nonneg: Vec<(usize, usize)> = dense
+            .iter()
+            .map(|&i| {
+                let e = elim
+                    .iter()
+                    .position(|e| e.row == Some(i))
+                    .unwrap_or(usize::MAX);
+                (i, e)
+            })
+            .collect();
+        let p_kept: Vec<f64> = (0..nr * nr).map(|k| p[(k / nr) * n + k % nr]).collect();
+        let mut blocks = Vec::with_capacity(cone.soc.len());
+        let mut o = cone.l;
+        for &m in &cone.soc {
+            let rows = o..o + m;
+            let lo = rows.clone().map(|r| g.row(r).0).min().unwrap_or(0);
+            let hi = rows
+                .clone()
+                .map(|r| g.row(r).0 + g.row(r).1.len())
+                .max()
+                .unwrap_or(0)
+                .max(lo);
+            let len = hi - lo;
+            let mut gram = vec![0.0; len * (len + 1) / 2];
+            let mut dense = vec![0.0; len];
+            for r in rows {
+                let (rl, v) = g.row(r);
+                dense.iter_mut().for_each(|x| *x = 0.0);
+                dense[rl - lo..rl - lo + v.len()].copy_from_slice(v);
+                for i in 0..len {
+                    for j in 0..=i {
+                        gram[i * (i + 1) / 2 + j] += dense[i] * dense[j];
+                    }
+                }
+            }
+            blocks.push(Block { lo, len, gram });
             o += m;
         }
+        let ne = elim.len();
         Reduced {
             n,
+            nr,
             cone,
             g,
             p,
+            p_kept,
+            elim,
             dense_nonneg,
             blocks,
-            l: vec![0.0; n * n],
+            l: vec![0.0; nr * nr],
+            d_elim: vec![0.0; ne],
+            w_elim: vec![0.0; ne],
             a: vec![0.0; n],
             b: vec![0.0; n],
         }
     }
 
-    /// Forms `P + Gᵀ W⁻² G` for a scaling and factors it.
+    /// A coupling row's value at its eliminated variable.
+    fn coef(&self, e: usize) -> f64 {
+        match self.elim[e].row {
+            Some(r) => {
+                let (lo, v) = self.g.row(r);
+                v[self.elim[e].var - lo]
+            }
+            None => 0.0,
+        }
+    }
+
+    /// Forms `P + Gᵀ W⁻² G` for a scaling, eliminates, and factors the rest.
     fn factor(&mut self, w: &Scaling) -> Result<(), ConicFailure> {
-        let (n, cone, g) = (self.n, self.cone, self.g);
-        self.l.copy_from_slice(self.p);
+        let (n, nr, cone, g) = (self.n, self.nr, self.cone, self.g);
+        self.l.copy_from_slice(&self.p_kept);
+        for (k, e) in self.elim.iter().enumerate() {
+            self.d_elim[k] = self.p[e.var * n + e.var];
+        }
         for i in 0..cone.l {
-            if let [(c, v)] = g[i][..] {
+            if let (c, [v]) = g.row(i) {
                 let gw = v / w.d[i];
-                self.l[c * n + c] += gw * gw;
+                if c < nr {
+                    self.l[c * nr + c] += gw * gw;
+                } else {
+                    self.d_elim[n - 1 - c] += gw * gw;
+                }
             }
         }
-        // Rank-one terms (g/w)(g/w)ᵀ; the row's columns ascend, so (ci, cj ≤ ci)
-        // is in the lower triangle.
-        for &i in &self.dense_nonneg {
-            let s = 1.0 / (w.d[i] * w.d[i]);
-            let row = &g[i];
-            for (k, &(ci, vi)) in row.iter().enumerate() {
-                let svi = s * vi;
-                let lrow = &mut self.l[ci * n..ci * n + ci + 1];
-                for &(cj, vj) in &row[..=k] {
-                    lrow[cj] += svi * vj;
+        // A coupling row's own term joins its variable's D first: the row's
+        // weight after elimination depends on the whole D.
+        for &(i, e) in &self.dense_nonneg {
+            if e != usize::MAX {
+                let s = 1.0 / (w.d[i] * w.d[i]);
+                let a = self.coef(e);
+                self.d_elim[e] += s * a * a;
+                self.w_elim[e] = s;
+            }
+        }
+        if self.d_elim.iter().any(|d| !(*d > 0.0 && d.is_finite())) {
+            return Err(ConicFailure::Singular);
+        }
+        // Rank-one terms s g gᵀ over a row's run within the kept variables
+        // (lower triangle), s less (s a)²/D where the row couples an
+        // eliminated variable.
+        for &(i, e) in &self.dense_nonneg {
+            let mut s = 1.0 / (w.d[i] * w.d[i]);
+            if e != usize::MAX {
+                let sa = s * self.coef(e);
+                s -= sa * sa / self.d_elim[e];
+            }
+            let (lo, v) = g.row(i);
+            let v = &v[..v.len().min(nr.saturating_sub(lo))];
+            for (k, &vk) in v.iter().enumerate() {
+                let f = s * vk;
+                if f == 0.0 {
+                    continue;
+                }
+                let at = (lo + k) * nr + lo;
+                for (lv, vj) in self.l[at..at + k + 1].iter_mut().zip(v) {
+                    *lv += f * vj;
                 }
             }
         }
         // A second-order block with W = η(2vvᵀ − J), vᵀJv = 1:
         // W⁻² = η⁻² (I + 4(vᵀv)(Jv)(Jv)ᵀ − 2(Jv)vᵀ − 2v(Jv)ᵀ), so
         // G_bᵀW⁻²G_b = η⁻² (C_b + 4(vᵀv) a aᵀ − 2(a bᵀ + b aᵀ)),
-        // a = G_bᵀJv, b = G_bᵀv, C_b = G_bᵀG_b (fixed, computed once).
+        // a = G_bᵀJv, b = G_bᵀv, C_b = G_bᵀG_b (fixed, computed once); row i
+        // of it is η⁻² (C_b,i + (4(vᵀv) a_i − 2 b_i) a − 2 a_i b).
         let mut o = cone.l;
         for (k, &m) in cone.soc.iter().enumerate() {
             let v = &w.v[o - cone.l..o - cone.l + m];
             let blk = &self.blocks[k];
+            let (lo, len) = (blk.lo, blk.len);
             let c = 1.0 / (w.eta[k] * w.eta[k]);
-            for &col in &blk.cols {
-                self.a[col] = 0.0;
-                self.b[col] = 0.0;
-            }
+            let (a, b) = (&mut self.a[..len], &mut self.b[..len]);
+            a.iter_mut().for_each(|x| *x = 0.0);
+            b.iter_mut().for_each(|x| *x = 0.0);
             for r in 0..m {
                 let jv = if r == 0 { v[0] } else { -v[r] };
-                for &(col, gv) in &g[o + r] {
-                    self.a[col] += jv * gv;
-                    self.b[col] += v[r] * gv;
+                let (rl, gv) = g.row(o + r);
+                let at = rl - lo;
+                for ((ak, bk), gk) in a[at..at + gv.len()]
+                    .iter_mut()
+                    .zip(&mut b[at..at + gv.len()])
+                    .zip(gv)
+                {
+                    *ak += jv * gk;
+                    *bk += v[r] * gk;
                 }
             }
             let four = 4.0 * v.iter().map(|x| x * x).sum::<f64>();
-            for (i, &ci) in blk.cols.iter().enumerate() {
-                let (ai, bi) = (self.a[ci], self.b[ci]);
-                let (fa, ta, tb) = (four * ai, 2.0 * ai, 2.0 * bi);
+            for i in 0..len {
+                let alpha = c * (four * a[i] - 2.0 * b[i]);
+                let beta = 2.0 * c * a[i];
                 let gram = &blk.gram[i * (i + 1) / 2..i * (i + 1) / 2 + i + 1];
-                let lrow = &mut self.l[ci * n..ci * n + ci + 1];
-                for (&cj, &cb) in blk.cols[..=i].iter().zip(gram) {
-                    let (aj, bj) = (self.a[cj], self.b[cj]);
-                    lrow[cj] += c * (cb + fa * aj - ta * bj - tb * aj);
+                let at = (lo + i) * nr + lo;
+                for (((lv, gj), aj), bj) in self.l[at..at + i + 1]
+                    .iter_mut()
+                    .zip(gram)
+                    .zip(a.iter())
+                    .zip(b.iter())
+                {
+                    *lv += c * gj + alpha * aj - beta * bj;
                 }
             }
             o += m;
         }
-        for k in 0..n {
-            self.l[k * n + k] += 1e-13 * (1.0 + self.l[k * n + k].abs());
+        for k in 0..nr {
+            self.l[k * nr + k] += 1e-13 * (1.0 + self.l[k * nr + k].abs());
         }
-        if cholesky(&mut self.l, n) {
+        if cholesky(&mut self.l, nr) {
             Ok(())
         } else {
             Err(ConicFailure::Singular)
         }
     }
 
-    /// Solves `L Lᵀ x = b` in place.
+    /// Solves the reduced system for `b` in place: eliminate, solve the kept
+    /// part through the factor, back-substitute the eliminated variables.
     fn solve(&self, b: &mut [f64]) {
-        cholesky_solve(&self.l, self.n, b);
+        let nr = self.nr;
+        // b_R −= K_Rj b_j / D_j with K_Rj = s a g_R.
+        for (k, e) in self.elim.iter().enumerate() {
+            if let Some(r) = e.row {
+                let f = self.w_elim[k] * self.coef(k) * b[e.var] / self.d_elim[k];
+                let (lo, v) = self.g.row(r);
+                let v = &v[..v.len().min(nr.saturating_sub(lo))];
+                for (bi, vi) in b[lo..lo + v.len()].iter_mut().zip(v) {
+                    *bi -= f * vi;
+                }
+            }
+        }
+        cholesky_solve(&self.l, nr, &mut b[..nr]);
+        // x_j = (b_j − s a g_R · x_R) / D_j.
+        for (k, e) in self.elim.iter().enumerate() {
+            let mut rhs = b[e.var];
+            if let Some(r) = e.row {
+                let (lo, v) = self.g.row(r);
+                let v = &v[..v.len().min(nr.saturating_sub(lo))];
+                rhs -= self.w_elim[k] * self.coef(k) * dot4(v, &b[lo..lo + v.len()]);
+            }
+            b[e.var] = rhs / self.d_elim[k];
+        }
     }
 }
 
@@ -499,21 +718,10 @@ impl Step {
     }
 }
 
-/// y = G x.
+/// y = M x for a matrix given by sparse rows.
 fn g_mul(g: &[Vec<(usize, f64)>], x: &[f64], y: &mut [f64]) {
     for (yr, row) in y.iter_mut().zip(g) {
         *yr = row.iter().map(|&(c, v)| v * x[c]).sum();
-    }
-}
-
-/// out += Gᵀ y.
-fn gt_mul_add(g: &[Vec<(usize, f64)>], y: &[f64], out: &mut [f64]) {
-    for (row, &yr) in g.iter().zip(y) {
-        if yr != 0.0 {
-            for &(c, v) in row {
-                out[c] += v * yr;
-            }
-        }
     }
 }
 
@@ -555,7 +763,8 @@ pub fn solve(prog: &Program, tolerance: f64) -> Result<Vec<f64>, ConicFailure> {
         .iter()
         .any(|row| row.windows(2).any(|w| w[0].0 >= w[1].0) || row.iter().any(|e| e.1 == 0.0))
         .then(|| tidy_rows(prog.g));
-    let g = tidy.as_deref().unwrap_or(prog.g);
+    let g = Rows::new(tidy.as_deref().unwrap_or(prog.g));
+    let g = &g;
     // The reduced system reads only the lower triangle of P.
     let mut kkt = Reduced::new(n, cone, g, prog.p);
     // P by its nonzeros (in the minimax subproblem it is a tiny diagonal).
@@ -578,10 +787,10 @@ pub fn solve(prog: &Program, tolerance: f64) -> Result<Vec<f64>, ConicFailure> {
     // Initial point (W = I): (P + GᵀG) x = −q + Gᵀh, s = h − Gx, z = Gx − h, shifted inside.
     kkt.factor(&w)?;
     let mut x: Vec<f64> = q.iter().map(|v| -v).collect();
-    gt_mul_add(g, h, &mut x);
+    g.tmul_add(h, &mut x);
     kkt.solve(&mut x);
     let mut gx = vec![0.0; rows];
-    g_mul(g, &x, &mut gx);
+    g.mul(&x, &mut gx);
     let mut s: Vec<f64> = (0..rows).map(|i| h[i] - gx[i]).collect();
     let mut z: Vec<f64> = (0..rows).map(|i| gx[i] - h[i]).collect();
     shift_inside(cone, &e, &mut s);
@@ -606,14 +815,14 @@ pub fn solve(prog: &Program, tolerance: f64) -> Result<Vec<f64>, ConicFailure> {
         _ => Err(why),
     };
     for _ in 0..60 {
-        g_mul(g, &x, &mut gx);
+        g.mul(&x, &mut gx);
         p_mul(&x, &mut px);
         // Residuals.
         for i in 0..n {
             rx[i] = -(px[i] + q[i]);
         }
         gtz.iter_mut().for_each(|v| *v = 0.0);
-        gt_mul_add(g, &z, &mut gtz);
+        g.tmul_add(&z, &mut gtz);
         for i in 0..n {
             rx[i] -= gtz[i];
         }
@@ -656,10 +865,10 @@ pub fn solve(prog: &Program, tolerance: f64) -> Result<Vec<f64>, ConicFailure> {
                 }
                 w.apply_inv2(cone, t2, t3, &mut out.dz);
                 out.dx.copy_from_slice(&rx);
-                gt_mul_add(g, &out.dz, &mut out.dx);
+                g.tmul_add(&out.dz, &mut out.dx);
                 kkt.solve(&mut out.dx);
                 // Δz = W⁻²(GΔx + W(λ⋄ds) − rz); Δs = W(λ⋄ds) − W²Δz.
-                g_mul(g, &out.dx, t2);
+                g.mul(&out.dx, t2);
                 for i in 0..rows {
                     t2[i] += t1[i] - rz[i];
                 }
@@ -863,6 +1072,122 @@ mod tests {
                 (mine - theirs).abs() < 1e-6 * (1.0 + theirs.abs()),
                 "{mine} vs {theirs}"
             );
+        }
+    }
+
+    /// Elastic constraints a·x − v ≤ h, v ≥ 0, with a price on v (the
+    /// calibrator's cone slacks) and one trailing variable in P alone: those
+    /// are eliminated from the factored system, and the optimum is Clarabel's.
+    #[test]
+    fn elastic_slacks_are_eliminated_and_agree_with_clarabel() {
+        use clarabel::algebra::CscMatrix;
+        use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SupportedConeT};
+        let mut seed = 4242u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        let (nx, k) = (4, 5);
+        let n = nx + 1 + k; // x, a free variable in P alone, slacks
+        for _ in 0..20 {
+            let mut p = vec![0.0; n * n];
+            for i in 0..nx {
+                p[i * n + i] = 1.0 + rnd().abs();
+            }
+            p[nx * n + nx] = 2.0;
+            let mut q: Vec<f64> = (0..n).map(|_| 2.0 * rnd()).collect();
+            for qv in &mut q[nx + 1..] {
+                *qv = 3.0;
+            }
+            let mut dense: Vec<Vec<f64>> = Vec::new();
+            let mut h = Vec::new();
+            for j in 0..k {
+                let mut d: Vec<f64> = (0..n).map(|c| if c < nx { rnd() } else { 0.0 }).collect();
+                d[nx + 1 + j] = -1.0;
+                dense.push(d);
+                h.push(-0.5);
+            }
+            for j in 0..k {
+                let mut d = vec![0.0; n];
+                d[nx + 1 + j] = -1.0;
+                dense.push(d);
+                h.push(0.0);
+            }
+            let g: Vec<Vec<(usize, f64)>> = dense
+                .iter()
+                .map(|d| (0..n).filter(|&c| d[c] != 0.0).map(|c| (c, d[c])).collect())
+                .collect();
+            let cone = Cone {
+                l: 2 * k,
+                soc: vec![],
+            };
+            let tidy = tidy_rows(&g);
+            let rows = Rows::new(&tidy);
+            assert_eq!(
+                Reduced::new(n, &cone, &rows, &p).nr,
+                nx,
+                "x alone is factored"
+            );
+            let x = solve(
+                &Program {
+                    p: &p,
+                    q: &q,
+                    g: &g,
+                    h: &h,
+                    cone: &cone,
+                },
+                1e-9,
+            )
+            .unwrap();
+            let m = dense.len();
+            let mut colptr = vec![0];
+            let (mut rowval, mut nzval) = (Vec::new(), Vec::new());
+            for c in 0..n {
+                for (r, d) in dense.iter().enumerate() {
+                    if d[c] != 0.0 {
+                        rowval.push(r);
+                        nzval.push(d[c]);
+                    }
+                }
+                colptr.push(rowval.len());
+            }
+            let a = CscMatrix::new(m, n, colptr, rowval, nzval);
+            let diag: Vec<f64> = (0..n).map(|i| p[i * n + i]).collect();
+            let nzp: Vec<usize> = (0..n).filter(|&i| diag[i] != 0.0).collect();
+            let mut pcol = vec![0];
+            let (mut prow, mut pval) = (Vec::new(), Vec::new());
+            for c in 0..n {
+                if diag[c] != 0.0 {
+                    prow.push(c);
+                    pval.push(diag[c]);
+                }
+                pcol.push(prow.len());
+            }
+            assert!(!nzp.is_empty());
+            let pc = CscMatrix::new(n, n, pcol, prow, pval);
+            let cones = [SupportedConeT::NonnegativeConeT(m)];
+            let settings = DefaultSettingsBuilder::default()
+                .verbose(false)
+                .build()
+                .unwrap();
+            let mut sv = DefaultSolver::new(&pc, &q, &a, &h, &cones, settings).unwrap();
+            sv.solve();
+            let obj = |x: &[f64]| {
+                (0..n)
+                    .map(|i| q[i] * x[i] + 0.5 * diag[i] * x[i] * x[i])
+                    .sum::<f64>()
+            };
+            let (mine, theirs) = (obj(&x), obj(&sv.solution.x));
+            assert!(
+                (mine - theirs).abs() < 1e-6 * (1.0 + theirs.abs()),
+                "{mine} vs {theirs}"
+            );
+            for (d, hv) in dense.iter().zip(&h) {
+                let gx: f64 = (0..n).map(|c| d[c] * x[c]).sum();
+                assert!(gx <= hv + 1e-7, "{gx} > {hv}");
+            }
         }
     }
 
