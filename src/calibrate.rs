@@ -654,15 +654,6 @@ fn subproblem(evals: &[Eval], metric: Metric, o: &Options, radius: f64) -> Optio
             row[k] += 1e-9;
         }
     }
-    // P: upper triangle in CSC.
-    let mut pcols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
-    for (b, col) in pcols.iter_mut().enumerate().take(ns) {
-        for (a, row) in p_dense.iter().enumerate().take(b + 1) {
-            if row[b] != 0.0 {
-                col.push((a, row[b]));
-            }
-        }
-    }
     // Constraint rows: A z + s = b, s ∈ K.
     let mut rows: Vec<Vec<(usize, f64)>> = Vec::new();
     let mut rhs: Vec<f64> = Vec::new();
@@ -716,7 +707,18 @@ fn subproblem(evals: &[Eval], metric: Metric, o: &Options, radius: f64) -> Optio
         n,
     ) {
         Some(z) => z,
-        None => clarabel_solve(&pcols, &q, &rows, &rhs, &cones, n)?,
+        None => {
+            // P: upper triangle in CSC.
+            let mut pcols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
+            for (b, col) in pcols.iter_mut().enumerate().take(ns) {
+                for (a, row) in p_dense.iter().enumerate().take(b + 1) {
+                    if row[b] != 0.0 {
+                        col.push((a, row[b]));
+                    }
+                }
+            }
+            clarabel_solve(&pcols, &q, &rows, &rhs, &cones, n)?
+        }
     };
     let s: Vec<f64> = z[..ns].to_vec();
     // Model merit at the step, from the step itself (not the solver's epigraph

@@ -424,13 +424,16 @@ struct Reduced<'a> {
 impl<'a> Reduced<'a> {
     fn new(n: usize, cone: &'a Cone, g: &'a Rows, p: &'a [f64]) -> Reduced<'a> {
         let dense: Vec<usize> = (0..cone.l).filter(|&i| g.row(i).1.len() > 1).collect();
-        // Per variable, the dense nonnegative rows with a nonzero value in it.
-        let mut coupling: Vec<Vec<usize>> = vec![Vec::new(); n];
+        // Per variable, how many dense nonnegative rows have a nonzero value in
+        // it, and the first of them.
+        let mut coupling = vec![(0usize, usize::MAX); n];
         for &i in &dense {
             let (lo, v) = g.row(i);
             for (k, &x) in v.iter().enumerate() {
                 if x != 0.0 {
-                    coupling[lo + k].push(i);
+                    let cp = &mut coupling[lo + k];
+                    cp.0 += 1;
+                    cp.1 = cp.1.min(i);
                 }
             }
         }
@@ -450,10 +453,10 @@ impl<'a> Reduced<'a> {
         while nr > 0 {
             let j = nr - 1;
             let diag_only = (0..n).all(|k| k == j || (p[j * n + k] == 0.0 && p[k * n + j] == 0.0));
-            if !diag_only || in_soc[j] || coupling[j].len() > 1 {
+            if !diag_only || in_soc[j] || coupling[j].0 > 1 {
                 break;
             }
-            let row = coupling[j].first().copied();
+            let row = (coupling[j].0 == 1).then_some(coupling[j].1);
             if let Some(r) = row {
                 if row_taken[r] {
                     break;
@@ -718,13 +721,6 @@ impl Step {
     }
 }
 
-/// y = M x for a matrix given by sparse rows.
-fn g_mul(g: &[Vec<(usize, f64)>], x: &[f64], y: &mut [f64]) {
-    for (yr, row) in y.iter_mut().zip(g) {
-        *yr = row.iter().map(|&(c, v)| v * x[c]).sum();
-    }
-}
-
 /// Merges repeated columns of each row and drops zeros.
 fn tidy_rows(g: &[Vec<(usize, f64)>]) -> Vec<Vec<(usize, f64)>> {
     g.iter()
@@ -768,18 +764,16 @@ pub fn solve(prog: &Program, tolerance: f64) -> Result<Vec<f64>, ConicFailure> {
     // The reduced system reads only the lower triangle of P.
     let mut kkt = Reduced::new(n, cone, g, prog.p);
     // P by its nonzeros (in the minimax subproblem it is a tiny diagonal).
-    let p_rows: Vec<Vec<(usize, f64)>> = prog
-        .p
-        .chunks_exact(n.max(1))
-        .map(|row| {
-            row.iter()
-                .enumerate()
-                .filter(|e| *e.1 != 0.0)
-                .map(|(c, v)| (c, *v))
-                .collect()
-        })
+    let p_nz: Vec<(usize, usize, f64)> = (0..n * n)
+        .filter(|&k| prog.p[k] != 0.0)
+        .map(|k| (k / n, k % n, prog.p[k]))
         .collect();
-    let p_mul = |x: &[f64], y: &mut [f64]| g_mul(&p_rows, x, y);
+    let p_mul = |x: &[f64], y: &mut [f64]| {
+        y.iter_mut().for_each(|v| *v = 0.0);
+        for &(i, j, v) in &p_nz {
+            y[i] += v * x[j];
+        }
+    };
     let e = identity(cone);
     let qn = norm(q);
     let hn = norm(h);
