@@ -311,9 +311,12 @@ impl Problem {
             dr: [[0.0; N_PARAMS]; 3],
             dc: [0.0; N_PARAMS],
         };
-        let jac = self.thumb.chain.jacobian(&th);
-        e.r = jac.tip - t.target;
-        e.c = jac.normal.dot(t.ff_normal);
+        // The thumb has five joints (checked in `Problem::new`).
+        let mut dtip = [DVec3::ZERO; 5];
+        let mut dnormal = [DVec3::ZERO; 5];
+        let (tip, normal) = self.thumb.chain.jacobian_into(&th, &mut dtip, &mut dnormal);
+        e.r = tip - t.target;
+        e.c = normal.dot(t.ff_normal);
         let d = [
             t.beta[0] - map.b[0],
             t.beta[1] - map.b[1],
@@ -326,8 +329,8 @@ impl Problem {
             if gain[r] == 0.0 {
                 continue;
             }
-            let dp = jac.dtip[r] * gain[r];
-            let dz = jac.dnormal[r].dot(t.ff_normal) * gain[r];
+            let dp = dtip[r] * gain[r];
+            let dz = dnormal[r].dot(t.ff_normal) * gain[r];
             let mut add = |k: usize, v: f64| {
                 e.dr[0][k] += dp.x * v;
                 e.dr[1][k] += dp.y * v;

@@ -185,29 +185,49 @@ impl Chain {
     /// `d normal / d q_j = w_j × normal`.
     pub fn jacobian(&self, q: &[f64]) -> TipJacobian {
         let n = self.joints.len();
-        let mut axes = Vec::with_capacity(n);
-        let mut origins = Vec::with_capacity(n);
-        let mut t = self.base;
-        for (i, j) in self.joints.iter().enumerate() {
-            axes.push(t.matrix3 * j.axis);
-            origins.push(t.translation);
-            let qi = q.get(i).copied().unwrap_or(0.0);
-            t = rotate_local(t, j.axis, qi) * j.after;
-        }
-        let tip = t.translation;
-        let normal = t.matrix3 * self.pad_normal;
-        let dtip = axes
-            .iter()
-            .zip(&origins)
-            .map(|(w, o)| w.cross(tip - *o))
-            .collect();
-        let dnormal = axes.iter().map(|w| w.cross(normal)).collect();
+        let mut dtip = vec![DVec3::ZERO; n];
+        let mut dnormal = vec![DVec3::ZERO; n];
+        let (tip, normal) = self.jacobian_into(q, &mut dtip, &mut dnormal);
         TipJacobian {
             tip,
             normal,
             dtip,
             dnormal,
         }
+    }
+
+    /// [`Chain::jacobian`] into caller-provided columns (one per joint; the
+    /// calibrator's inner loop calls this without allocating). Returns the tip
+    /// and the normal.
+    pub fn jacobian_into(
+        &self,
+        q: &[f64],
+        dtip: &mut [DVec3],
+        dnormal: &mut [DVec3],
+    ) -> (DVec3, DVec3) {
+        // First pass: each joint's world axis (kept in dnormal) and origin
+        // (kept in dtip); second pass: the columns, once the tip is known.
+        let mut t = self.base;
+        for (i, ((j, o), w)) in self
+            .joints
+            .iter()
+            .zip(dtip.iter_mut())
+            .zip(dnormal.iter_mut())
+            .enumerate()
+        {
+            *w = t.matrix3 * j.axis;
+            *o = t.translation;
+            let qi = q.get(i).copied().unwrap_or(0.0);
+            t = rotate_local(t, j.axis, qi) * j.after;
+        }
+        let tip = t.translation;
+        let normal = t.matrix3 * self.pad_normal;
+        for (o, w) in dtip.iter_mut().zip(dnormal.iter_mut()) {
+            let axis = *w;
+            *o = axis.cross(tip - *o);
+            *w = axis.cross(normal);
+        }
+        (tip, normal)
     }
 }
 
