@@ -937,20 +937,70 @@ mod tests {
         )
     }
 
+    /// Uniform numbers in [−1, 1) from a fixed seed (a 64-bit LCG).
+    fn lcg(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        }
+    }
+
+    /// ½xᵀPx + qᵀx for P full row-major.
+    fn objective(p: &[f64], q: &[f64], x: &[f64]) -> f64 {
+        let n = q.len();
+        (0..n)
+            .map(|i| q[i] * x[i] + 0.5 * x[i] * (0..n).map(|j| p[i * n + j] * x[j]).sum::<f64>())
+            .sum()
+    }
+
+    /// Clarabel's x for min ½xᵀPx + qᵀx, Gx + s = h, s ∈ cones, with P full
+    /// row-major n × n and G as dense rows.
+    fn clarabel_x(
+        p: &[f64],
+        q: &[f64],
+        dense: &[Vec<f64>],
+        h: &[f64],
+        cones: &[clarabel::solver::SupportedConeT<f64>],
+    ) -> Vec<f64> {
+        use clarabel::algebra::CscMatrix;
+        use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver};
+        let n = q.len();
+        let csc = |rows: usize, at: &dyn Fn(usize, usize) -> f64| {
+            let mut colptr = vec![0];
+            let (mut rowval, mut nzval) = (Vec::new(), Vec::new());
+            for c in 0..n {
+                for r in 0..rows {
+                    let v = at(r, c);
+                    if v != 0.0 {
+                        rowval.push(r);
+                        nzval.push(v);
+                    }
+                }
+                colptr.push(rowval.len());
+            }
+            CscMatrix::new(rows, n, colptr, rowval, nzval)
+        };
+        let a = csc(dense.len(), &|r, c| dense[r][c]);
+        // Clarabel reads P's upper triangle.
+        let pc = csc(n, &|r, c| if r <= c { p[r * n + c] } else { 0.0 });
+        let settings = DefaultSettingsBuilder::default()
+            .verbose(false)
+            .build()
+            .unwrap();
+        let mut sv = DefaultSolver::new(&pc, q, &a, h, cones, settings).unwrap();
+        sv.solve();
+        sv.solution.x.clone()
+    }
+
     /// Random QPs with dense inequality rows (the rank-one path of the reduced
     /// matrix), rows given out of order and with repeated columns (which add),
     /// and one second-order cone: the same optimum as Clarabel.
     #[test]
     fn dense_rows_and_repeated_columns_agree_with_clarabel() {
-        use clarabel::algebra::CscMatrix;
-        use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SupportedConeT};
-        let mut seed = 777u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-        };
+        use clarabel::solver::SupportedConeT;
+        let mut rnd = lcg(777);
         for _ in 0..20 {
             let n = 5;
             // P = MᵀM + I/2, q random.
@@ -1006,50 +1056,11 @@ mod tests {
                 1e-9,
             )
             .unwrap();
-            // Clarabel on the same data.
-            let rows = dense.len();
-            let mut colptr = vec![0];
-            let (mut rowval, mut nzval) = (Vec::new(), Vec::new());
-            for c in 0..n {
-                for (r, d) in dense.iter().enumerate() {
-                    if d[c] != 0.0 {
-                        rowval.push(r);
-                        nzval.push(d[c]);
-                    }
-                }
-                colptr.push(rowval.len());
-            }
-            let a = CscMatrix::new(rows, n, colptr, rowval, nzval);
-            let mut pcol = vec![0];
-            let (mut prow, mut pval) = (Vec::new(), Vec::new());
-            for c in 0..n {
-                for r in 0..=c {
-                    prow.push(r);
-                    pval.push(p[r * n + c]);
-                }
-                pcol.push(prow.len());
-            }
-            let pc = CscMatrix::new(n, n, pcol, prow, pval);
             let cones = [
                 SupportedConeT::NonnegativeConeT(6),
                 SupportedConeT::SecondOrderConeT(4),
             ];
-            let settings = DefaultSettingsBuilder::default()
-                .verbose(false)
-                .build()
-                .unwrap();
-            let mut sv = DefaultSolver::new(&pc, &q, &a, &h, &cones, settings).unwrap();
-            sv.solve();
-            let obj = |x: &[f64]| {
-                let mut v = 0.0;
-                for i in 0..n {
-                    v += q[i] * x[i];
-                    for j in 0..n {
-                        v += 0.5 * x[i] * p[i * n + j] * x[j];
-                    }
-                }
-                v
-            };
+            let theirs_x = clarabel_x(&p, &q, &dense, &h, &cones);
             let viol = |x: &[f64]| {
                 let r: Vec<f64> = dense
                     .iter()
@@ -1060,7 +1071,7 @@ mod tests {
                 let soc = (r[7] * r[7] + r[8] * r[8] + r[9] * r[9]).sqrt() - r[6];
                 lin.max(soc)
             };
-            let (mine, theirs) = (obj(&x), obj(&sv.solution.x));
+            let (mine, theirs) = (objective(&p, &q, &x), objective(&p, &q, &theirs_x));
             assert!(viol(&x) < 1e-7, "infeasible by {}", viol(&x));
             assert!(
                 (mine - theirs).abs() < 1e-6 * (1.0 + theirs.abs()),
@@ -1074,15 +1085,8 @@ mod tests {
     /// are eliminated from the factored system, and the optimum is Clarabel's.
     #[test]
     fn elastic_slacks_are_eliminated_and_agree_with_clarabel() {
-        use clarabel::algebra::CscMatrix;
-        use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SupportedConeT};
-        let mut seed = 4242u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-        };
+        use clarabel::solver::SupportedConeT;
+        let mut rnd = lcg(4242);
         let (nx, k) = (4, 5);
         let n = nx + 1 + k; // x, a free variable in P alone, slacks
         for _ in 0..20 {
@@ -1135,45 +1139,9 @@ mod tests {
                 1e-9,
             )
             .unwrap();
-            let m = dense.len();
-            let mut colptr = vec![0];
-            let (mut rowval, mut nzval) = (Vec::new(), Vec::new());
-            for c in 0..n {
-                for (r, d) in dense.iter().enumerate() {
-                    if d[c] != 0.0 {
-                        rowval.push(r);
-                        nzval.push(d[c]);
-                    }
-                }
-                colptr.push(rowval.len());
-            }
-            let a = CscMatrix::new(m, n, colptr, rowval, nzval);
-            let diag: Vec<f64> = (0..n).map(|i| p[i * n + i]).collect();
-            let nzp: Vec<usize> = (0..n).filter(|&i| diag[i] != 0.0).collect();
-            let mut pcol = vec![0];
-            let (mut prow, mut pval) = (Vec::new(), Vec::new());
-            for c in 0..n {
-                if diag[c] != 0.0 {
-                    prow.push(c);
-                    pval.push(diag[c]);
-                }
-                pcol.push(prow.len());
-            }
-            assert!(!nzp.is_empty());
-            let pc = CscMatrix::new(n, n, pcol, prow, pval);
-            let cones = [SupportedConeT::NonnegativeConeT(m)];
-            let settings = DefaultSettingsBuilder::default()
-                .verbose(false)
-                .build()
-                .unwrap();
-            let mut sv = DefaultSolver::new(&pc, &q, &a, &h, &cones, settings).unwrap();
-            sv.solve();
-            let obj = |x: &[f64]| {
-                (0..n)
-                    .map(|i| q[i] * x[i] + 0.5 * diag[i] * x[i] * x[i])
-                    .sum::<f64>()
-            };
-            let (mine, theirs) = (obj(&x), obj(&sv.solution.x));
+            let cones = [SupportedConeT::NonnegativeConeT(dense.len())];
+            let theirs_x = clarabel_x(&p, &q, &dense, &h, &cones);
+            let (mine, theirs) = (objective(&p, &q, &x), objective(&p, &q, &theirs_x));
             assert!(
                 (mine - theirs).abs() < 1e-6 * (1.0 + theirs.abs()),
                 "{mine} vs {theirs}"
@@ -1242,15 +1210,8 @@ mod tests {
     /// same optimum as Clarabel.
     #[test]
     fn agrees_with_clarabel_on_random_minimax_problems() {
-        use clarabel::algebra::CscMatrix;
-        use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SupportedConeT};
-        let mut seed = 12345u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-        };
+        use clarabel::solver::SupportedConeT;
+        let mut rnd = lcg(12345);
         for _ in 0..20 {
             let nx = 6;
             let n = nx + 1;
@@ -1287,28 +1248,12 @@ mod tests {
             };
             let x = solve_dense(&p, &q, &g, &h, &cone, 1e-8).unwrap();
             // Clarabel on the same data.
-            let mut colptr = vec![0];
-            let (mut rowval, mut nzval) = (Vec::new(), Vec::new());
-            for c in 0..n {
-                for r in 0..m {
-                    if rows[r][c] != 0.0 {
-                        rowval.push(r);
-                        nzval.push(rows[r][c]);
-                    }
-                }
-                colptr.push(rowval.len());
-            }
-            let a = CscMatrix::new(m, n, colptr, rowval, nzval);
-            let pc = CscMatrix::new(n, n, (0..=n).collect(), (0..n).collect(), vec![1e-9; n]);
+            let p_full: Vec<f64> = (0..n * n)
+                .map(|i| if i / n == i % n { 1e-9 } else { 0.0 })
+                .collect();
             let mut cones = vec![SupportedConeT::NonnegativeConeT(2 * nx)];
             cones.extend(std::iter::repeat_n(SupportedConeT::SecondOrderConeT(4), k));
-            let settings = DefaultSettingsBuilder::default()
-                .verbose(false)
-                .build()
-                .unwrap();
-            let mut sv = DefaultSolver::new(&pc, &q, &a, &h, &cones, settings).unwrap();
-            sv.solve();
-            let t_ref = sv.solution.x[nx];
+            let t_ref = clarabel_x(&p_full, &q, &rows, &h, &cones)[nx];
             assert!(
                 (x[nx] - t_ref).abs() < 1e-5 * (1.0 + t_ref.abs()),
                 "{} vs {t_ref}",
