@@ -748,7 +748,7 @@ fn subproblem(evals: &[Eval], metric: Metric, o: &Options, radius: f64) -> Optio
     Some((s, model + penalty * viol))
 }
 
-/// The subproblem through the dense interior-point solver of [`crate::conic`]:
+/// The subproblem through the interior-point solver of [`crate::conic`]:
 /// `p_dense` covers the first `N_PARAMS` variables, `rows` are `A z + s = b`
 /// with `n_nonneg` nonnegative rows and then, for minimax, `socs` cones of 4.
 fn dense_solve(

@@ -1,4 +1,4 @@
-//! A small dense conic solver for the calibrator's trust-region subproblems:
+//! A small conic solver for the calibrator's trust-region subproblems:
 //!
 //! ```text
 //! minimise ½ xᵀPx + qᵀx   subject to   Gx + s = h,  s ∈ K,
@@ -11,13 +11,16 @@
 //! where a general sparse solver spends most of its time on set-up, so this one
 //! is built for that size:
 //!
-//! - G is kept as sparse rows; rows with one entry (bounds, slack signs) add to
-//!   the diagonal of the reduced Newton matrix directly;
+//! - each row of G is kept as a contiguous run of values over the columns it
+//!   spans (`Rows`); rows with one entry (bounds, slack signs) add to the
+//!   diagonal of the reduced Newton matrix directly;
 //! - the NT scaling of a second-order cone is kept as its point (η, v) and
 //!   applied in O(m), never as a matrix;
-//! - the reduced matrix `P + Gᵀ W⁻² G` is `P + diag + BᵀB` with `B = W⁻¹ G` over
-//!   the dense rows only, formed column-contiguous so that its inner products
-//!   vectorise, and factored by an in-place Cholesky;
+//! - the reduced matrix `P + Gᵀ W⁻² G` is assembled from rank-one terms (the
+//!   dense nonnegative rows) and one closed-form term per second-order block
+//!   with its Gram matrix computed once per solve;
+//! - trailing slack-like variables are eliminated in closed form (`Elim`),
+//!   and the rest is factored by an in-place Cholesky;
 //! - every buffer is allocated once per solve.
 //!
 //! The caller falls back to Clarabel when this returns an error.
