@@ -928,16 +928,19 @@ mod tests {
         let g: Vec<Vec<(usize, f64)>> = (0..g.nrows())
             .map(|r| (0..n).map(|c| (c, g[(r, c)])).collect())
             .collect();
-        solve(
-            &Program {
-                p: &p,
-                q,
-                g: &g,
-                h,
-                cone,
-            },
-            tolerance,
-        )
+        solve_rows(&p, q, &g, h, cone, tolerance)
+    }
+
+    /// [`solve`] on P full row-major and G as sparse rows.
+    fn solve_rows(
+        p: &[f64],
+        q: &[f64],
+        g: &[Vec<(usize, f64)>],
+        h: &[f64],
+        cone: &Cone,
+        tolerance: f64,
+    ) -> Result<Vec<f64>, ConicFailure> {
+        solve(&Program { p, q, g, h, cone }, tolerance)
     }
 
     /// Uniform numbers in [−1, 1) from a fixed seed (a 64-bit LCG).
@@ -1048,17 +1051,7 @@ mod tests {
                 h.push(hv);
             }
             let cone = Cone { l: 6, soc: vec![4] };
-            let x = solve(
-                &Program {
-                    p: &p,
-                    q: &q,
-                    g: &g,
-                    h: &h,
-                    cone: &cone,
-                },
-                1e-9,
-            )
-            .unwrap();
+            let x = solve_rows(&p, &q, &g, &h, &cone, 1e-9).unwrap();
             let cones = [
                 SupportedConeT::NonnegativeConeT(6),
                 SupportedConeT::SecondOrderConeT(4),
@@ -1131,17 +1124,7 @@ mod tests {
                 nx,
                 "x alone is factored"
             );
-            let x = solve(
-                &Program {
-                    p: &p,
-                    q: &q,
-                    g: &g,
-                    h: &h,
-                    cone: &cone,
-                },
-                1e-9,
-            )
-            .unwrap();
+            let x = solve_rows(&p, &q, &g, &h, &cone, 1e-9).unwrap();
             let cones = [SupportedConeT::NonnegativeConeT(dense.len())];
             let theirs_x = clarabel_x(&p, &q, &dense, &h, &cones);
             let (mine, theirs) = (objective(&p, &q, &x), objective(&p, &q, &theirs_x));
