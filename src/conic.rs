@@ -745,6 +745,15 @@ fn tidy_rows(g: &[Vec<(usize, f64)>]) -> Vec<Vec<(usize, f64)>> {
 
 /// Solves the cone program; returns x.
 pub fn solve(prog: &Program, tolerance: f64) -> Result<Vec<f64>, ConicFailure> {
+    solve_with_duals(prog, tolerance).map(|(x, _)| x)
+}
+
+/// Solves the cone program; returns x and the dual variables z (one per row of
+/// G, in the cone's row order), the constraints' multipliers.
+pub fn solve_with_duals(
+    prog: &Program,
+    tolerance: f64,
+) -> Result<(Vec<f64>, Vec<f64>), ConicFailure> {
     let (q, h, cone) = (prog.q, prog.h, prog.cone);
     let n = q.len();
     let rows = cone.rows();
@@ -806,9 +815,10 @@ pub fn solve(prog: &Program, tolerance: f64) -> Result<Vec<f64>, ConicFailure> {
     // The best iterate seen (largest of the relative residuals and gap): near
     // the end the normal equations lose accuracy, and a point a little short of
     // the tolerance beats none.
-    let mut best: Option<(f64, Vec<f64>)> = None;
-    let give_up = |best: Option<(f64, Vec<f64>)>, why: ConicFailure| match best {
-        Some((score, x)) if score < 100.0 * tolerance => Ok(x),
+    type Best = Option<(f64, Vec<f64>, Vec<f64>)>;
+    let mut best: Best = None;
+    let give_up = |best: Best, why: ConicFailure| match best {
+        Some((score, x, z)) if score < 100.0 * tolerance => Ok((x, z)),
         _ => Err(why),
     };
     for _ in 0..60 {
@@ -834,10 +844,10 @@ pub fn solve(prog: &Program, tolerance: f64) -> Result<Vec<f64>, ConicFailure> {
         let rgap = gap.min(gap / (1.0 + pobj.abs()));
         let score = pres.max(dres).max(rgap);
         if score < tolerance {
-            return Ok(x);
+            return Ok((x, z));
         }
-        if score.is_finite() && best.as_ref().is_none_or(|(b, _)| score < *b) {
-            best = Some((score, x.clone()));
+        if score.is_finite() && best.as_ref().is_none_or(|(b, _, _)| score < *b) {
+            best = Some((score, x.clone(), z.clone()));
         }
         if !(mu.is_finite() && pres.is_finite() && dres.is_finite()) {
             return give_up(best, ConicFailure::NotFinite);

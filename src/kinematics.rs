@@ -231,6 +231,52 @@ impl Chain {
     }
 }
 
+impl Chain {
+    /// Second derivatives of the tip and of the pad normal with respect to the
+    /// joints: `d2tip[a][b] = ∂²tip/∂q_a∂q_b` (and the same for the normal), for
+    /// a chain of at most `N` joints. With `w_j` the world axis and `o_j` the
+    /// origin of joint j, for a ≤ b: `∂²tip/∂q_a∂q_b = w_a × (w_b × (tip − o_b))`
+    /// and `∂²n/∂q_a∂q_b = w_a × (w_b × n)` (a rotation about an upstream axis
+    /// turns the downstream axes, origins and the tip together). Returns the tip
+    /// and the normal; `dtip`/`dnormal` get the first derivatives as in
+    /// [`Chain::jacobian_into`].
+    pub fn hessian_into<const N: usize>(
+        &self,
+        q: &[f64],
+        dtip: &mut [DVec3; N],
+        dnormal: &mut [DVec3; N],
+        d2tip: &mut [[DVec3; N]; N],
+        d2normal: &mut [[DVec3; N]; N],
+    ) -> (DVec3, DVec3) {
+        let n = self.joints.len().min(N);
+        let mut axes = [DVec3::ZERO; N];
+        let mut origins = [DVec3::ZERO; N];
+        let mut t = self.base;
+        for (i, j) in self.joints.iter().enumerate().take(n) {
+            axes[i] = t.matrix3 * j.axis;
+            origins[i] = t.translation;
+            let qi = q.get(i).copied().unwrap_or(0.0);
+            t = rotate_local(t, j.axis, qi) * j.after;
+        }
+        let tip = t.translation;
+        let normal = t.matrix3 * self.pad_normal;
+        for b in 0..n {
+            let lever = tip - origins[b];
+            dtip[b] = axes[b].cross(lever);
+            dnormal[b] = axes[b].cross(normal);
+            for a in 0..=b {
+                let hp = axes[a].cross(dtip[b]);
+                let hn = axes[a].cross(dnormal[b]);
+                d2tip[a][b] = hp;
+                d2tip[b][a] = hp;
+                d2normal[a][b] = hn;
+                d2normal[b][a] = hn;
+            }
+        }
+        (tip, normal)
+    }
+}
+
 /// One standard-DH transform `Rz(φ) · Tz(d) · Tx(a) · Rx(δ)`.
 pub fn dh_transform(d: f64, phi: f64, a: f64, delta: f64) -> DAffine3 {
     DAffine3::from_rotation_z(phi) * dh_after(d, a, delta)

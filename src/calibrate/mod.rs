@@ -1,0 +1,593 @@
+//! The calibration problem of paper §5.2 (Eq. 10–11) and its solvers.
+//!
+//! Per grasp i of an object of length L_i, the index readings give the FF tip
+//! F_i and pad normal z_I,i; the thumb's target is `F_i + L_i z_I,i`. The map gives
+//! `θ_i = clamp(A (β̄_i − b))` (the robot clamps to its hardware limits), and
+//!
+//! ```text
+//! Δd_i = | p_T(θ_i) − target_i |,     c_i = z_T(θ_i) · z_I,i ≤ −1/2.
+//! ```
+//!
+//! **Minimax** minimises `max_i Δd_i` subject to the cones, in epigraph form
+//! `min t  s.t. |r_i| ≤ t, c_i ≤ −1/2`, by sequential second-order-cone
+//! programming: each step linearises the residual vectors `r_i` (Gauss–Newton, so
+//! `|r_i + J_i s| ≤ t` stays a cone) and the cone constraints, inside an ∞-norm
+//! trust region on scaled parameters, with elastic slacks on the cone constraints
+//! under an exact L1 penalty so every subproblem is feasible. Steps are accepted
+//! by the ratio of actual to predicted decrease of the merit
+//! `max_i Δd_i + M Σ max(0, c_i + ½)`. **Least squares** is the same machinery
+//! with `Σ |r_i + J_i s|²` (a QP). Subproblems are solved by the dense
+//! interior-point solver of [`crate::conic`] (Clarabel when it gives up); the
+//! model value at a step is computed from the step itself. Derivatives are analytic through the kinematics; a clamped joint has
+//! zero derivative, which is the robot's own behaviour.
+//!
+//! Phases (see [`calibrate_from`]): a fast Levenberg–Marquardt phase from every
+//! start on the problem with the joint clamps smoothed over 0.02 rad (one dense
+//! 17 × 17 solve a step; the exact clamp makes it stall where joints meet their
+//! limits), then the exact trust-region QP for least squares, then the exact
+//! SOCP trust region for minimax from the least-squares result. Runs stop when
+//! five iterations together gain less than `Options::stall` of the merit.
+
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use crate::glove::Profile;
+use crate::mapping::ThumbMap;
+
+mod file;
+pub mod lift;
+mod lm;
+mod problem;
+mod trust;
+
+pub use file::CALIBRATION_FORMAT;
+use lm::{lm, LM_CONE_WEIGHT};
+pub use problem::{robot_theta, FingerPose, Problem, Target, LIMIT_MARGIN};
+use trust::{merit, run, MINIMAX_RADIUS, POLISH_RADIUS};
+
+/// cos of the widest allowed angle between the pad normals (120°).
+pub const CONE_COS: f64 = -0.5;
+/// The fewest grasps a calibration accepts (17 parameters need 6 grasps of three
+/// position equations each); the paper's protocol has nine.
+pub const MIN_GRASPS: usize = 6;
+
+/// What can go wrong setting up or solving a calibration.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum CalibError {
+    /// Too few grasps for 17 parameters.
+    #[error("{file}: {found} grasp(s) of distinct objects; a calibration needs at least {needed} (the protocol has nine, 10–90 mm)")]
+    TooFewGrasps {
+        /// The session.
+        file: String,
+        /// How many it has.
+        found: usize,
+        /// How many are needed.
+        needed: usize,
+    },
+    /// The hand lacks a chain the calibration needs.
+    #[error("hand `{hand}` lacks chain `{chain}` (needs `thumb` with hardware limits and `ff`)")]
+    Hand {
+        /// The hand.
+        hand: String,
+        /// The chain.
+        chain: String,
+    },
+    /// A number that must be finite is not.
+    #[error("{what} is not finite")]
+    NotFinite {
+        /// What was not finite.
+        what: String,
+    },
+    /// A calibration file is malformed.
+    #[error("{file}: field `{field}`: {message}")]
+    File {
+        /// The file.
+        file: String,
+        /// The field.
+        field: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// Which objective a calibration minimises.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Metric {
+    /// `max_i Δd_i` (the paper's).
+    Minimax,
+    /// `Σ Δd_i²`.
+    LeastSquares,
+    /// No optimisation: the initial map from the glove profile.
+    Initial,
+}
+
+impl Metric {
+    /// The name used in files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Metric::Minimax => "minimax",
+            Metric::LeastSquares => "least-squares",
+            Metric::Initial => "initial",
+        }
+    }
+
+    /// Parses a name of [`Metric::name`].
+    pub fn parse(s: &str) -> Option<Metric> {
+        match s {
+            "minimax" => Some(Metric::Minimax),
+            "least-squares" | "lsq" | "ls" => Some(Metric::LeastSquares),
+            "initial" => Some(Metric::Initial),
+            _ => None,
+        }
+    }
+}
+
+/// Figures of one grasp under a map, for the pose the robot takes.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct GraspReport {
+    /// Object length, mm.
+    pub object_mm: f64,
+    /// Δd_i, mm.
+    pub error_mm: f64,
+    /// Angle between the pad normals, degrees.
+    pub normal_angle_deg: f64,
+    /// Normals 120°–180° apart.
+    pub in_friction_cone: bool,
+    /// Some thumb joint was clamped to a hardware limit.
+    pub at_joint_limit: bool,
+}
+
+/// Solver settings.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// Outer iterations per start.
+    pub max_iterations: usize,
+    /// Penalty on cone violation (mm per unit of cos, for minimax; squared for
+    /// least squares).
+    pub penalty: f64,
+    /// Deterministic restarts besides the initial map.
+    pub restarts: usize,
+    /// Stop when the predicted decrease of the merit falls below this share of it.
+    pub tolerance: f64,
+    /// Stop when the last few iterations together gained less than this share of
+    /// the merit (see `STALL_WINDOW`).
+    pub stall: f64,
+    /// The smallest angle between the pad normals the solver accepts, degrees:
+    /// 120° is the paper's friction cone (Eq. 10–11); a larger value asks for
+    /// better-opposed pads at some cost in distance. Reports still flag the
+    /// paper's 120° cone.
+    pub min_normal_angle_deg: f64,
+}
+
+impl Options {
+    /// cos of [`Options::min_normal_angle_deg`]: the bound on `z_T · z_I`.
+    pub fn cone_cos(&self) -> f64 {
+        self.min_normal_angle_deg.to_radians().cos()
+    }
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            max_iterations: 60,
+            penalty: 200.0,
+            restarts: 2,
+            tolerance: 1e-6,
+            stall: 1e-3,
+            min_normal_angle_deg: 120.0,
+        }
+    }
+}
+
+/// A finished calibration.
+#[derive(Debug, Clone)]
+pub struct Calibration {
+    /// What was minimised.
+    pub metric: Metric,
+    /// The hand's name.
+    pub hand: String,
+    /// The glove profile's name.
+    pub glove: String,
+    /// The calibrated map.
+    pub map: ThumbMap,
+    /// Where the solver started.
+    pub initial: ThumbMap,
+    /// `max_i Δd_i`, mm.
+    pub worst_error_mm: f64,
+    /// `sqrt(mean Δd_i²)`, mm.
+    pub rms_error_mm: f64,
+    /// Per grasp.
+    pub grasps: Vec<GraspReport>,
+    /// Wall time of the solve, ms.
+    pub solve_ms: f64,
+    /// Outer iterations taken (all starts).
+    pub iterations: usize,
+    /// The starts tried and which won (empty for a file or the initial map).
+    pub search: Search,
+}
+
+impl Calibration {
+    /// Grasps whose normals are outside the friction cone.
+    pub fn outside_cone(&self) -> Vec<f64> {
+        self.grasps
+            .iter()
+            .filter(|g| !g.in_friction_cone)
+            .map(|g| g.object_mm)
+            .collect()
+    }
+}
+
+fn summarize(
+    p: &Problem,
+    metric: Metric,
+    map: ThumbMap,
+    initial: ThumbMap,
+    ms: f64,
+    iters: usize,
+) -> Calibration {
+    let grasps = p.report(&map);
+    let worst = grasps.iter().map(|g| g.error_mm).fold(0.0, f64::max);
+    let rms = (grasps.iter().map(|g| g.error_mm * g.error_mm).sum::<f64>()
+        / grasps.len().max(1) as f64)
+        .sqrt();
+    Calibration {
+        metric,
+        hand: p.hand.clone(),
+        glove: p.glove.clone(),
+        map,
+        initial,
+        worst_error_mm: worst,
+        rms_error_mm: rms,
+        grasps,
+        solve_ms: ms,
+        iterations: iters,
+        search: Search::default(),
+    }
+}
+
+/// Deterministic restarts: the start, and the start with the A block scaled and
+/// the offsets shifted, alternately up and down.
+fn starts(initial: &ThumbMap, restarts: usize) -> Vec<ThumbMap> {
+    let mut out = vec![*initial];
+    for k in 0..restarts {
+        let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+        let mag = 1.0 + (k / 2) as f64;
+        let mut m = *initial;
+        for row in m.a.iter_mut() {
+            for v in row.iter_mut() {
+                *v *= 1.0 + sign * 0.15 * mag;
+            }
+        }
+        for (c, b) in m.b.iter_mut().enumerate() {
+            *b += sign * mag * if c % 2 == 0 { 8.0 } else { -8.0 };
+        }
+        out.push(m);
+    }
+    out
+}
+
+/// Where a start of the search came from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StartKind {
+    /// The lifted search from a reference pose of the thumb (J1..J5, radians).
+    Lifted {
+        /// The reference pose.
+        reference: [f64; 5],
+    },
+    /// The given initial map (the profile through the nominal correspondence).
+    Initial,
+    /// The initial map scaled and shifted (`k`-th deterministic restart).
+    Restart(usize),
+    /// A kick (`k`-th scaling and shift) of the fast result of start `of`.
+    Kick {
+        /// The start kicked.
+        of: usize,
+        /// Which kick.
+        k: usize,
+    },
+}
+
+impl StartKind {
+    /// A short label for tables.
+    pub fn label(&self) -> String {
+        match self {
+            StartKind::Lifted { .. } => "lifted".into(),
+            StartKind::Initial => "initial map".into(),
+            StartKind::Restart(k) => format!("initial map, restart {}", k + 1),
+            StartKind::Kick { of, k } => format!("kick {k} of start {}", of + 1),
+        }
+    }
+}
+
+/// What one start of the search reached.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StartReport {
+    /// Where it came from.
+    pub kind: StartKind,
+    /// Worst Δd after the fast phase, mm.
+    pub fast_worst_mm: f64,
+    /// RMS Δd after the fast phase, mm.
+    pub fast_rms_mm: f64,
+    /// Whether every grasp was in the cone after the fast phase.
+    pub fast_in_cone: bool,
+    /// The calibration's metric after the exact solver, mm, for the starts that
+    /// were refined (the best few distinct ones).
+    pub refined_mm: Option<f64>,
+}
+
+/// How the search went: every start, and which won.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Search {
+    /// Every start, in the order tried.
+    pub starts: Vec<StartReport>,
+    /// Index into `starts` of the one the calibration came from.
+    pub winner: usize,
+    /// Distinct local optima among the refined starts.
+    pub distinct: usize,
+}
+
+/// The fast phase from a start: Levenberg–Marquardt on positions, then with the
+/// cone as a penalty, so that a start far outside a tight cone is not dragged
+/// straight into a poor region by the penalty.
+fn fast_phase(p: &Problem, start: ThumbMap, o: &Options) -> (ThumbMap, usize) {
+    let ones = vec![1.0; p.targets.len()];
+    let mut m = start;
+    let mut steps = 0;
+    for wc in [0.0, LM_CONE_WEIGHT] {
+        let (next, k) = lm(p, m, &ones, o, o.max_iterations, wc);
+        m = next;
+        steps += k;
+    }
+    (m, steps)
+}
+
+/// Iterations of the exact solver every chosen start gets before the best
+/// [`FINALISTS`] go on to convergence.
+const SCREEN_ITERATIONS: usize = 15;
+/// How many screened starts the exact solver takes to convergence.
+const FINALISTS: usize = 2;
+
+/// How many distinct fast-phase results go on to the exact solvers.
+const REFINED: usize = 4;
+
+/// Fast results whose robot poses agree to this (radians, every joint of
+/// every grasp) are one optimum: only the better is refined.
+const SAME_POSE: f64 = 0.02;
+
+/// Calibrates with a metric, searching from the lifted starts and the given
+/// initial map (with its restarts).
+///
+/// Every start gets the fast phase (in parallel). The best few distinct results
+/// by the metric's merit are refined by the exact least-squares trust region,
+/// and for minimax each of those by the exact minimax trust region; the best
+/// refined map wins. Deterministic: each start is computed on its own and ties
+/// go to the earlier start, whatever the number of threads.
+pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Options) -> Calibration {
+    if metric == Metric::Initial {
+        return summarize(p, metric, initial, initial, 0.0, 0);
+    }
+    let t0 = Instant::now();
+    let lift_options = lift::LiftOptions {
+        cone_cos: o.cone_cos(),
+        ..lift::LiftOptions::default()
+    };
+    let structure = lift::Structure::new(&p.targets);
+    let mut kinds: Vec<StartKind> = lift::reference_poses(&p.thumb.chain)
+        .into_iter()
+        .map(|reference| StartKind::Lifted { reference })
+        .collect();
+    kinds.push(StartKind::Initial);
+    kinds.extend((0..o.restarts).map(StartKind::Restart));
+    let restarts = starts(&initial, o.restarts);
+    let begun: Vec<ThumbMap> = kinds
+        .par_iter()
+        .map(|k| match k {
+            StartKind::Lifted { reference } => {
+                lift::lift_with(p, &structure, reference, &lift_options).map
+            }
+            StartKind::Initial => restarts[0],
+            StartKind::Restart(i) => restarts[i + 1],
+            StartKind::Kick { .. } => initial,
+        })
+        .collect();
+    let mut fast: Vec<(ThumbMap, usize)> = begun.par_iter().map(|s| fast_phase(p, *s, o)).collect();
+    // Basin hopping: the best few distinct results, kicked (A scaled, b
+    // shifted, as the restarts of the initial map are) and run again. Clamped
+    // joints make the landscape a patchwork of basins; a kick from a good one
+    // often lands in a better neighbour the lifted starts missed.
+    let first = merits_order(p, &fast, metric, o);
+    let hops: Vec<usize> = distinct(p, &fast, &first, HOPS);
+    let kicked: Vec<(StartKind, ThumbMap)> = hops
+        .iter()
+        .flat_map(|&i| {
+            starts(&begun[i], KICKS)
+                .into_iter()
+                .enumerate()
+                .skip(1)
+                .map(move |(k, m)| (StartKind::Kick { of: i, k }, m))
+        })
+        .collect();
+    let more: Vec<(ThumbMap, usize)> = kicked
+        .par_iter()
+        .map(|(_, m)| fast_phase(p, *m, o))
+        .collect();
+    kinds.extend(kicked.iter().map(|(k, _)| *k));
+    fast.extend(more);
+    let mut iters: usize = fast.iter().map(|f| f.1).sum();
+    let mut reports: Vec<StartReport> = kinds
+        .iter()
+        .zip(&fast)
+        .map(|(k, (m, _))| {
+            let g = p.report(m);
+            let (worst, rms) = worst_rms(&g);
+            StartReport {
+                kind: *k,
+                fast_worst_mm: worst,
+                fast_rms_mm: rms,
+                fast_in_cone: g.iter().all(|g| g.in_friction_cone),
+                refined_mm: None,
+            }
+        })
+        .collect();
+    let order = merits_order(p, &fast, metric, o);
+    let chosen = distinct(p, &fast, &order, REFINED);
+    // The exact solver of the metric, in two stages: a few iterations from
+    // every chosen start, then to convergence from the best of those.
+    let radius = if metric == Metric::Minimax {
+        MINIMAX_RADIUS
+    } else {
+        POLISH_RADIUS
+    };
+    let short = Options {
+        max_iterations: SCREEN_ITERATIONS.min(o.max_iterations),
+        ..o.clone()
+    };
+    let screened: Vec<(usize, ThumbMap, usize)> = chosen
+        .par_iter()
+        .map(|&i| {
+            let (m, it) = run(p, fast[i].0, metric, &short, radius);
+            (i, m, it)
+        })
+        .collect();
+    let mut by_merit: Vec<(f64, usize)> = screened
+        .iter()
+        .enumerate()
+        .map(|(k, (_, m, _))| (merit(p, m, metric, o), k))
+        .collect();
+    by_merit.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let finals: Vec<usize> = by_merit.iter().take(FINALISTS).map(|&(_, k)| k).collect();
+    let refined: Vec<(usize, ThumbMap, usize)> = screened
+        .par_iter()
+        .enumerate()
+        .map(|(k, (i, m, it))| {
+            if finals.contains(&k) {
+                let (m2, it2) = run(p, *m, metric, o, radius);
+                (*i, m2, it + it2)
+            } else {
+                (*i, *m, *it)
+            }
+        })
+        .collect();
+    // The winner: inside the asked cone first (the constraint is hard), then
+    // the lowest merit.
+    let mut best: Option<(usize, ThumbMap, (bool, f64))> = None;
+    let mut values: Vec<f64> = Vec::new();
+    for (i, map, it) in refined {
+        iters += it;
+        let f = merit(p, &map, metric, o);
+        let key = (!p.in_cone(&map, o.cone_cos()), f);
+        let g = p.report(&map);
+        let (worst, rms) = worst_rms(&g);
+        reports[i].refined_mm = Some(if metric == Metric::Minimax {
+            worst
+        } else {
+            rms
+        });
+        if values
+            .iter()
+            .all(|v: &f64| (v - f).abs() > 1e-4 * (1.0 + f.abs()))
+        {
+            values.push(f);
+        }
+        if best
+            .as_ref()
+            .is_none_or(|(_, _, bk)| key.0 < bk.0 || (key.0 == bk.0 && key.1 < bk.1))
+        {
+            best = Some((i, map, key));
+        }
+    }
+    let (winner, map) = best.map_or((0, initial), |(i, m, _)| (i, m));
+    let ms = t0.elapsed().as_secs_f64() * 1e3;
+    let mut cal = summarize(p, metric, map, initial, ms, iters);
+    cal.search = Search {
+        starts: reports,
+        winner,
+        distinct: values.len(),
+    };
+    cal
+}
+
+/// Indices of `fast` by the metric's merit, best first (ties: earlier first).
+fn merits_order(
+    p: &Problem,
+    fast: &[(ThumbMap, usize)],
+    metric: Metric,
+    o: &Options,
+) -> Vec<usize> {
+    let merits: Vec<f64> = fast.iter().map(|(m, _)| merit(p, m, metric, o)).collect();
+    let mut order: Vec<usize> = (0..fast.len()).collect();
+    order.sort_by(|&a, &b| merits[a].total_cmp(&merits[b]).then(a.cmp(&b)));
+    order
+}
+
+/// The first `k` of `order` whose robot poses differ from every one taken
+/// before: two results are one optimum when every joint of every grasp agrees
+/// to `SAME_POSE` radians.
+fn distinct(p: &Problem, fast: &[(ThumbMap, usize)], order: &[usize], k: usize) -> Vec<usize> {
+    let poses = |i: usize| -> Vec<[f64; 5]> {
+        p.targets
+            .iter()
+            .map(|t| p.theta(&fast[i].0, &t.beta))
+            .collect()
+    };
+    let mut chosen: Vec<(usize, Vec<[f64; 5]>)> = Vec::new();
+    for &i in order {
+        if chosen.len() == k {
+            break;
+        }
+        let pi = poses(i);
+        let same = |pj: &Vec<[f64; 5]>| {
+            pi.iter()
+                .zip(pj)
+                .all(|(x, y)| x.iter().zip(y).all(|(u, v)| (u - v).abs() < SAME_POSE))
+        };
+        if chosen.iter().all(|(_, pj)| !same(pj)) {
+            chosen.push((i, pi));
+        }
+    }
+    chosen.into_iter().map(|(i, _)| i).collect()
+}
+
+/// How many of the best distinct fast results are kicked.
+const HOPS: usize = 3;
+
+/// Kicks per basin-hopping start.
+const KICKS: usize = 2;
+
+fn worst_rms(g: &[GraspReport]) -> (f64, f64) {
+    let worst = g.iter().map(|g| g.error_mm).fold(0.0, f64::max);
+    let rms =
+        (g.iter().map(|g| g.error_mm * g.error_mm).sum::<f64>() / g.len().max(1) as f64).sqrt();
+    (worst, rms)
+}
+
+/// Calibrates with a metric from the profile's initial map.
+pub fn calibrate(p: &Problem, profile: &Profile, metric: Metric, o: &Options) -> Calibration {
+    calibrate_from(p, metric, Problem::initial_map(profile), o)
+}
+
+/// Runs only the exact trust-region solver of a metric from `start` (no fast
+/// phase, no other starts): the local refinement of a given map.
+pub fn refine(p: &Problem, metric: Metric, start: ThumbMap, o: &Options) -> Calibration {
+    let t0 = Instant::now();
+    let radius = if metric == Metric::Minimax {
+        MINIMAX_RADIUS
+    } else {
+        POLISH_RADIUS
+    };
+    let (map, iters) = if metric == Metric::Initial {
+        (start, 0)
+    } else {
+        run(p, start, metric, o, radius)
+    };
+    summarize(
+        p,
+        metric,
+        map,
+        start,
+        t0.elapsed().as_secs_f64() * 1e3,
+        iters,
+    )
+}

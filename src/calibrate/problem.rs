@@ -1,0 +1,620 @@
+//! The calibration problem of Eq. 10–11: targets, clamped poses, residuals,
+//! cone values and their derivatives.
+
+use glam::DVec3;
+
+use super::{CalibError, GraspReport, CONE_COS, MIN_GRASPS};
+use crate::glove::{Grasp, Profile, Session};
+use crate::hand::{Hand, HandChain};
+use crate::mapping::{index_joints, ThumbMap, NOMINAL, N_PARAMS};
+
+/// One grasp of the problem: what the index finger says, and the object.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Target {
+    /// Object length, mm.
+    pub object_mm: f64,
+    /// Trial.
+    pub trial: u32,
+    /// Mean thumb readings β̄ (counts).
+    pub beta: [f64; 4],
+    /// FF joints FFJ4..FFJ1 (clamped, coupled).
+    pub ff_joints: Vec<f64>,
+    /// FF tip F_I, mm.
+    pub ff_tip: DVec3,
+    /// FF pad normal z_I.
+    pub ff_normal: DVec3,
+    /// Where the thumb tip should be: F_I + L z_I.
+    pub target: DVec3,
+}
+
+/// The calibration problem for one session and one glove profile.
+#[derive(Debug, Clone)]
+pub struct Problem {
+    /// The robot thumb (Table 2 with hardware limits).
+    pub thumb: HandChain,
+    /// The robot first finger.
+    pub ff: HandChain,
+    /// The grasps.
+    pub targets: Vec<Target>,
+    /// The hand's name.
+    pub hand: String,
+    /// The profile's name.
+    pub glove: String,
+}
+
+/// Per-grasp evaluation with derivatives with respect to the 17 parameters.
+#[derive(Debug, Clone)]
+pub(super) struct Eval {
+    pub(super) r: DVec3,
+    pub(super) c: f64,
+    /// d r / d x, 3 × 17 (rows x, y, z).
+    pub(super) dr: [[f64; N_PARAMS]; 3],
+    /// d c / d x.
+    pub(super) dc: [f64; N_PARAMS],
+    /// The unclamped joints `A(β̄ − b)`.
+    pub(super) raw: [f64; 5],
+    /// d raw / d x, 5 × 17.
+    pub(super) draw: [[f64; N_PARAMS]; 5],
+}
+
+/// Which side of its limits a joint's prediction is on: the pieces on which
+/// the clamped problem is smooth.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Piece {
+    /// Below the lower limit: the joint rests there.
+    Low,
+    /// Inside the limits: the joint follows the map.
+    Free,
+    /// Above the upper limit.
+    High,
+}
+
+/// How the joint clamp is modelled in an evaluation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) enum Clamp {
+    /// What the robot does.
+    Exact,
+    /// The robot's values, the derivatives of the given pieces.
+    Pieces([Piece; 5]),
+    /// Softplus over this width, radians.
+    Smooth(f64),
+}
+
+/// How far past a hardware limit (as a share of the joint's range) the map's
+/// unclamped prediction may go at a calibration grasp. The robot clamps, so a
+/// prediction a little past a limit is the limit; but a row that drives its
+/// joint far out of range at every grasp leaves that joint pinned at the limit
+/// in use (the operator's motion does nothing) and gives the solvers a flat
+/// region with no gradient. The solvers keep every prediction within this
+/// margin of the limits (an exact L1 penalty, like the cone).
+pub const LIMIT_MARGIN: f64 = 0.5;
+
+impl Problem {
+    /// Sets up the problem from a session's grasps, the first finger's pose
+    /// taken from the readings ([`FingerPose::Readings`]).
+    pub fn new(
+        hand: &Hand,
+        profile: &Profile,
+        grasps: &[Grasp],
+        file: &str,
+    ) -> Result<Problem, CalibError> {
+        Problem::new_with(hand, profile, grasps, file, FingerPose::Readings)
+    }
+
+    /// Sets up the problem with a choice of the first finger's pose.
+    pub fn new_with(
+        hand: &Hand,
+        profile: &Profile,
+        grasps: &[Grasp],
+        file: &str,
+        finger: FingerPose,
+    ) -> Result<Problem, CalibError> {
+        let chain = |n: &str| {
+            hand.chain(n).cloned().map_err(|_| CalibError::Hand {
+                hand: hand.name.clone(),
+                chain: n.into(),
+            })
+        };
+        let thumb = chain("thumb")?;
+        let ff = chain("ff")?;
+        if thumb.chain.dof() != 5 || ff.chain.dof() != 4 {
+            return Err(CalibError::Hand {
+                hand: hand.name.clone(),
+                chain: "thumb (5 joints) / ff (4 joints)".into(),
+            });
+        }
+        let mut objects: Vec<f64> = grasps.iter().map(|g| g.object_mm).collect();
+        objects.sort_by(f64::total_cmp);
+        objects.dedup();
+        if objects.len() < MIN_GRASPS {
+            return Err(CalibError::TooFewGrasps {
+                file: file.into(),
+                found: objects.len(),
+                needed: MIN_GRASPS,
+            });
+        }
+        let targets = grasps
+            .iter()
+            .map(|g| target_of(profile, &ff, g, finger))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Problem {
+            thumb,
+            ff,
+            targets,
+            hand: hand.name.clone(),
+            glove: profile.name.clone(),
+        })
+    }
+
+    /// Sets up the problem from a whole session.
+    pub fn from_session(
+        hand: &Hand,
+        profile: &Profile,
+        session: &Session,
+        file: &str,
+    ) -> Result<Problem, CalibError> {
+        Problem::new(hand, profile, &session.grasps(), file)
+    }
+
+    /// The robot's thumb joints (model convention) for thumb readings.
+    pub fn theta(&self, map: &ThumbMap, beta: &[f64; 4]) -> [f64; 5] {
+        robot_theta(&self.thumb.chain, map, beta)
+    }
+
+    /// Figures of every grasp under a map.
+    pub fn report(&self, map: &ThumbMap) -> Vec<GraspReport> {
+        self.targets
+            .iter()
+            .map(|t| {
+                let raw = map.apply(&t.beta);
+                let th = self.theta(map, &t.beta);
+                let (p, z) = self.thumb.chain.tip_and_normal(&th);
+                let cos = z.dot(t.ff_normal).clamp(-1.0, 1.0);
+                GraspReport {
+                    object_mm: t.object_mm,
+                    error_mm: (p - t.target).length(),
+                    normal_angle_deg: cos.acos().to_degrees(),
+                    in_friction_cone: cos <= CONE_COS + 1e-9,
+                    at_joint_limit: raw.iter().zip(&th).any(|(a, b)| a != b),
+                }
+            })
+            .collect()
+    }
+
+    pub(super) fn eval(&self, map: &ThumbMap, t: &Target) -> Eval {
+        self.eval_with(map, t, Clamp::Exact)
+    }
+
+    /// The joints a map gives for a grasp and `dθ/d raw` per joint, with the
+    /// clamp as `clamp` says: exact (what the robot does; the gain is 0 or 1),
+    /// exact on given pieces (the value is the robot's, the gain that of the
+    /// piece), or smoothed (softplus on both limits; the gain is a sigmoid
+    /// difference), which the fast phase uses so that it does not stall where a
+    /// joint meets its limit.
+    pub(super) fn joints(&self, map: &ThumbMap, t: &Target, clamp: Clamp) -> ([f64; 5], [f64; 5]) {
+        let raw = map.apply(&t.beta);
+        let mut th = [0.0; 5];
+        let mut gain = [0.0; 5];
+        for (k, j) in self.thumb.chain.joints.iter().enumerate() {
+            match clamp {
+                Clamp::Exact => {
+                    th[k] = j.clamp(raw[k]);
+                    gain[k] = if raw[k] > j.lower && raw[k] < j.upper {
+                        1.0
+                    } else {
+                        0.0
+                    };
+                }
+                Clamp::Pieces(pieces) => {
+                    th[k] = j.clamp(raw[k]);
+                    gain[k] = if pieces[k] == Piece::Free { 1.0 } else { 0.0 };
+                }
+                Clamp::Smooth(w) => {
+                    let (a, b) = ((raw[k] - j.lower) / w, (raw[k] - j.upper) / w);
+                    let (spa, sga) = softplus_sigmoid(a);
+                    let (spb, sgb) = softplus_sigmoid(b);
+                    th[k] = j.lower + w * (spa - spb);
+                    gain[k] = sga - sgb;
+                }
+            }
+        }
+        (th, gain)
+    }
+
+    /// The residual `p − target` and the cone value `c` of a grasp (no derivatives).
+    pub(super) fn value_with(&self, map: &ThumbMap, t: &Target, clamp: Clamp) -> (DVec3, f64) {
+        let (th, _) = self.joints(map, t, clamp);
+        let (p, z) = self.thumb.chain.tip_and_normal(&th);
+        (p - t.target, z.dot(t.ff_normal))
+    }
+
+    /// The residual, the cone value and their derivatives with respect to the
+    /// 17 parameters, with the clamp as in [`Problem::joints`].
+    pub(super) fn eval_with(&self, map: &ThumbMap, t: &Target, clamp: Clamp) -> Eval {
+        let (th, gain) = self.joints(map, t, clamp);
+        let mut e = Eval {
+            r: DVec3::ZERO,
+            c: 0.0,
+            dr: [[0.0; N_PARAMS]; 3],
+            dc: [0.0; N_PARAMS],
+            raw: map.apply(&t.beta),
+            draw: [[0.0; N_PARAMS]; 5],
+        };
+        // The thumb has five joints (checked in `Problem::new`).
+        let mut dtip = [DVec3::ZERO; 5];
+        let mut dnormal = [DVec3::ZERO; 5];
+        let (tip, normal) = self.thumb.chain.jacobian_into(&th, &mut dtip, &mut dnormal);
+        e.r = tip - t.target;
+        e.c = normal.dot(t.ff_normal);
+        let d = [
+            t.beta[0] - map.b[0],
+            t.beta[1] - map.b[1],
+            t.beta[2] - map.b[2],
+            t.beta[3] - map.b[3],
+        ];
+        // dθ_r/dx: row r < 4 reads a_r1..a_r3 (x[3r..3r+3]) times d, and
+        // b_c (x[13 + c]) times −a_rc; row 4 reads a55 (x[12]) and b4.
+        for r in 0..4 {
+            for c in 0..3 {
+                e.draw[r][3 * r + c] = d[c];
+                e.draw[r][13 + c] = -map.a[r][c];
+            }
+        }
+        e.draw[4][12] = d[3];
+        e.draw[4][16] = -map.a[4][3];
+        for r in 0..5 {
+            if gain[r] == 0.0 {
+                continue;
+            }
+            let dp = dtip[r] * gain[r];
+            let dz = dnormal[r].dot(t.ff_normal) * gain[r];
+            let mut add = |k: usize, v: f64| {
+                e.dr[0][k] += dp.x * v;
+                e.dr[1][k] += dp.y * v;
+                e.dr[2][k] += dp.z * v;
+                e.dc[k] += dz * v;
+            };
+            if r < 4 {
+                for c in 0..3 {
+                    add(3 * r + c, d[c]);
+                    add(13 + c, -map.a[r][c]);
+                }
+            } else {
+                add(12, d[3]);
+                add(16, -map.a[4][3]);
+            }
+        }
+        e
+    }
+
+    /// Adds one grasp's curvature `Σ_c wr_c ∇²r_c + wc ∇²c + Σ_k wk_k ∇²raw_k`
+    /// (second derivatives of the tip residual, of the cone value and of the
+    /// unclamped predictions with respect to the 17 parameters, under the
+    /// clamp model `clamp`) to `h`. With `G_k = ∂raw_k/∂x` (six entries for
+    /// J1..J4, two for J5), the clamp's slope `γ_k` and its second derivative
+    /// `γ'_k`: `∇²r = Σ_kl ∂²p/∂θ_k∂θ_l γ_k γ_l G_k G_lᵀ + Σ_k ∂p/∂θ_k (γ'_k G_k
+    /// G_kᵀ + γ_k ∇²raw_k)`, where `∂²raw_k/∂a_kc∂b_c = −1` is all of `∇²raw_k`.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn add_curvature(
+        &self,
+        map: &ThumbMap,
+        t: &Target,
+        clamp: Clamp,
+        wr: DVec3,
+        wc: f64,
+        wk: &[f64; 5],
+        h: &mut [[f64; N_PARAMS]; N_PARAMS],
+    ) {
+        let (th, gain) = self.joints(map, t, clamp);
+        let dgain: [f64; 5] = match clamp {
+            Clamp::Smooth(w) => {
+                let raw = map.apply(&t.beta);
+                std::array::from_fn(|k| {
+                    let j = &self.thumb.chain.joints[k];
+                    let (_, sa) = softplus_sigmoid((raw[k] - j.lower) / w);
+                    let (_, sb) = softplus_sigmoid((raw[k] - j.upper) / w);
+                    (sa * (1.0 - sa) - sb * (1.0 - sb)) / w
+                })
+            }
+            _ => [0.0; 5],
+        };
+        let mut dtip = [DVec3::ZERO; 5];
+        let mut dn = [DVec3::ZERO; 5];
+        let mut d2tip = [[DVec3::ZERO; 5]; 5];
+        let mut d2n = [[DVec3::ZERO; 5]; 5];
+        self.thumb
+            .chain
+            .hessian_into(&th, &mut dtip, &mut dn, &mut d2tip, &mut d2n);
+        let d: [f64; 4] = std::array::from_fn(|c| t.beta[c] - map.b[c]);
+        let g = |k: usize| -> ([(usize, f64); 6], usize) {
+            let mut out = [(0, 0.0); 6];
+            if k < 4 {
+                for c in 0..3 {
+                    out[2 * c] = (3 * k + c, d[c]);
+                    out[2 * c + 1] = (13 + c, -map.a[k][c]);
+                }
+                (out, 6)
+            } else {
+                out[0] = (12, d[3]);
+                out[1] = (16, -map.a[4][3]);
+                (out, 2)
+            }
+        };
+        let nf = t.ff_normal;
+        for k in 0..5 {
+            let (gk, nk) = g(k);
+            // First derivative of the weighted sum with respect to θ_k.
+            let lin = wr.dot(dtip[k]) + wc * nf.dot(dn[k]);
+            if gain[k] != 0.0 {
+                for l in 0..5 {
+                    if gain[l] == 0.0 {
+                        continue;
+                    }
+                    let coef = (wr.dot(d2tip[k][l]) + wc * nf.dot(d2n[k][l])) * gain[k] * gain[l];
+                    if coef == 0.0 {
+                        continue;
+                    }
+                    let (gl, nl) = g(l);
+                    for &(a, va) in &gk[..nk] {
+                        for &(b, vb) in &gl[..nl] {
+                            h[a][b] += coef * va * vb;
+                        }
+                    }
+                }
+            }
+            let dcoef = lin * dgain[k];
+            if dcoef != 0.0 {
+                for &(a, va) in &gk[..nk] {
+                    for &(b, vb) in &gk[..nk] {
+                        h[a][b] += dcoef * va * vb;
+                    }
+                }
+            }
+            let cross = lin * gain[k] + wk[k];
+            if cross != 0.0 {
+                if k < 4 {
+                    for c in 0..3 {
+                        h[3 * k + c][13 + c] -= cross;
+                        h[13 + c][3 * k + c] -= cross;
+                    }
+                } else {
+                    h[12][16] -= cross;
+                    h[16][12] -= cross;
+                }
+            }
+        }
+    }
+
+    /// The band each joint's unclamped prediction must stay in at the
+    /// calibration grasps: the hardware limits widened by [`LIMIT_MARGIN`].
+    pub fn raw_bounds(&self) -> [(f64, f64); 5] {
+        std::array::from_fn(|k| {
+            let j = &self.thumb.chain.joints[k];
+            let m = LIMIT_MARGIN * (j.upper - j.lower);
+            (j.lower - m, j.upper + m)
+        })
+    }
+
+    /// How far (radians, summed over grasps and joints) the unclamped
+    /// predictions go past [`Problem::raw_bounds`].
+    pub fn limit_excess(&self, map: &ThumbMap) -> f64 {
+        let bounds = self.raw_bounds();
+        self.targets
+            .iter()
+            .map(|t| {
+                let raw = map.apply(&t.beta);
+                (0..5)
+                    .map(|k| (raw[k] - bounds[k].1).max(0.0) + (bounds[k].0 - raw[k]).max(0.0))
+                    .sum::<f64>()
+            })
+            .sum()
+    }
+
+    /// Whether every grasp's pad normals are within the cone `z_T · z_I ≤ cone_cos`.
+    pub fn in_cone(&self, map: &ThumbMap, cone_cos: f64) -> bool {
+        self.residuals(map).1.iter().all(|c| *c <= cone_cos + 1e-9)
+    }
+
+    /// Distance errors and cone values `c_i` under a map.
+    pub fn residuals(&self, map: &ThumbMap) -> (Vec<f64>, Vec<f64>) {
+        self.residuals_with(map, None)
+    }
+
+    /// [`Problem::residuals`] with the clamp exact (`None`) or smoothed.
+    pub(super) fn residuals_with(
+        &self,
+        map: &ThumbMap,
+        smooth: Option<f64>,
+    ) -> (Vec<f64>, Vec<f64>) {
+        self.targets
+            .iter()
+            .map(|t| {
+                let clamp = smooth.map_or(Clamp::Exact, Clamp::Smooth);
+                let (r, c) = self.value_with(map, t, clamp);
+                (r.length(), c)
+            })
+            .unzip()
+    }
+
+    /// `Δd_i`, `c_i` and their gradients with respect to the 17 parameters (the
+    /// derivatives the solvers use; public for the derivative tests).
+    pub fn gradients(&self, map: &ThumbMap) -> Vec<(f64, [f64; N_PARAMS], f64, [f64; N_PARAMS])> {
+        self.targets
+            .iter()
+            .map(|t| {
+                let e = self.eval(map, t);
+                let d = e.r.length();
+                let mut gd = [0.0; N_PARAMS];
+                if d > 0.0 {
+                    for (k, g) in gd.iter_mut().enumerate() {
+                        *g = (e.r.x * e.dr[0][k] + e.r.y * e.dr[1][k] + e.r.z * e.dr[2][k]) / d;
+                    }
+                }
+                (d, gd, e.c, e.dc)
+            })
+            .collect()
+    }
+
+    /// The initial map for a profile (the manual's calibration through the
+    /// documented nominal correspondence).
+    pub fn initial_map(profile: &Profile) -> ThumbMap {
+        NOMINAL.initial_map(profile)
+    }
+}
+
+/// softplus `ln(1 + eᶻ)` and its derivative, the logistic sigmoid, from one
+/// exponential; past |z| = 40 both are their limits to within 1e-17.
+pub(super) fn softplus_sigmoid(z: f64) -> (f64, f64) {
+    if z > 40.0 {
+        return (z, 1.0);
+    }
+    if z < -40.0 {
+        return (0.0, 0.0);
+    }
+    // e = e^(−|z|) ∈ (0, 1]: no overflow on either side.
+    let e = (-z.abs()).exp();
+    let sp = z.max(0.0) + e.ln_1p();
+    let sig = if z >= 0.0 {
+        1.0 / (1.0 + e)
+    } else {
+        e / (1.0 + e)
+    };
+    (sp, sig)
+}
+
+/// `clamp(A (β − b))`: the Table 2 joints the robot takes for thumb readings.
+pub fn robot_theta(thumb: &crate::kinematics::Chain, map: &ThumbMap, beta: &[f64; 4]) -> [f64; 5] {
+    let t = map.apply(beta);
+    let mut out = [0.0; 5];
+    for (k, j) in thumb.joints.iter().enumerate() {
+        out[k] = j.clamp(t[k]);
+    }
+    out
+}
+
+/// Where the first finger is taken to be in a calibration grasp.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum FingerPose {
+    /// The index readings through the profile, clamped to the limits (MODEL.md
+    /// §3–4): the pose the operator's finger asks for.
+    #[default]
+    Readings,
+    /// The pose the robot takes when commanded those readings: limits and the
+    /// hand's couplings (FFJ1 ≤ FFJ2 on a Shadow Hand, one tendon for both).
+    Robot,
+}
+
+fn target_of(
+    profile: &Profile,
+    ff: &HandChain,
+    g: &Grasp,
+    finger: FingerPose,
+) -> Result<Target, CalibError> {
+    if !(g.object_mm.is_finite() && g.thumb.iter().chain(&g.index).all(|v| v.is_finite())) {
+        return Err(CalibError::NotFinite {
+            what: format!("grasp of {} mm (line {})", g.object_mm, g.first_line),
+        });
+    }
+    let q = match finger {
+        FingerPose::Robot => index_joints(profile, ff, &g.index),
+        FingerPose::Readings => ff.chain.clamp(&profile.index_angles(&g.index)),
+    };
+    let (f, z) = ff.chain.tip_and_normal(&q);
+    Ok(Target {
+        object_mm: g.object_mm,
+        trial: g.trial,
+        beta: g.thumb,
+        ff_joints: q,
+        ff_tip: f,
+        ff_normal: z,
+        target: f + g.object_mm * z,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::glove::Session;
+
+    fn problem() -> Problem {
+        let hand = Hand::load("shadow-e-2013").expect("bundled hand");
+        let profile = Profile::bundled().expect("bundled profile");
+        let (file, text) = crate::assets::CALIBRATION_SESSION;
+        let session = Session::parse(text, file).expect("bundled session");
+        Problem::from_session(&hand, &profile, &session, file).expect("problem")
+    }
+
+    /// The analytic second derivatives of a grasp's residual and cone value
+    /// (contracted with weights) against central differences of the analytic
+    /// gradients, on fixed pieces.
+    #[test]
+    fn curvature_matches_central_differences_of_the_gradient() {
+        let p = problem();
+        let map = Problem::initial_map(&Profile::bundled().expect("profile"));
+        // A map whose predictions are inside the limits for every grasp, so the
+        // pieces are all free.
+        let mut x = map.params();
+        for (k, v) in x.iter_mut().enumerate() {
+            *v *= 1.0 + 0.01 * (k as f64).sin();
+        }
+        let map = ThumbMap::from_params(&x);
+        let wr = DVec3::new(0.3, -0.7, 0.5);
+        let wc = 1.7;
+        for t in p.targets.iter().take(3) {
+            let raw = map.apply(&t.beta);
+            let pieces: [Piece; 5] = std::array::from_fn(|k| {
+                let j = &p.thumb.chain.joints[k];
+                if raw[k] > j.upper {
+                    Piece::High
+                } else if raw[k] < j.lower {
+                    Piece::Low
+                } else {
+                    Piece::Free
+                }
+            });
+            for clamp in [
+                Clamp::Pieces(pieces),
+                Clamp::Smooth(0.05),
+                Clamp::Smooth(0.5),
+            ] {
+                let wk = [0.4, -1.1, 0.2, 0.9, -0.6];
+                let mut h = [[0.0; N_PARAMS]; N_PARAMS];
+                p.add_curvature(&map, t, clamp, wr, wc, &wk, &mut h);
+                let grad = |m: &ThumbMap| -> [f64; N_PARAMS] {
+                    let e = p.eval_with(m, t, clamp);
+                    std::array::from_fn(|k| {
+                        wr.x * e.dr[0][k]
+                            + wr.y * e.dr[1][k]
+                            + wr.z * e.dr[2][k]
+                            + wc * e.dc[k]
+                            + (0..5).map(|j| wk[j] * e.draw[j][k]).sum::<f64>()
+                    })
+                };
+                let scale = [
+                    1e-5, 1e-5, 1e-5, 1e-5, 1e-5, 1e-5, 1e-5, 1e-5, 1e-5, 1e-5, 1e-5, 1e-5, 1e-5,
+                    1e-3, 1e-3, 1e-3, 1e-3,
+                ];
+                let big = h.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs()));
+                assert!(big > 0.0);
+                for b in 0..N_PARAMS {
+                    let (mut xp, mut xm) = (x, x);
+                    xp[b] += scale[b];
+                    xm[b] -= scale[b];
+                    let (gp, gm) = (
+                        grad(&ThumbMap::from_params(&xp)),
+                        grad(&ThumbMap::from_params(&xm)),
+                    );
+                    for a in 0..N_PARAMS {
+                        let fd = (gp[a] - gm[a]) / (2.0 * scale[b]);
+                        let tol = 1e-5 * (fd.abs() + h[a][b].abs()) + 1e-8 * big;
+                        assert!(
+                            (fd - h[a][b]).abs() <= tol,
+                            "{clamp:?} ∂²/∂x{a}∂x{b}: analytic {} vs differences {fd}",
+                            h[a][b]
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
