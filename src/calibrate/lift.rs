@@ -325,7 +325,7 @@ pub fn reference_poses(thumb: &Chain) -> Vec<[f64; 5]> {
 }
 
 /// Reference poses besides the middle one (see [`reference_poses`]).
-pub const REFERENCES: usize = 8;
+pub const REFERENCES: usize = 16;
 
 /// The affine structure of Eq. 9 across a session: for each joint, the
 /// projector `M = (I − H)ᵀ(I − H)` where `H` is the (ridge) hat matrix of the

@@ -36,7 +36,10 @@ pub(super) fn lm_width(
     // Nine rows per grasp (x, y, z, cone, the five joints against their band),
     // padded for the inner products.
     const ROWS: usize = 9;
-    let rb = (ROWS * p.targets.len()).div_ceil(4) * 4;
+    let mean_row = ROWS * p.targets.len();
+    let rb = (mean_row + 5).div_ceil(4) * 4;
+    let mean_bounds = p.mean_bounds();
+    let mean_beta = p.mean_beta();
     let cone = o.cone_cos() - CONE_MARGIN;
     let bounds = p.raw_bounds();
     let swl = LM_LIMIT_WEIGHT.sqrt();
@@ -76,6 +79,35 @@ pub(super) fn lm_width(
                 rv[row] = sign * excess;
                 for k in 0..N_PARAMS {
                     jt[k * rb + row] = sign * e.draw[r][k] * SCALE[k];
+                }
+            }
+        }
+        // The mean prediction against its band: raw and d raw/dx at β̄.
+        let raw = m.apply(&mean_beta);
+        let d: [f64; 4] = std::array::from_fn(|c| mean_beta[c] - m.b[c]);
+        for (r, &(lo, hi)) in mean_bounds.iter().enumerate() {
+            let row = mean_row + r;
+            let excess = if raw[r] > hi {
+                raw[r] - hi
+            } else if raw[r] < lo {
+                raw[r] - lo
+            } else {
+                0.0
+            };
+            let on = if excess != 0.0 { swl } else { 0.0 };
+            rv[row] = on * excess;
+            for k in 0..N_PARAMS {
+                jt[k * rb + row] = 0.0;
+            }
+            if on != 0.0 {
+                if r < 4 {
+                    for c in 0..3 {
+                        jt[(3 * r + c) * rb + row] = on * d[c] * SCALE[3 * r + c];
+                        jt[(13 + c) * rb + row] = -on * m.a[r][c] * SCALE[13 + c];
+                    }
+                } else {
+                    jt[12 * rb + row] = on * d[3] * SCALE[12];
+                    jt[16 * rb + row] = -on * m.a[4][3] * SCALE[16];
                 }
             }
         }

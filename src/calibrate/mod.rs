@@ -347,10 +347,10 @@ fn fast_phase(p: &Problem, start: ThumbMap, o: &Options) -> (ThumbMap, usize) {
 /// [`FINALISTS`] go on to convergence.
 const SCREEN_ITERATIONS: usize = 15;
 /// How many screened starts the exact solver takes to convergence.
-const FINALISTS: usize = 2;
+const FINALISTS: usize = 3;
 
 /// How many distinct fast-phase results go on to the exact solvers.
-const REFINED: usize = 4;
+const REFINED: usize = 6;
 
 /// Fast results whose robot poses agree to this (radians, every joint of
 /// every grasp) are one optimum: only the better is refined.

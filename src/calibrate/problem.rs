@@ -89,6 +89,10 @@ pub(super) enum Clamp {
 /// margin of the limits (an exact L1 penalty, like the cone).
 pub const LIMIT_MARGIN: f64 = 0.5;
 
+/// How far past a limit (share of the range) the prediction at the session's
+/// mean readings may go (see [`Problem::mean_bounds`]).
+pub const MEAN_MARGIN: f64 = 0.05;
+
 impl Problem {
     /// Sets up the problem from a session's grasps, the first finger's pose
     /// taken from the readings ([`FingerPose::Readings`]).
@@ -395,19 +399,40 @@ impl Problem {
         })
     }
 
+    /// The band the prediction at the session's mean readings must stay in:
+    /// the hardware limits widened by [`MEAN_MARGIN`]. The prediction is affine
+    /// in the readings, so this is the mean of the grasps' predictions: no
+    /// joint can sit past a limit at every grasp, where the operator's motion
+    /// would move nothing.
+    pub fn mean_bounds(&self) -> [(f64, f64); 5] {
+        std::array::from_fn(|k| {
+            let j = &self.thumb.chain.joints[k];
+            let m = MEAN_MARGIN * (j.upper - j.lower);
+            (j.lower - m, j.upper + m)
+        })
+    }
+
+    /// The session's mean thumb readings.
+    pub fn mean_beta(&self) -> [f64; 4] {
+        let n = self.targets.len().max(1) as f64;
+        std::array::from_fn(|c| self.targets.iter().map(|t| t.beta[c]).sum::<f64>() / n)
+    }
+
     /// How far (radians, summed over grasps and joints) the unclamped
-    /// predictions go past [`Problem::raw_bounds`].
+    /// predictions go past [`Problem::raw_bounds`], and the mean prediction
+    /// past [`Problem::mean_bounds`].
     pub fn limit_excess(&self, map: &ThumbMap) -> f64 {
+        let excess = |raw: [f64; 5], bounds: &[(f64, f64); 5]| -> f64 {
+            (0..5)
+                .map(|k| (raw[k] - bounds[k].1).max(0.0) + (bounds[k].0 - raw[k]).max(0.0))
+                .sum::<f64>()
+        };
         let bounds = self.raw_bounds();
         self.targets
             .iter()
-            .map(|t| {
-                let raw = map.apply(&t.beta);
-                (0..5)
-                    .map(|k| (raw[k] - bounds[k].1).max(0.0) + (bounds[k].0 - raw[k]).max(0.0))
-                    .sum::<f64>()
-            })
-            .sum()
+            .map(|t| excess(map.apply(&t.beta), &bounds))
+            .sum::<f64>()
+            + excess(map.apply(&self.mean_beta()), &self.mean_bounds())
     }
 
     /// Whether every grasp's pad normals are within the cone `z_T · z_I ≤ cone_cos`.

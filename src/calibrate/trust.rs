@@ -70,7 +70,7 @@ const NEAR_CONE: f64 = 0.25;
 #[allow(clippy::too_many_arguments)]
 fn subproblem(
     evals: &[Eval],
-    bounds: &[(f64, f64); 5],
+    (bounds, mean_bounds): (&[(f64, f64); 5], &[(f64, f64); 5]),
     lims: &[(f64, f64); 5],
     pieces: &[[Piece; 5]],
     metric: Metric,
@@ -105,6 +105,24 @@ fn subproblem(
                 elastic.push((g.map(|v| -v), e.raw[r] - lo));
                 cone_of.push(None);
             }
+        }
+    }
+    // The mean prediction against its band (the mean of the grasps' rows: the
+    // prediction is affine in the readings).
+    let nf = evals.len().max(1) as f64;
+    for (r, &(lo, hi)) in mean_bounds.iter().enumerate() {
+        let raw: f64 = evals.iter().map(|e| e.raw[r]).sum::<f64>() / nf;
+        let g: [f64; N_PARAMS] = std::array::from_fn(|k| {
+            evals.iter().map(|e| e.draw[r][k]).sum::<f64>() / nf * SCALE[k]
+        });
+        let reach: f64 = g.iter().zip(bound).map(|(v, b)| v.abs() * b).sum();
+        if raw + reach > hi {
+            elastic.push((g, hi - raw));
+            cone_of.push(None);
+        }
+        if raw - reach < lo {
+            elastic.push((g.map(|v| -v), raw - lo));
+            cone_of.push(None);
         }
     }
     // Hard rows `g·s ≤ h`: every prediction stays on its piece.
@@ -584,6 +602,7 @@ pub(super) fn run(
     let mut radius = radius0;
     let mut iters = 0;
     let bounds = p.raw_bounds();
+    let mean_bounds = p.mean_bounds();
     // The merit when kinks were last flipped: a flip that brings nothing ends
     // the run.
     let mut flipped_at: Option<f64> = None;
@@ -648,7 +667,7 @@ pub(super) fn run(
         } else {
             subproblem(
                 &evals,
-                &bounds,
+                (&bounds, &mean_bounds),
                 &lims,
                 &pieces,
                 metric,
@@ -808,8 +827,16 @@ fn second_order_step(
             e2
         })
         .collect();
+    let mean_bounds = p.mean_bounds();
     let s2 = subproblem(
-        &corrected, bounds, lims, pieces, metric, o, bound, curvature,
+        &corrected,
+        (bounds, &mean_bounds),
+        lims,
+        pieces,
+        metric,
+        o,
+        bound,
+        curvature,
     )?
     .s;
     let mut x2 = map.params();
