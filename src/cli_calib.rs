@@ -6,7 +6,11 @@ use anyhow::{Context, Result};
 use serde_json::json;
 
 use glovemap::assets;
-use glovemap::calibrate::{self, robot_theta, Calibration, Metric, Options, Problem};
+use glovemap::calibrate::certify::Reach;
+use glovemap::calibrate::identify::Determined;
+use glovemap::calibrate::{
+    self, robot_theta, Calibration, GraspCheck, Metric, Options, Problem, StartKind,
+};
 use glovemap::contact::{grasp_report, ContactOptions, GraspGeometry};
 use glovemap::evaluate::{robot_grasps, summarize};
 use glovemap::glove::Grasp;
@@ -38,6 +42,35 @@ pub struct CalibrateArgs {
     /// paper's friction cone: 120; larger opposes the pads better).
     #[arg(long, default_value_t = Options::default().min_normal_angle_deg)]
     pub min_normal_angle: f64,
+    /// Where the first finger is in a calibration grasp: `readings` (the index
+    /// readings through the profile, clamped: MODEL.md §4) or `robot` (the
+    /// pose the hand takes for them, couplings such as FFJ1 ≤ FFJ2 applied).
+    #[arg(long, value_enum, default_value_t = FfPose::Readings)]
+    pub ff_pose: FfPose,
+    /// Keep THJ1 responsive: IJ flexion over the human IJ's range must move
+    /// THJ1 over at least this share of its range (e.g. 0.25). Off by default
+    /// (the paper's problem), at some cost in distance where the pinches
+    /// favour a straight distal joint.
+    #[arg(long)]
+    pub ij_gain_share: Option<f64>,
+}
+
+/// `--ff-pose`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FfPose {
+    /// The index readings through the profile, clamped to the limits.
+    Readings,
+    /// The pose the robot takes for them (limits and couplings).
+    Robot,
+}
+
+impl From<FfPose> for glovemap::calibrate::FingerPose {
+    fn from(f: FfPose) -> Self {
+        match f {
+            FfPose::Readings => glovemap::calibrate::FingerPose::Readings,
+            FfPose::Robot => glovemap::calibrate::FingerPose::Robot,
+        }
+    }
 }
 
 #[derive(clap::Args, Debug)]
@@ -109,26 +142,192 @@ pub fn calibrate(a: CalibrateArgs) -> Result<()> {
     let hand = Hand::load(&a.hand)?;
     let profile = Profile::load(a.glove.as_deref())?;
     let (session, file) = session_or(&a.session, assets::CALIBRATION_SESSION)?;
-    let problem = Problem::from_session(&hand, &profile, &session, &file)?;
+    let problem = Problem::new_with(&hand, &profile, &session.grasps(), &file, a.ff_pose.into())?;
     crate::cli::check_min_angle(a.min_normal_angle)?;
+    if let Some(share) = a.ij_gain_share {
+        if !(share.is_finite() && (0.0..=1.0).contains(&share)) {
+            return Err(BadInput(format!(
+                "--ij-gain-share {share}: give a share of THJ1's range from 0 to 1 (e.g. 0.25)"
+            ))
+            .into());
+        }
+    }
     let options = Options {
         restarts: a.restarts,
         min_normal_angle_deg: a.min_normal_angle,
+        ij_gain_share: a.ij_gain_share,
         ..Options::default()
     };
-    let cal = calibrate::calibrate(&problem, &profile, metric, &options);
-    print_calibration(&cal, &file);
-    glovemap::files::write_atomic(&a.out, cal.to_json().as_bytes())
-        .with_context(|| format!("writing {}", a.out.display()))?;
-    println!("wrote {}", a.out.display());
-    let outside = cal.outside_cone();
-    if !outside.is_empty() {
+    let conflicts = problem.coupling_conflicts();
+    if !conflicts.is_empty() {
         eprintln!(
-            "glovemap: warning: the friction-cone constraint cannot be met for the grasp(s) of {} mm; the best map found was written, flagged \"cone_satisfied\": false",
-            outside.iter().map(|v| glove::fmt_num(*v)).collect::<Vec<_>>().join(", ")
+            "glovemap: note: {} of {} grasps ask the first finger for a pose the hand cannot take ({}); the targets follow the readings (MODEL.md §4), --ff-pose robot aims at the pose the robot takes instead",
+            conflicts.len(),
+            problem.targets.len(),
+            conflicts
+                .iter()
+                .take(3)
+                .map(|c| format!(
+                    "{} mm: {} {:.3} > {} {:.3}",
+                    glove::fmt_num(c.object_mm),
+                    c.joint,
+                    c.value,
+                    c.at_most,
+                    c.bound
+                ))
+                .collect::<Vec<_>>()
+                .join("; ")
+                + if conflicts.len() > 3 { "; …" } else { "" }
         );
     }
+    let cal = calibrate::calibrate(&problem, &profile, metric, &options);
+    print_calibration(&cal, &file);
+    print_search(&cal);
+    glovemap::files::write_atomic(&a.out, cal.to_json()?.as_bytes())
+        .with_context(|| format!("writing {}", a.out.display()))?;
+    println!("wrote {}", a.out.display());
+    print_cone_check(&cal);
     Ok(())
+}
+
+/// What the search tried and which start won.
+fn print_search(cal: &Calibration) {
+    let s = &cal.search;
+    let Some(win) = s.winning() else {
+        return;
+    };
+    let count = |f: fn(&StartKind) -> bool| s.starts.iter().filter(|r| f(&r.kind)).count();
+    let [lo, mid, hi] = s.fast_worst_spread();
+    println!(
+        "search: {} starts ({} lifted from reference poses, {} from the initial map, {} kicks{}); {} distinct optima refined; won by {}; worst error after the fast phase {:.2} / {:.2} / {:.2} mm (least / median / greatest)",
+        s.starts.len(),
+        count(|k| matches!(k, StartKind::Lifted { .. })),
+        count(|k| matches!(k, StartKind::Initial | StartKind::Restart { .. })),
+        count(|k| matches!(k, StartKind::Kick { .. })),
+        if count(|k| matches!(k, StartKind::ViaLeastSquares { .. })) > 0 {
+            ", 1 least-squares optimum"
+        } else {
+            ""
+        },
+        s.distinct,
+        win.kind.label(),
+        lo,
+        mid,
+        hi
+    );
+    let motion: Vec<String> = cal
+        .joint_motion
+        .iter()
+        .map(|m| {
+            format!(
+                "{} {:.1}…{:.1}° ({:.0} %{})",
+                m.joint,
+                m.range_deg[0],
+                m.range_deg[1],
+                100.0 * m.share_of_range,
+                if m.grasps_at_limit > 0 {
+                    format!(", {} at a limit", m.grasps_at_limit)
+                } else {
+                    String::new()
+                }
+            )
+        })
+        .collect();
+    println!("joints over the grasps: {}", motion.join(", "));
+    for m in &cal.joint_motion {
+        if m.share_of_range < 0.05 {
+            println!(
+                "  {} barely moves across the session ({:.1}° of its range): these pinches are best served with it still; the operator's motion will move it little{}",
+                m.joint,
+                (m.range_deg[1] - m.range_deg[0]).abs(),
+                if m.joint.ends_with("THJ1") || m.joint == "J5" {
+                    " (--ij-gain-share 0.25 keeps IJ flexion driving it)"
+                } else {
+                    ""
+                }
+            );
+        }
+    }
+    let id = &cal.identifiability;
+    let by = |d: Determined| {
+        id.params
+            .iter()
+            .filter(|q| q.determined == d)
+            .map(|q| q.name.as_str())
+            .collect::<Vec<_>>()
+    };
+    let (weak, not) = (by(Determined::Weakly), by(Determined::Not));
+    if let (Some(first), Some(last)) = (id.singular_values.first(), id.singular_values.last()) {
+        println!(
+            "identifiability: singular values {:.3e} … {:.3e}; {} parameters well determined{}{}{}",
+            first,
+            last,
+            by(Determined::Well).len(),
+            if weak.is_empty() {
+                String::new()
+            } else {
+                format!(", weakly: {}", weak.join(" "))
+            },
+            if not.is_empty() {
+                String::new()
+            } else {
+                format!(", not by this session: {}", not.join(" "))
+            },
+            if id.settled.is_empty() {
+                String::new()
+            } else {
+                format!(" (set towards the initial map: {})", id.settled.join(" "))
+            }
+        );
+    }
+}
+
+/// For grasps left outside the cone: certified impossible, or maybe local.
+fn print_cone_check(cal: &Calibration) {
+    if cal.cone_check.is_empty() {
+        return;
+    }
+    let fmt = |v: &[&GraspCheck]| {
+        v.iter()
+            .map(|c| format!("{} mm", glove::fmt_num(c.object_mm)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let impossible: Vec<&GraspCheck> = cal
+        .cone_check
+        .iter()
+        .filter(|c| matches!(c.reach, Reach::Infeasible { .. }))
+        .collect();
+    let possible: Vec<&GraspCheck> = cal
+        .cone_check
+        .iter()
+        .filter(|c| matches!(c.reach, Reach::Feasible { .. }))
+        .collect();
+    let undecided: Vec<&GraspCheck> = cal
+        .cone_check
+        .iter()
+        .filter(|c| matches!(c.reach, Reach::Undecided { .. }))
+        .collect();
+    if !impossible.is_empty() {
+        eprintln!(
+            "glovemap: warning: the friction cone cannot be met for the grasp(s) of {}: no thumb pose within the hardware limits puts the tip within {:.2} mm of its target with the pad normals in the cone (branch and bound over the joint box); the best map found was written, flagged \"cone_satisfied\": false",
+            fmt(&impossible),
+            cal.worst_error_mm
+        );
+    }
+    if !possible.is_empty() {
+        eprintln!(
+            "glovemap: warning: the map found leaves the grasp(s) of {} outside the cone, but a thumb pose within the limits puts the tip within {:.2} mm of the target with the normals in the cone: the search may have found a local optimum; the best map found was written, flagged \"cone_satisfied\": false",
+            fmt(&possible),
+            cal.worst_error_mm
+        );
+    }
+    if !undecided.is_empty() {
+        eprintln!(
+            "glovemap: warning: the grasp(s) of {} are outside the cone and the certificate search ran out of boxes before it could tell whether any pose serves them",
+            fmt(&undecided)
+        );
+    }
 }
 
 fn print_calibration(cal: &Calibration, file: &str) {

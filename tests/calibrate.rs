@@ -179,7 +179,7 @@ fn written_file_agrees_with_an_independent_evaluation() {
         let cal = calibrate_from(&p, metric, initial(), &Options::default());
         let dir = tempfile::tempdir().unwrap();
         let file = dir.path().join("c.json");
-        glovemap::files::write_atomic(&file, cal.to_json().as_bytes()).unwrap();
+        glovemap::files::write_atomic(&file, cal.to_json().unwrap().as_bytes()).unwrap();
         let back = Calibration::from_file(&file).unwrap();
         assert_eq!(back.map, cal.map);
         assert_eq!(back.metric, metric);
@@ -234,8 +234,22 @@ fn an_unreachable_cone_is_reported_and_the_best_map_still_returned() {
     let cal = calibrate_from(&p, Metric::Minimax, initial(), &Options::default());
     let outside = cal.outside_cone();
     assert!(outside.contains(&p.targets[4].object_mm), "{outside:?}");
+    // The reversed grasp is certified impossible: no pose in the joint box
+    // opposes the pads there, whatever the map.
+    let check = cal
+        .cone_check
+        .iter()
+        .find(|c| c.object_mm == p.targets[4].object_mm)
+        .expect("a check of the grasp outside the cone");
+    assert!(
+        matches!(
+            check.reach,
+            glovemap::calibrate::certify::Reach::Infeasible { .. }
+        ),
+        "{check:?}"
+    );
     assert!(cal.map.is_finite());
-    assert!(cal.to_json().contains("\"cone_satisfied\": false"));
+    assert!(cal.to_json().unwrap().contains("\"cone_satisfied\": false"));
 }
 
 /// The exact solvers aim a little inside the cone, so that a calibration is not

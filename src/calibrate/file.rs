@@ -1,6 +1,7 @@
 //! The calibration file (FORMATS.md).
 
-use super::{CalibError, Calibration, GraspReport, Metric};
+use super::identify::{Identifiability, JointMotion};
+use super::{CalibError, Calibration, GraspCheck, GraspReport, Metric, Search};
 use crate::mapping::ThumbMap;
 
 /// The format tag of a calibration file.
@@ -31,11 +32,35 @@ struct CalibrationJson {
     iterations: usize,
     #[serde(default)]
     cone_satisfied: bool,
+    /// How the search went (optional: written by `glovemap calibrate`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    search: Option<SearchJson>,
+    /// The certificate search on grasps left outside the cone.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    cone_check: Vec<GraspCheck>,
+    /// What the session determines of the map.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    identifiability: Option<Identifiability>,
+    /// Each robot joint's motion across the session's grasps.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    joint_motion: Vec<JointMotion>,
+}
+
+/// The search as the file carries it: the starts, the winner, and the spread
+/// of what they reached.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct SearchJson {
+    #[serde(flatten)]
+    search: Search,
+    /// Least, median and greatest worst error (mm) the starts reached after
+    /// the fast phase.
+    #[serde(default)]
+    fast_worst_mm: [f64; 3],
 }
 
 impl Calibration {
     /// The calibration file of FORMATS.md, as pretty JSON.
-    pub fn to_json(&self) -> String {
+    pub fn to_json(&self) -> Result<String, CalibError> {
         let j = CalibrationJson {
             format: CALIBRATION_FORMAT.into(),
             metric: self.metric.name().into(),
@@ -53,9 +78,22 @@ impl Calibration {
             solve_ms: self.solve_ms,
             iterations: self.iterations,
             cone_satisfied: self.grasps.iter().all(|g| g.in_friction_cone),
+            search: (!self.search.starts.is_empty()).then(|| SearchJson {
+                search: self.search.clone(),
+                fast_worst_mm: self.search.fast_worst_spread(),
+            }),
+            cone_check: self.cone_check.clone(),
+            identifiability: (!self.identifiability.params.is_empty())
+                .then(|| self.identifiability.clone()),
+            joint_motion: self.joint_motion.clone(),
         };
-        // Serialising plain numbers and strings cannot fail.
-        serde_json::to_string_pretty(&j).unwrap_or_default() + "\n"
+        serde_json::to_string_pretty(&j)
+            .map(|s| s + "\n")
+            .map_err(|e| CalibError::File {
+                file: "(calibration)".into(),
+                field: "(json)".into(),
+                message: format!("cannot be written as JSON: {e}"),
+            })
     }
 
     /// Reads a calibration file's text; `file` names it in errors.
@@ -104,7 +142,10 @@ impl Calibration {
             grasps: j.grasps,
             solve_ms: j.solve_ms,
             iterations: j.iterations,
-            search: super::Search::default(),
+            search: j.search.map(|s| s.search).unwrap_or_default(),
+            cone_check: j.cone_check,
+            identifiability: j.identifiability.unwrap_or_default(),
+            joint_motion: j.joint_motion,
         })
     }
 

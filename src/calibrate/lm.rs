@@ -37,7 +37,8 @@ pub(super) fn lm_width(
     // padded for the inner products.
     const ROWS: usize = 9;
     let mean_row = ROWS * p.targets.len();
-    let rb = (mean_row + 5).div_ceil(4) * 4;
+    let ij_row = mean_row + 5;
+    let rb = (ij_row + 1).div_ceil(4) * 4;
     let mean_bounds = p.mean_bounds();
     let mean_beta = p.mean_beta();
     let cone = o.cone_cos() - CONE_MARGIN;
@@ -110,6 +111,19 @@ pub(super) fn lm_width(
                     jt[16 * rb + row] = -on * m.a[4][3] * SCALE[16];
                 }
             }
+        }
+        // The J5 row's gain against its bound.
+        for k in 0..N_PARAMS {
+            jt[k * rb + ij_row] = 0.0;
+        }
+        let short = p.ij_shortfall(m, o.ij_gain_share);
+        if short > 0.0 {
+            let on = swl * super::trust::IJ_PENALTY_SCALE;
+            let (side, _) = p.ij_bound(o.ij_gain_share.unwrap_or(0.0));
+            rv[ij_row] = on * short;
+            jt[12 * rb + ij_row] = -on * side * SCALE[12];
+        } else {
+            rv[ij_row] = 0.0;
         }
         dot4(rv, rv)
     };

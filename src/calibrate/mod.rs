@@ -35,7 +35,9 @@ use rayon::prelude::*;
 use crate::glove::Profile;
 use crate::mapping::ThumbMap;
 
+pub mod certify;
 mod file;
+pub mod identify;
 pub mod lift;
 mod lm;
 mod problem;
@@ -43,7 +45,7 @@ mod trust;
 
 pub use file::CALIBRATION_FORMAT;
 use lm::{lm, LM_CONE_WEIGHT};
-pub use problem::{robot_theta, FingerPose, Problem, Target, LIMIT_MARGIN};
+pub use problem::{robot_theta, CouplingConflict, FingerPose, Problem, Target, LIMIT_MARGIN};
 use trust::{merit, run, MINIMAX_RADIUS, POLISH_RADIUS};
 
 /// cos of the widest allowed angle between the pad normals (120°).
@@ -159,6 +161,12 @@ pub struct Options {
     /// better-opposed pads at some cost in distance. Reports still flag the
     /// paper's 120° cone.
     pub min_normal_angle_deg: f64,
+    /// Keep THJ1 responsive: IJ flexion over the human IJ's range (through the
+    /// profile's IJ gain) must move J5 over at least this share of its range,
+    /// flexion to flexion. `None` (the default) is the paper's problem: a
+    /// session whose pinches are best served by a straight distal joint then
+    /// gets a J5 row that barely moves, and the report says so.
+    pub ij_gain_share: Option<f64>,
 }
 
 impl Options {
@@ -177,6 +185,7 @@ impl Default for Options {
             tolerance: 1e-6,
             stall: 1e-3,
             min_normal_angle_deg: 120.0,
+            ij_gain_share: None,
         }
     }
 }
@@ -206,7 +215,31 @@ pub struct Calibration {
     pub iterations: usize,
     /// The starts tried and which won (empty for a file or the initial map).
     pub search: Search,
+    /// For every grasp left outside the asked cone, what branch and bound over
+    /// the joint box says: no pose could do better (certified), or one could
+    /// (the map found may be a local optimum). Empty when all are inside.
+    pub cone_check: Vec<GraspCheck>,
+    /// What the session determines of the map (see [`identify`]).
+    pub identifiability: identify::Identifiability,
+    /// Each robot joint's motion across the session's grasps.
+    pub joint_motion: Vec<identify::JointMotion>,
 }
+
+/// The certificate search's verdict on a grasp left outside the cone.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct GraspCheck {
+    /// Object length, mm.
+    pub object_mm: f64,
+    /// Trial.
+    pub trial: u32,
+    /// The radius checked: the calibration's worst error, mm.
+    pub radius_mm: f64,
+    /// What the search established.
+    pub reach: certify::Reach,
+}
+
+/// Boxes the certificate search may examine per grasp.
+const CERTIFY_BOXES: usize = 2_000_000;
 
 impl Calibration {
     /// Grasps whose normals are outside the friction cone.
@@ -244,6 +277,9 @@ fn summarize(
         solve_ms: ms,
         iterations: iters,
         search: Search::default(),
+        cone_check: Vec::new(),
+        identifiability: identify::identify(p, &map),
+        joint_motion: identify::joint_motion(p, &map),
     }
 }
 
@@ -269,7 +305,8 @@ fn starts(initial: &ThumbMap, restarts: usize) -> Vec<ThumbMap> {
 }
 
 /// Where a start of the search came from.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum StartKind {
     /// The lifted search from a reference pose of the thumb (J1..J5, radians).
     Lifted {
@@ -278,8 +315,17 @@ pub enum StartKind {
     },
     /// The given initial map (the profile through the nominal correspondence).
     Initial,
-    /// The initial map scaled and shifted (`k`-th deterministic restart).
-    Restart(usize),
+    /// The initial map scaled and shifted (a deterministic restart).
+    Restart {
+        /// Which restart (0-based).
+        k: usize,
+    },
+    /// The exact least-squares optimum from the fast result of start `of`
+    /// (minimax calibrations only).
+    ViaLeastSquares {
+        /// The start polished.
+        of: usize,
+    },
     /// A kick (`k`-th scaling and shift) of the fast result of start `of`.
     Kick {
         /// The start kicked.
@@ -295,16 +341,20 @@ impl StartKind {
         match self {
             StartKind::Lifted { .. } => "lifted".into(),
             StartKind::Initial => "initial map".into(),
-            StartKind::Restart(k) => format!("initial map, restart {}", k + 1),
+            StartKind::Restart { k } => format!("initial map, restart {}", k + 1),
             StartKind::Kick { of, k } => format!("kick {k} of start {}", of + 1),
+            StartKind::ViaLeastSquares { of } => {
+                format!("least-squares optimum from start {}", of + 1)
+            }
         }
     }
 }
 
 /// What one start of the search reached.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct StartReport {
     /// Where it came from.
+    #[serde(flatten)]
     pub kind: StartKind,
     /// Worst Δd after the fast phase, mm.
     pub fast_worst_mm: f64,
@@ -318,7 +368,7 @@ pub struct StartReport {
 }
 
 /// How the search went: every start, and which won.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Search {
     /// Every start, in the order tried.
     pub starts: Vec<StartReport>,
@@ -326,6 +376,24 @@ pub struct Search {
     pub winner: usize,
     /// Distinct local optima among the refined starts.
     pub distinct: usize,
+}
+
+impl Search {
+    /// Least, median and greatest worst error (mm) over the starts after the
+    /// fast phase (zeros without starts).
+    pub fn fast_worst_spread(&self) -> [f64; 3] {
+        let mut v: Vec<f64> = self.starts.iter().map(|s| s.fast_worst_mm).collect();
+        if v.is_empty() {
+            return [0.0; 3];
+        }
+        v.sort_by(f64::total_cmp);
+        [v[0], v[v.len() / 2], v[v.len() - 1]]
+    }
+
+    /// The start the calibration came from.
+    pub fn winning(&self) -> Option<&StartReport> {
+        self.starts.get(self.winner)
+    }
 }
 
 /// The fast phase from a start: Levenberg–Marquardt on positions, then with the
@@ -379,7 +447,7 @@ pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Option
         .map(|reference| StartKind::Lifted { reference })
         .collect();
     kinds.push(StartKind::Initial);
-    kinds.extend((0..o.restarts).map(StartKind::Restart));
+    kinds.extend((0..o.restarts).map(|k| StartKind::Restart { k }));
     let restarts = starts(&initial, o.restarts);
     let begun: Vec<ThumbMap> = kinds
         .par_iter()
@@ -388,8 +456,8 @@ pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Option
                 lift::lift_with(p, &structure, reference, &lift_options).map
             }
             StartKind::Initial => restarts[0],
-            StartKind::Restart(i) => restarts[i + 1],
-            StartKind::Kick { .. } => initial,
+            StartKind::Restart { k } => restarts[k + 1],
+            StartKind::Kick { .. } | StartKind::ViaLeastSquares { .. } => initial,
         })
         .collect();
     let mut fast: Vec<(ThumbMap, usize)> = begun.par_iter().map(|s| fast_phase(p, *s, o)).collect();
@@ -432,7 +500,30 @@ pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Option
         })
         .collect();
     let order = merits_order(p, &fast, metric, o);
-    let chosen = distinct(p, &fast, &order, REFINED);
+    let mut chosen = distinct(p, &fast, &order, REFINED);
+    // For minimax, the least-squares optimum from the best fast result (by
+    // least squares) is a start too, and always goes to the end: so minimax's
+    // worst error is not above what least squares reaches from there.
+    let mut forced: Option<usize> = None;
+    if metric == Metric::Minimax {
+        if let Some(&best_ls) = merits_order(p, &fast, Metric::LeastSquares, o).first() {
+            let (ls, it) = run(p, fast[best_ls].0, Metric::LeastSquares, o, POLISH_RADIUS);
+            let g = p.report(&ls);
+            let (worst, rms) = worst_rms(&g);
+            kinds.push(StartKind::ViaLeastSquares { of: best_ls });
+            reports.push(StartReport {
+                kind: StartKind::ViaLeastSquares { of: best_ls },
+                fast_worst_mm: worst,
+                fast_rms_mm: rms,
+                fast_in_cone: g.iter().all(|g| g.in_friction_cone),
+                refined_mm: None,
+            });
+            fast.push((ls, it));
+            iters += it;
+            forced = Some(fast.len() - 1);
+            chosen.push(fast.len() - 1);
+        }
+    }
     // The exact solver of the metric, in two stages: a few iterations from
     // every chosen start, then to convergence from the best of those.
     let radius = if metric == Metric::Minimax {
@@ -457,7 +548,12 @@ pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Option
         .map(|(k, (_, m, _))| (merit(p, m, metric, o), k))
         .collect();
     by_merit.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    let finals: Vec<usize> = by_merit.iter().take(FINALISTS).map(|&(_, k)| k).collect();
+    let mut finals: Vec<usize> = by_merit.iter().take(FINALISTS).map(|&(_, k)| k).collect();
+    if let Some(f) = forced.and_then(|f| screened.iter().position(|(i, _, _)| *i == f)) {
+        if !finals.contains(&f) {
+            finals.push(f);
+        }
+    }
     let refined: Vec<(usize, ThumbMap, usize)> = screened
         .par_iter()
         .enumerate()
@@ -499,8 +595,13 @@ pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Option
         }
     }
     let (winner, map) = best.map_or((0, initial), |(i, m, _)| (i, m));
+    // Where the session leaves the map undetermined, it goes towards the
+    // initial map (physically meaningful), the objective unchanged.
+    let (map, settled) = identify::settle(p, metric, map, &initial, o);
     let ms = t0.elapsed().as_secs_f64() * 1e3;
     let mut cal = summarize(p, metric, map, initial, ms, iters);
+    cal.cone_check = check_cone(p, &cal, o);
+    cal.identifiability.settled = settled;
     cal.search = Search {
         starts: reports,
         winner,
@@ -555,6 +656,25 @@ const HOPS: usize = 3;
 
 /// Kicks per basin-hopping start.
 const KICKS: usize = 2;
+
+/// The certificate search for every grasp the calibration leaves outside the
+/// asked cone (see [`certify`]), in parallel.
+fn check_cone(p: &Problem, cal: &Calibration, o: &Options) -> Vec<GraspCheck> {
+    let (_, c) = p.residuals(&cal.map);
+    let cone = o.cone_cos();
+    let outside: Vec<usize> = (0..p.targets.len())
+        .filter(|&i| c[i] > cone + 1e-9)
+        .collect();
+    outside
+        .par_iter()
+        .map(|&i| GraspCheck {
+            object_mm: p.targets[i].object_mm,
+            trial: p.targets[i].trial,
+            radius_mm: cal.worst_error_mm,
+            reach: certify::reach(p, i, cal.worst_error_mm, cone, CERTIFY_BOXES),
+        })
+        .collect()
+}
 
 fn worst_rms(g: &[GraspReport]) -> (f64, f64) {
     let worst = g.iter().map(|g| g.error_mm).fold(0.0, f64::max);

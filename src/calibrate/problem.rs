@@ -40,6 +40,11 @@ pub struct Problem {
     pub hand: String,
     /// The profile's name.
     pub glove: String,
+    /// Where the first finger was taken to be in the grasps.
+    pub finger: FingerPose,
+    /// The profile's gain of the IJ sensor (rad/count), for the optional bound
+    /// on the J5 row (see [`Problem::ij_shortfall`]).
+    pub ij_gain: f64,
 }
 
 /// Per-grasp evaluation with derivatives with respect to the 17 parameters.
@@ -147,6 +152,8 @@ impl Problem {
             targets,
             hand: hand.name.clone(),
             glove: profile.name.clone(),
+            finger,
+            ij_gain: profile.cal(crate::glove::THUMB_SENSORS[3]).gain,
         })
     }
 
@@ -435,6 +442,56 @@ impl Problem {
             + excess(map.apply(&self.mean_beta()), &self.mean_bounds())
     }
 
+    /// The bound `s · a55 ≥ floor` an IJ-gain share asks of the J5 row (see
+    /// [`super::Options::ij_gain_share`]): IJ flexion over the human IJ's range
+    /// (a quarter turn through the profile's gain) moves J5 over at least that
+    /// share of its range, flexion to flexion (`s` is the sign of −g_IJ: the
+    /// human IJ flexes with a positive angle, J5 with a negative one).
+    /// Returns `(s, floor)`.
+    pub fn ij_bound(&self, share: f64) -> (f64, f64) {
+        let j5 = &self.thumb.chain.joints[4];
+        let span = std::f64::consts::FRAC_PI_2 / self.ij_gain.abs().max(1e-12);
+        let side = if self.ij_gain >= 0.0 { -1.0 } else { 1.0 };
+        (side, share * (j5.upper - j5.lower) / span)
+    }
+
+    /// How far the J5 row's gain falls short of the bound of `share`
+    /// (rad/count; 0 without a share).
+    pub fn ij_shortfall(&self, map: &ThumbMap, share: Option<f64>) -> f64 {
+        match share {
+            Some(s) => {
+                let (side, floor) = self.ij_bound(s);
+                (floor - side * map.a[4][3]).max(0.0)
+            }
+            None => 0.0,
+        }
+    }
+
+    /// Grasps whose first-finger pose (as the problem takes it) breaks one of
+    /// the hand's couplings, e.g. FFJ1 > FFJ2, which a Shadow Hand cannot take
+    /// (one tendon moves both): the object, the trial, the coupled joints'
+    /// robot names and values (radians).
+    pub fn coupling_conflicts(&self) -> Vec<CouplingConflict> {
+        let names = self.ff.hardware_names();
+        let mut out = Vec::new();
+        for t in &self.targets {
+            for c in &self.ff.couplings {
+                let (a, b) = (t.ff_joints[c.joint], t.ff_joints[c.at_most]);
+                if a > b + 1e-12 {
+                    out.push(CouplingConflict {
+                        object_mm: t.object_mm,
+                        trial: t.trial,
+                        joint: names[c.joint].clone(),
+                        value: a,
+                        at_most: names[c.at_most].clone(),
+                        bound: b,
+                    });
+                }
+            }
+        }
+        out
+    }
+
     /// Whether every grasp's pad normals are within the cone `z_T · z_I ≤ cone_cos`.
     pub fn in_cone(&self, map: &ThumbMap, cone_cos: f64) -> bool {
         self.residuals(map).1.iter().all(|c| *c <= cone_cos + 1e-9)
@@ -515,6 +572,23 @@ pub fn robot_theta(thumb: &crate::kinematics::Chain, map: &ThumbMap, beta: &[f64
         out[k] = j.clamp(t[k]);
     }
     out
+}
+
+/// A grasp whose first-finger pose breaks a coupling of the hand.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CouplingConflict {
+    /// Object length, mm.
+    pub object_mm: f64,
+    /// Trial.
+    pub trial: u32,
+    /// The bounded joint (`FFJ1`) and its value, radians.
+    pub joint: String,
+    /// Its value.
+    pub value: f64,
+    /// The bounding joint (`FFJ2`).
+    pub at_most: String,
+    /// Its value.
+    pub bound: f64,
 }
 
 /// Where the first finger is taken to be in a calibration grasp.

@@ -42,13 +42,19 @@ fn merit_parts(
     let penalty = penalty_for(metric, o);
     let cone = solver_cone(o);
     let (d, c) = p.residuals_with(map, smooth);
-    let viol: f64 = c.iter().map(|c| (c - cone).max(0.0)).sum::<f64>() + p.limit_excess(map);
+    let viol: f64 = c.iter().map(|c| (c - cone).max(0.0)).sum::<f64>()
+        + p.limit_excess(map)
+        + IJ_PENALTY_SCALE * p.ij_shortfall(map, o.ij_gain_share);
     let value = match metric {
         Metric::LeastSquares => d.iter().map(|v| v * v).sum::<f64>() + penalty * viol,
         _ => d.iter().copied().fold(0.0, f64::max) + penalty * viol,
     };
     (value, viol)
 }
+
+/// The J5-row bound's shortfall (rad/count) counts in the merit as this many
+/// radians: a shortfall of 0.001 rad/count is 0.1 rad of motion over 100 counts.
+pub(super) const IJ_PENALTY_SCALE: f64 = 100.0;
 
 /// The exact solvers aim this far (in cos, about 0.003°) inside the cone: the
 /// penalty leaves violations of order 1e-5 at convergence, and a calibration
@@ -71,6 +77,7 @@ const NEAR_CONE: f64 = 0.25;
 fn subproblem(
     evals: &[Eval],
     (bounds, mean_bounds): (&[(f64, f64); 5], &[(f64, f64); 5]),
+    ij: Option<(f64, f64, f64)>,
     lims: &[(f64, f64); 5],
     pieces: &[[Piece; 5]],
     metric: Metric,
@@ -124,6 +131,13 @@ fn subproblem(
             elastic.push((g.map(|v| -v), raw - lo));
             cone_of.push(None);
         }
+    }
+    // The J5 row's gain against its bound: s·(a55 + Δ) ≥ floor.
+    if let Some((side, floor, a55)) = ij {
+        let mut g = [0.0; N_PARAMS];
+        g[12] = -side * SCALE[12] * IJ_PENALTY_SCALE;
+        elastic.push((g, (side * a55 - floor) * IJ_PENALTY_SCALE));
+        cone_of.push(None);
     }
     // Hard rows `g·s ≤ h`: every prediction stays on its piece.
     let mut hard: Vec<([f64; N_PARAMS], f64)> = Vec::new();
@@ -552,6 +566,14 @@ pub(super) const MINIMAX_RADIUS: f64 = 1.0;
 /// Iterations the stall test looks back over.
 const STALL_WINDOW: usize = 3;
 
+/// The J5-row bound for the subproblem at a map: (side, floor, a55).
+fn ij_of(p: &Problem, map: &ThumbMap, o: &Options) -> Option<(f64, f64, f64)> {
+    o.ij_gain_share.map(|share| {
+        let (side, floor) = p.ij_bound(share);
+        (side, floor, map.a[4][3])
+    })
+}
+
 /// How close (radians) a joint's prediction must be to a limit to count as
 /// sitting on the kink of the clamp.
 const KINK_TOL: f64 = 1e-5;
@@ -668,6 +690,7 @@ pub(super) fn run(
             subproblem(
                 &evals,
                 (&bounds, &mean_bounds),
+                ij_of(p, &map, o),
                 &lims,
                 &pieces,
                 metric,
@@ -831,6 +854,7 @@ fn second_order_step(
     let s2 = subproblem(
         &corrected,
         (bounds, &mean_bounds),
+        ij_of(p, map, o),
         lims,
         pieces,
         metric,

@@ -498,8 +498,11 @@ impl ViewerApp {
             return;
         };
         let p = PathBuf::from(self.save_path.trim());
-        self.status = match crate::files::write_atomic(&p, c.to_json().as_bytes()) {
-            Ok(()) => format!("wrote {}", p.display()),
+        self.status = match c.to_json() {
+            Ok(text) => match crate::files::write_atomic(&p, text.as_bytes()) {
+                Ok(()) => format!("wrote {}", p.display()),
+                Err(e) => e.to_string(),
+            },
             Err(e) => e.to_string(),
         };
     }

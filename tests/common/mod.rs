@@ -58,6 +58,8 @@ pub fn known_map_problem(seed: u64, noise: f64) -> (Problem, ThumbMap) {
         targets,
         hand: hand.name.clone(),
         glove: profile.name.clone(),
+        finger: glovemap::calibrate::FingerPose::Readings,
+        ij_gain: profile.cal("thumb_ij").gain,
     };
     (problem, truth)
 }
