@@ -1,8 +1,9 @@
 //! Files bundled into the binary so that every command runs with no arguments
 //! from any directory. Each is `(path in the repository, text)`.
 
-/// The example calibration session: simulated subject 1 of `glovemap simulate
-/// --seed 1`, nine objects 10–90 mm.
+/// The example calibration session: simulated subject 6 of `glovemap simulate
+/// --seed 1`, nine objects 10–90 mm. That subject's glove is profiled with the
+/// manual's generic profile, the bundled one, so the defaults fit together.
 pub const CALIBRATION_SESSION: (&str, &str) = (
     "assets/sessions/example-calibration.csv",
     include_str!("../assets/sessions/example-calibration.csv"),

@@ -391,8 +391,9 @@ fn simulate(a: SimulateArgs) -> Result<()> {
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     let mut written = Vec::new();
+    let hand = Hand::load(glovemap::hand::SHADOW_E_2013)?;
     for id in 1..=subjects {
-        let d = glovemap::sim::simulate_subject(id, seed, trials);
+        let d = glovemap::sim::simulate_subject(&hand, id, seed, trials)?;
         let dir = a.out.join(format!("subject-{id}"));
         let files = [
             ("calibration.csv", d.calibration.to_csv()),

@@ -370,6 +370,9 @@ impl HandChain {
     }
 }
 
+/// The bundled real hand (the 2013 Shadow Dexterous Hand E).
+pub const SHADOW_E_2013: &str = "shadow-e-2013";
+
 /// A hand model: named chains in the paper's frame T0.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Hand {

@@ -7,11 +7,16 @@ use std::fmt::Write as _;
 
 use rayon::prelude::*;
 
-use crate::calibrate::{calibrate, CalibError, Calibration, Metric, Options, Problem};
+use crate::calibrate::{
+    calibrate, calibrate_from, CalibError, Calibration, Metric, Options, Problem,
+};
 use crate::contact::Outcome;
 use crate::evaluate::{robot_grasps, summarize, MeanStd, ObjectSummary, RobotGrasp, PAPER_TABLE3};
 use crate::hand::Hand;
-use crate::sim::{simulate_subject, SubjectData};
+use crate::sim::{simulate_subject, SimError, SubjectData};
+
+/// How close (mm) to the true map's figure counts as reaching it.
+pub const REACH_TOLERANCE_MM: f64 = 0.05;
 
 /// The methods compared, in report order.
 pub const METHODS: [Metric; 3] = [Metric::Minimax, Metric::LeastSquares, Metric::Initial];
@@ -57,6 +62,8 @@ pub struct MethodRun {
 pub struct SubjectRun {
     /// The simulated data.
     pub data: SubjectData,
+    /// The true map's own figures on the (noisy) calibration session.
+    pub truth: Calibration,
     /// One run per method of [`METHODS`].
     pub runs: Vec<MethodRun>,
 }
@@ -70,18 +77,30 @@ pub struct Study {
     pub subjects: Vec<SubjectRun>,
 }
 
+/// Why the study could not run.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum StudyError {
+    /// Simulating a subject failed.
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// Setting up a calibration failed.
+    #[error(transparent)]
+    Calibration(#[from] CalibError),
+}
+
 /// Runs the study; `progress` is called once per finished subject.
 pub fn run_study(
     hand: &Hand,
     o: &StudyOptions,
     progress: &(dyn Fn() + Sync),
-) -> Result<Study, CalibError> {
+) -> Result<Study, StudyError> {
     // Simulation in parallel; calibrations one subject after another, so that
     // the reported solve times are those of a calibration alone on this machine.
     let data: Vec<SubjectData> = (1..=o.subjects)
         .into_par_iter()
-        .map(|id| simulate_subject(id, o.seed, o.trials))
-        .collect();
+        .map(|id| simulate_subject(hand, id, o.seed, o.trials))
+        .collect::<Result<_, _>>()?;
     let options = Options {
         min_normal_angle_deg: o.min_normal_angle_deg,
         ..Options::default()
@@ -95,6 +114,7 @@ pub fn run_study(
             &data.calibration,
             &format!("subject {}", data.subject.id),
         )?;
+        let truth = calibrate_from(&problem, Metric::Initial, data.truth, &options);
         let mut runs = Vec::new();
         for metric in METHODS {
             let calibration = calibrate(&problem, profile, metric, &options);
@@ -106,7 +126,7 @@ pub fn run_study(
             });
         }
         progress();
-        subjects.push(SubjectRun { data, runs });
+        subjects.push(SubjectRun { data, truth, runs });
     }
     Ok(Study {
         options: *o,
@@ -169,6 +189,30 @@ impl Study {
                 (g.object_mm, MeanStd::of(&e))
             })
             .collect()
+    }
+
+    /// How many subjects a method brings to the true map's figure (its worst
+    /// Δd for minimax and the initial map, its RMS Δd for least squares, on
+    /// the noisy calibration session) within `REACH_TOLERANCE_MM`.
+    pub fn reached_truth(&self, metric: Metric) -> usize {
+        self.subjects
+            .iter()
+            .filter(|s| {
+                s.runs.iter().any(|r| {
+                    r.metric == metric
+                        && match metric {
+                            Metric::LeastSquares => {
+                                r.calibration.rms_error_mm
+                                    <= s.truth.rms_error_mm + REACH_TOLERANCE_MM
+                            }
+                            _ => {
+                                r.calibration.worst_error_mm
+                                    <= s.truth.worst_error_mm + REACH_TOLERANCE_MM
+                            }
+                        }
+                })
+            })
+            .count()
     }
 
     /// Calibration wall times under a method, ms.
@@ -256,21 +300,76 @@ impl Study {
                 MeanStd::of(&t).mean
             );
         }
-        let _ = writeln!(s, "\nPer subject, worst Δd (mm):\n");
-        let _ = write!(s, "| subject | hand length (mm) |");
+        let _ = writeln!(
+            s,
+            "\n### Against the simulated truth\n\n             Every simulated subject has a true map (`glovemap simulate` writes it to `truth.json`): the \
+             Eq. 9 map that puts the robot's tip exactly on every noise-free target. On the noisy \
+             session it is not the optimum, but a calibrator that finds the global optimum does at \
+             least as well as the truth. A method *reaches the truth's figure* when its worst Δd \
+             (minimax, initial map) or its RMS Δd (least squares) is within {REACH_TOLERANCE_MM} mm of the true \
+             map's own on the calibration session.\n"
+        );
+        let _ = writeln!(s, "| method | reaches the truth's figure |");
+        let _ = writeln!(s, "|---|---|");
         for m in METHODS {
-            let _ = write!(s, " {} |", m.name());
+            let _ = writeln!(
+                s,
+                "| {} | {} of {} subjects |",
+                m.name(),
+                self.reached_truth(m),
+                self.subjects.len()
+            );
+        }
+        let _ = writeln!(
+            s,
+            "\nPer subject (mm; truth: the true map's own figures on the noisy session):\n"
+        );
+        let _ = write!(
+            s,
+            "| subject | hand length | relations | truth: worst Δd | truth: RMS Δd |"
+        );
+        for m in METHODS {
+            let _ = write!(s, " {}: worst Δd | {}: RMS Δd |", m.name(), m.name());
         }
         let _ = writeln!(s);
-        let _ = writeln!(s, "|---|---|{}", "---|".repeat(METHODS.len()));
+        let _ = writeln!(
+            s,
+            "|---|---|---|---|---|{}",
+            "---|---|".repeat(METHODS.len())
+        );
         for (k, sub) in self.subjects.iter().enumerate() {
+            let subj = &sub.data.subject;
+            let mut rel: Vec<String> = Vec::new();
+            let names = ["RT", "ABD", "MPJ", "IJ"];
+            let rev: Vec<&str> = (0..4)
+                .filter(|&i| subj.reversed[i])
+                .map(|i| names[i])
+                .collect();
+            if !rev.is_empty() {
+                rel.push(format!("{} reversed", rev.join("+")));
+            }
+            if subj.worn_by_another {
+                rel.push("another's profile".into());
+            }
+            if rel.is_empty() {
+                rel.push("own profile".into());
+            }
             let _ = write!(
                 s,
-                "| {} | {:.1} |",
-                sub.data.subject.id, sub.data.subject.hand_length
+                "| {} | {:.1} | {} | {:.2} | {:.2} |",
+                subj.id,
+                subj.hand_length,
+                rel.join(", "),
+                sub.truth.worst_error_mm,
+                sub.truth.rms_error_mm
             );
             for m in METHODS {
-                let _ = write!(s, " {:.2} |", self.worst_errors(m)[k]);
+                let _ = write!(
+                    s,
+                    " {:.2} | {:.2} |",
+                    self.worst_errors(m)[k],
+                    self.rms_errors(m)[k]
+                );
             }
             let _ = writeln!(s);
         }

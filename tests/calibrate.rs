@@ -259,7 +259,13 @@ fn an_unreachable_cone_is_reported_and_the_best_map_still_returned() {
 fn calibrated_grasps_are_inside_the_cone_not_on_its_edge() {
     let hand = Hand::load("shadow-e-2013").unwrap();
     for id in [15, 17, 23, 29] {
-        let d = glovemap::sim::simulate_subject(id, 7, 1);
+        let d = glovemap::sim::simulate_subject(
+            &glovemap::hand::Hand::load(glovemap::hand::SHADOW_E_2013).unwrap(),
+            id,
+            7,
+            1,
+        )
+        .unwrap();
         let p = Problem::from_session(&hand, &d.subject.profile, &d.calibration, "sim").unwrap();
         let c = calibrate_from(
             &p,

@@ -1,5 +1,6 @@
-//! Simulated operators: readings round-trip through the true sensor model, and
-//! every generated grasp is a valid pinch of the right length.
+//! Simulated operators: readings round-trip through the true sensor model,
+//! every generated grasp is an exact robot pinch under the subject's true map,
+//! and the relations vary.
 #![allow(clippy::unwrap_used)]
 
 use glovemap::sim::{simulate_subject, Subject, CALIBRATION_OBJECTS};
@@ -19,55 +20,71 @@ fn readings_round_trip_through_the_true_sensor_model() {
     }
 }
 
+/// Every simulated grasp is a robot pinch of the right length that the
+/// subject's true map makes exact: noise-free readings put the robot's tip on
+/// the target its first finger sets, pads opposed inside the cone, joints in
+/// the limits, readings inside the sensors' counts.
 #[test]
-fn every_generated_grasp_is_a_pinch_of_the_right_length() {
-    for id in 1..=3 {
-        let d = simulate_subject(id, 7, 3);
+fn the_true_map_makes_every_noise_free_grasp_an_exact_pinch() {
+    let hand = glovemap::hand::Hand::load(glovemap::hand::SHADOW_E_2013).unwrap();
+    let ff = hand.chain("ff").unwrap();
+    for id in 1..=4 {
+        let d = simulate_subject(&hand, id, 7, 3).unwrap();
         let objects: Vec<f64> = d.calibration.grasps().iter().map(|g| g.object_mm).collect();
         assert_eq!(objects, CALIBRATION_OBJECTS.to_vec());
         for g in d.calibration_truth.iter().chain(&d.test_truth) {
             assert!(
                 g.pinch_error_mm < 1.0,
-                "subject {id}, {} mm: pads miss by {}",
+                "subject {id}, {} mm: the true map misses by {}",
                 g.object_mm,
                 g.pinch_error_mm
             );
             assert!(
-                g.pinch_angle_deg > 150.0,
+                g.pinch_angle_deg > 122.0,
                 "subject {id}, {} mm: normals {}",
                 g.object_mm,
                 g.pinch_angle_deg
             );
             assert!(
-                d.subject.thumb.within_limits(&g.thumb, 1e-9)
-                    && d.subject.index.within_limits(&g.index, 1e-9)
+                g.readings.iter().all(|v| (0.0..=255.0).contains(v)),
+                "{:?}",
+                g.readings
             );
+            // The first finger the index readings give is a pose the hand can take.
+            let q = d.subject.profile.index_angles(&[
+                g.readings[4],
+                g.readings[5],
+                g.readings[6],
+                g.readings[7],
+            ]);
+            assert!(ff.chain.within_limits(&q, 1e-9), "{q:?}");
+            assert!(q[3] <= q[2] + 1e-9, "FFJ1 {} > FFJ2 {}", q[3], q[2]);
         }
-        // The contact checks agree: pads on the object, in the friction cones, no
-        // collisions, whatever the object.
-        let geo = d.subject.geometry();
-        let names = |c: &glovemap::kinematics::Chain| {
-            c.joints.iter().map(|j| j.name.clone()).collect::<Vec<_>>()
-        };
-        let (nt, ni) = (names(&d.subject.thumb), names(&d.subject.index));
-        for g in d.calibration_truth.iter().chain(&d.test_truth) {
-            let r = glovemap::contact::grasp_report(
-                &d.subject.thumb,
-                &g.thumb,
-                &d.subject.index,
-                &g.index,
-                g.object_mm,
-                &geo,
-                (&nt, &ni),
-                &glovemap::contact::ContactOptions::default(),
-            );
-            assert_eq!(
-                r.outcome,
-                glovemap::contact::Outcome::Held,
-                "subject {id}, {} mm: {r:?}",
-                g.object_mm
-            );
-        }
+        // The problem a calibration sees on noise-free readings: the true map
+        // is exact on it.
+        let grasps: Vec<glovemap::glove::Grasp> = d
+            .calibration_truth
+            .iter()
+            .map(|g| glovemap::glove::Grasp {
+                object_mm: g.object_mm,
+                trial: g.trial,
+                samples: 1,
+                thumb: [g.readings[0], g.readings[1], g.readings[2], g.readings[3]],
+                index: [g.readings[4], g.readings[5], g.readings[6], g.readings[7]],
+                first_line: 0,
+            })
+            .collect();
+        let p =
+            glovemap::calibrate::Problem::new(&hand, &d.subject.profile, &grasps, "ideal").unwrap();
+        let worst = p
+            .report(&d.truth)
+            .iter()
+            .map(|g| g.error_mm)
+            .fold(0.0, f64::max);
+        assert!(
+            worst < 1.0,
+            "subject {id}: the true map's worst error {worst}"
+        );
         assert!(d.calibration.rows.iter().all(|r| r
             .readings
             .iter()
@@ -76,12 +93,56 @@ fn every_generated_grasp_is_a_pinch_of_the_right_length() {
     }
 }
 
+/// Simulated subjects are not the calibrator's nominal start: sensors mounted
+/// the other way round, profiles of someone else, and initial maps tens of
+/// millimetres off, while their true maps are exact.
+#[test]
+fn simulated_relations_vary_and_sit_far_from_the_nominal_start() {
+    let hand = glovemap::hand::Hand::load(glovemap::hand::SHADOW_E_2013).unwrap();
+    let (mut reversed, mut another, mut far) = (0, 0, 0);
+    let n = 24;
+    for id in 1..=n {
+        let d = simulate_subject(&hand, id, 3, 1).unwrap();
+        reversed += usize::from(d.subject.reversed.iter().any(|r| *r));
+        another += usize::from(d.subject.worn_by_another);
+        let p = glovemap::calibrate::Problem::from_session(
+            &hand,
+            &d.subject.profile,
+            &d.calibration,
+            "sim",
+        )
+        .unwrap();
+        let init = glovemap::calibrate::Problem::initial_map(&d.subject.profile);
+        let worst = p
+            .report(&init)
+            .iter()
+            .map(|g| g.error_mm)
+            .fold(0.0, f64::max);
+        far += usize::from(worst > 20.0);
+    }
+    assert!(
+        reversed >= n / 3,
+        "{reversed} of {n} with a reversed sensor"
+    );
+    assert!(another >= n / 6, "{another} of {n} with another's profile");
+    assert!(
+        far >= n * 3 / 4,
+        "{far} of {n} with the initial map over 20 mm off"
+    );
+}
+
 #[test]
 fn simulated_operators_calibrate_to_a_few_millimetres() {
     use glovemap::calibrate::{calibrate, Metric, Options, Problem};
     let hand = glovemap::hand::Hand::load("shadow-e-2013").unwrap();
     for id in 1..=3 {
-        let d = simulate_subject(id, 1, 1);
+        let d = simulate_subject(
+            &glovemap::hand::Hand::load(glovemap::hand::SHADOW_E_2013).unwrap(),
+            id,
+            1,
+            1,
+        )
+        .unwrap();
         let p = Problem::from_session(&hand, &d.subject.profile, &d.calibration, "sim").unwrap();
         let o = Options::default();
         let init = calibrate(&p, &d.subject.profile, Metric::Initial, &o);

@@ -603,6 +603,19 @@ pub enum FingerPose {
     Robot,
 }
 
+impl Target {
+    /// The target of a grasp: the first finger's tip and pad normal from the
+    /// index readings (as `finger` says), and the thumb's target `F + L z`.
+    pub fn of(
+        profile: &Profile,
+        ff: &HandChain,
+        g: &Grasp,
+        finger: FingerPose,
+    ) -> Result<Target, CalibError> {
+        target_of(profile, ff, g, finger)
+    }
+}
+
 fn target_of(
     profile: &Profile,
     ff: &HandChain,
