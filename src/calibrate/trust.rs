@@ -552,8 +552,13 @@ fn csc_from_cols(cols: &[Vec<(usize, f64)>], nrows: usize) -> CscMatrix<f64> {
 
 /// Relative accuracy of the subproblem solves: the trust region reads the
 /// model's value from the step itself, so a looser solve can only slow it
-/// down, and 1e-6 saves a sixth of the interior-point iterations of 1e-7.
-const SUBPROBLEM_TOLERANCE: f64 = 1e-6;
+/// down; 1e-5 saves a tenth of the time of 1e-6 with the same optima on the
+/// twelve operators.
+const SUBPROBLEM_TOLERANCE: f64 = 1e-5;
+
+/// A step whose actual decrease is below this share of the predicted one
+/// gets the second-order correction.
+const SOC_BELOW: f64 = 0.25;
 
 /// First trust radius (scaled units) of the least-squares polish: it starts
 /// from the converged fast phase, where only small steps pay.
@@ -755,7 +760,7 @@ pub(super) fn run(
         let (mut phi_new, mut viol_new) = merit_parts(p, &trial, metric, o, None);
         let mut rho = (phi - phi_new) / predicted;
         let mut s = s;
-        if rho < 0.75 {
+        if rho < SOC_BELOW {
             // Second-order correction: the subproblem again with the residuals,
             // cones and predictions taken at the trial point (less their linear
             // part), so that the step follows the curvature of the active
