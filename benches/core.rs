@@ -91,5 +91,29 @@ fn contact(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, kinematics, calibration, contact);
+/// The minimax calibration of each of the twelve independent operators
+/// (`tests/data/operators`): the target is a median of 20 ms and a
+/// worst of 60 ms over them.
+fn operators(c: &mut Criterion) {
+    let hand = Hand::load("shadow-e-2013").unwrap();
+    let dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/operators");
+    let mut g = c.benchmark_group("calibrate operators");
+    g.sample_size(10);
+    for n in 21..=32 {
+        let id = format!("op{n}");
+        let profile = Profile::from_file(&dir.join(format!("{id}-glove.toml"))).unwrap();
+        let session = Session::from_file(&dir.join(format!("{id}-calibration.csv"))).unwrap();
+        let p = Problem::from_session(&hand, &profile, &session, &id).unwrap();
+        g.bench_function(format!("minimax {id}"), |b| {
+            b.iter(|| {
+                black_box(
+                    calibrate(&p, &profile, Metric::Minimax, &Options::default()).worst_error_mm,
+                )
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, kinematics, calibration, operators, contact);
 criterion_main!(benches);

@@ -53,6 +53,28 @@ pub struct CalibrateArgs {
     /// favour a straight distal joint.
     #[arg(long)]
     pub ij_gain_share: Option<f64>,
+    /// The map's form: `eq9` (the paper's 17 parameters) or `eq8` (its
+    /// 22-parameter form, J1..J3 through two human angles).
+    #[arg(long, value_enum, default_value_t = ModelArg::Eq9)]
+    pub model: ModelArg,
+}
+
+/// `--model`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ModelArg {
+    /// Paper Eq. 9: A (5 × 4, 13 entries) and b, 17 parameters.
+    Eq9,
+    /// Paper Eq. 8: gains, correlated gains, k factors, offsets, 22 parameters.
+    Eq8,
+}
+
+impl From<ModelArg> for glovemap::calibrate::Model {
+    fn from(m: ModelArg) -> Self {
+        match m {
+            ModelArg::Eq9 => glovemap::calibrate::Model::Eq9,
+            ModelArg::Eq8 => glovemap::calibrate::Model::Eq8,
+        }
+    }
 }
 
 /// `--ff-pose`.
@@ -180,7 +202,7 @@ pub fn calibrate(a: CalibrateArgs) -> Result<()> {
                 + if conflicts.len() > 3 { "; …" } else { "" }
         );
     }
-    let cal = calibrate::calibrate(&problem, &profile, metric, &options);
+    let cal = calibrate::calibrate_model(&problem, &profile, a.model.into(), metric, &options);
     print_calibration(&cal, &file);
     print_search(&cal);
     glovemap::files::write_atomic(&a.out, cal.to_json()?.as_bytes())
@@ -332,8 +354,13 @@ fn print_cone_check(cal: &Calibration) {
 
 fn print_calibration(cal: &Calibration, file: &str) {
     println!(
-        "{} calibration of {} ({} grasps), hand {}, glove \"{}\"",
+        "{}{} calibration of {} ({} grasps), hand {}, glove \"{}\"",
         cal.metric.name(),
+        if cal.eq8.is_some() {
+            " Eq. 8 (22-parameter)"
+        } else {
+            ""
+        },
         file,
         cal.grasps.len(),
         cal.hand,

@@ -44,6 +44,26 @@ struct CalibrationJson {
     /// Each robot joint's motion across the session's grasps.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     joint_motion: Vec<JointMotion>,
+    /// The model fitted (`eq9` when absent) and, for `eq8`, its 22 parameters.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    model: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    eq8: Option<Eq8Json>,
+}
+
+/// Eq. 8's parameters as the file carries them.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct Eq8Json {
+    /// Eq. 3's gain matrix, rows φ₁..φ₃ (rad/count).
+    g: [[f64; 3]; 3],
+    /// The IJ sensor's gain.
+    g4: f64,
+    /// Eq. 6's k factors (3 × 2).
+    k: [[f64; 2]; 3],
+    /// Eq. 4's k₁, k₂.
+    k12: [f64; 2],
+    /// The angle offsets φ⁰ (radians).
+    phi0: [f64; 4],
 }
 
 /// The search as the file carries it: the starts, the winner, and the spread
@@ -86,6 +106,14 @@ impl Calibration {
             identifiability: (!self.identifiability.params.is_empty())
                 .then(|| self.identifiability.clone()),
             joint_motion: self.joint_motion.clone(),
+            model: self.eq8.map(|_| "eq8".to_string()),
+            eq8: self.eq8.map(|e| Eq8Json {
+                g: e.g,
+                g4: e.g4,
+                k: e.k,
+                k12: e.k12,
+                phi0: e.phi0,
+            }),
         };
         serde_json::to_string_pretty(&j)
             .map(|s| s + "\n")
@@ -146,6 +174,13 @@ impl Calibration {
             cone_check: j.cone_check,
             identifiability: j.identifiability.unwrap_or_default(),
             joint_motion: j.joint_motion,
+            eq8: j.eq8.map(|e| crate::mapping::Eq8 {
+                g: e.g,
+                g4: e.g4,
+                k: e.k,
+                k12: e.k12,
+                phi0: e.phi0,
+            }),
         })
     }
 

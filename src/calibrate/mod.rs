@@ -36,6 +36,7 @@ use crate::glove::Profile;
 use crate::mapping::ThumbMap;
 
 pub mod certify;
+pub mod eq8;
 mod file;
 pub mod identify;
 pub mod lift;
@@ -223,6 +224,9 @@ pub struct Calibration {
     pub identifiability: identify::Identifiability,
     /// Each robot joint's motion across the session's grasps.
     pub joint_motion: Vec<identify::JointMotion>,
+    /// The paper's 22-parameter form, for a calibration of that model (its
+    /// Eq. 9 form is `map`).
+    pub eq8: Option<crate::mapping::Eq8>,
 }
 
 /// The certificate search's verdict on a grasp left outside the cone.
@@ -280,6 +284,7 @@ fn summarize(
         cone_check: Vec::new(),
         identifiability: identify::identify(p, &map),
         joint_motion: identify::joint_motion(p, &map),
+        eq8: None,
     }
 }
 
@@ -686,6 +691,46 @@ fn worst_rms(g: &[GraspReport]) -> (f64, f64) {
 /// Calibrates with a metric from the profile's initial map.
 pub fn calibrate(p: &Problem, profile: &Profile, metric: Metric, o: &Options) -> Calibration {
     calibrate_from(p, metric, Problem::initial_map(profile), o)
+}
+
+/// Calibrates a model (Eq. 9's 17 parameters or Eq. 8's 22) with a metric from
+/// the profile's initial map.
+pub fn calibrate_model(
+    p: &Problem,
+    profile: &Profile,
+    model: Model,
+    metric: Metric,
+    o: &Options,
+) -> Calibration {
+    match model {
+        Model::Eq9 => calibrate(p, profile, metric, o),
+        Model::Eq8 => {
+            let (mut cal, e) = eq8::calibrate_eq8(p, metric, Problem::initial_map(profile), o);
+            cal.eq8 = e;
+            cal
+        }
+    }
+}
+
+/// Which of the paper's map forms a calibration fits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Model {
+    /// Eq. 9: A (5 × 4, 13 free entries) and b, 17 parameters.
+    #[default]
+    Eq9,
+    /// Eq. 8: gains, correlated gains, k factors and offsets, 22 parameters
+    /// (J1..J3 through two human angles).
+    Eq8,
+}
+
+impl Model {
+    /// The name used in files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Model::Eq9 => "eq9",
+            Model::Eq8 => "eq8",
+        }
+    }
 }
 
 /// Runs only the exact trust-region solver of a metric from `start` (no fast
