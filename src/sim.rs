@@ -569,6 +569,9 @@ pub struct SubjectData {
     pub truth: ThumbMap,
 }
 
+/// One recorded grasp: object, trial, samples.
+type Recorded = (f64, u32, Vec<Frame>);
+
 /// Why a simulation could not be made.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -624,7 +627,7 @@ pub fn simulate_subject(
                 trials: u32,
                 slipped: bool,
                 rng: &mut ChaCha8Rng|
-     -> Result<(Vec<(f64, u32, Vec<Frame>)>, Vec<TrueGrasp>), SimError> {
+     -> Result<(Vec<Recorded>, Vec<TrueGrasp>), SimError> {
         let mut grasps = Vec::new();
         let mut truths = Vec::new();
         for trial in 0..trials {

@@ -64,6 +64,8 @@ pub struct SubjectRun {
     pub data: SubjectData,
     /// The true map's own figures on the (noisy) calibration session.
     pub truth: Calibration,
+    /// The test grasps under the true map (noisy test readings).
+    pub truth_test: Vec<RobotGrasp>,
     /// One run per method of [`METHODS`].
     pub runs: Vec<MethodRun>,
 }
@@ -115,6 +117,7 @@ pub fn run_study(
             &format!("subject {}", data.subject.id),
         )?;
         let truth = calibrate_from(&problem, Metric::Initial, data.truth, &options);
+        let truth_test = robot_grasps(hand, profile, &data.truth, &data.test.grasps())?;
         let mut runs = Vec::new();
         for metric in METHODS {
             let calibration = calibrate(&problem, profile, metric, &options);
@@ -126,7 +129,12 @@ pub fn run_study(
             });
         }
         progress();
-        subjects.push(SubjectRun { data, truth, runs });
+        subjects.push(SubjectRun {
+            data,
+            truth,
+            truth_test,
+            runs,
+        });
     }
     Ok(Study {
         options: *o,
@@ -149,6 +157,41 @@ impl Study {
             .flat_map(|r| r.test.iter().cloned())
             .collect();
         summarize(&pooled)
+    }
+
+    /// Table 3 of the subjects' true maps on their (noisy) test sessions.
+    pub fn table3_truth(&self) -> Vec<ObjectSummary> {
+        let pooled: Vec<RobotGrasp> = self
+            .subjects
+            .iter()
+            .flat_map(|s| s.truth_test.iter().cloned())
+            .collect();
+        summarize(&pooled)
+    }
+
+    /// The noise-free pad-normal angle of the simulated test pinches per
+    /// object (mean ± std over subjects and trials), degrees.
+    pub fn natural_angles(&self) -> Vec<(f64, MeanStd)> {
+        let mut objects: Vec<f64> = self
+            .subjects
+            .iter()
+            .flat_map(|s| s.data.test_truth.iter().map(|g| g.object_mm))
+            .collect();
+        objects.sort_by(f64::total_cmp);
+        objects.dedup();
+        objects
+            .into_iter()
+            .map(|l| {
+                let a: Vec<f64> = self
+                    .subjects
+                    .iter()
+                    .flat_map(|s| s.data.test_truth.iter())
+                    .filter(|g| g.object_mm == l)
+                    .map(|g| g.pinch_angle_deg)
+                    .collect();
+                (l, MeanStd::of(&a))
+            })
+            .collect()
     }
 
     /// Each subject's worst calibration error under a method, mm.
@@ -220,6 +263,65 @@ impl Study {
         self.runs(metric).map(|r| r.calibration.solve_ms).collect()
     }
 
+    /// Where the simulated Table 3 departs from the paper's, and why, from the
+    /// model and the data of this run.
+    fn departures_markdown(&self) -> String {
+        let mut s = String::new();
+        let mm = self.table3(Metric::Minimax);
+        let truth = self.table3_truth();
+        let natural = self.natural_angles();
+        let at = |t: &[ObjectSummary], l: f64| t.iter().find(|r| r.object_mm == l).cloned();
+        let _ = writeln!(s, "\n## Where this departs from the paper\n");
+        let mut bias = Vec::new();
+        let mut tbias = Vec::new();
+        let mut ang = Vec::new();
+        let mut nat = Vec::new();
+        for (l, pd, pa) in PAPER_TABLE3 {
+            if let (Some(r), Some(t)) = (at(&mm, l), at(&truth, l)) {
+                bias.push(format!("{:+.1}", r.distance_mm.mean - l));
+                tbias.push(format!("{:+.1}", t.distance_mm.mean - l));
+                ang.push(format!("{:.0}°", r.angle_deg.mean));
+                let _ = (pd, pa);
+            }
+            if let Some((_, a)) = natural.iter().find(|(x, _)| *x == l) {
+                nat.push(format!("{:.0}°", a.mean));
+            }
+        }
+        let _ = writeln!(
+            s,
+            "**Distance.** The paper's robot closes short of every object (−2.7, −6.9 and −4.5 mm at 25, \
+             50 and 75 mm); the minimax calibrations here miss by {} mm, and the subjects' true maps \
+             themselves by {} mm on the same noisy test sessions. The calibration targets the object \
+             length exactly (paper Eq. 10: `F_T = F_I + L z_I`), so a calibrated map has no reason to close \
+             short: what is left is the calibration's residual, the noise and the glove's slip between \
+             sessions, which the true maps share (the columns agree to about a millimetre). The paper's \
+             bias is of a kind this simulator does not model: its subjects squeeze rigid objects between \
+             soft pads, and the paper itself estimates 3 mm of tip deformation; readings taken while \
+             squeezing describe fingertips closer than the object, and a grip that changes between \
+             calibration and test moves the robot's tips with it. A simulator with pad compliance and a \
+             grip force that varies per trial would reproduce a negative bias; this one keeps the pinch \
+             exact so that the calibrator is measured against a known truth.\n",
+            bias.join(" / "),
+            tbias.join(" / ")
+        );
+        let _ = writeln!(
+            s,
+            "**Angle.** The paper's normal angles fall with the object (169, 157, 146°); the simulated \
+             ones rise ({}). The angle is the robot's pinch geometry, not the calibration's: the true \
+             maps' noise-free test pinches already have {} at 25 / 50 / 75 mm, because the simulated \
+             operators aim the robot thumb at the Shadow Hand's own natural pinch (`src/sim.rs`, \
+             `Subject::robot_pinch`), in which the first finger opens and straightens for larger \
+             objects and its pad turns to face the thumb. The paper's operators pinch with human \
+             postures mapped joint for joint; a human's thumb and index open in a fan, so their pads \
+             face each other less as the aperture grows, and a calibration that only bounds the angle \
+             (≥ 120°) keeps that trend. The constraint is not an objective: `--min-normal-angle` raises \
+             the floor when better opposition is wanted.\n",
+            ang.join(" / "),
+            nat.join(" / ")
+        );
+        s
+    }
+
     /// The report, as Markdown. `figures` are the PNG names to embed, with captions.
     pub fn report_markdown(&self, figures: &[(&str, &str)]) -> String {
         let o = &self.options;
@@ -251,13 +353,15 @@ impl Study {
         for m in METHODS {
             let _ = write!(s, " {}: distance | {}: angle |", m.name(), m.name());
         }
+        let _ = write!(s, " true map: distance | true map: angle |");
         let _ = writeln!(s);
         let _ = write!(s, "|---|---|---|");
-        for _ in METHODS {
+        for _ in 0..=METHODS.len() {
             let _ = write!(s, "---|---|");
         }
         let _ = writeln!(s);
-        let tables: Vec<Vec<ObjectSummary>> = METHODS.iter().map(|m| self.table3(*m)).collect();
+        let mut tables: Vec<Vec<ObjectSummary>> = METHODS.iter().map(|m| self.table3(*m)).collect();
+        tables.push(self.table3_truth());
         for (l, pd, pa) in PAPER_TABLE3 {
             let _ = write!(
                 s,
@@ -373,6 +477,7 @@ impl Study {
             }
             let _ = writeln!(s);
         }
+        s.push_str(&self.departures_markdown());
         let _ = writeln!(
             s,
             "\n## Grasp success on the test objects (contact checks)\n"

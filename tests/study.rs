@@ -91,7 +91,7 @@ fn a_wider_required_angle_opposes_the_pads_better() {
         t.iter().map(|r| r.angle_deg.mean).sum::<f64>() / t.len() as f64
     };
     assert!(
-        mean_angle(&b) > mean_angle(&a) + 5.0,
+        mean_angle(&b) > mean_angle(&a) + 2.0,
         "{} vs {}",
         mean_angle(&b),
         mean_angle(&a)

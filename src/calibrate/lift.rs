@@ -173,6 +173,24 @@ fn project(
     q
 }
 
+/// A pose within the limits with the tip as near the grasp's target as it
+/// goes and the normals inside `cone_cos` (a penalty), from `start`: the
+/// certificate search's witness finder.
+pub(crate) fn nearest_on_target(
+    thumb: &Chain,
+    t: &Target,
+    start: &[f64; 5],
+    cone_cos: f64,
+) -> [f64; 5] {
+    let o = LiftOptions {
+        cone_cos,
+        tip_weight: 1e4,
+        ..LiftOptions::default()
+    };
+    // No pull towards the start: only the tip and the cone count.
+    project(thumb, &[1e-9; 5], t, start, start, &o, 200)
+}
+
 /// Solves a symmetric positive definite 5 × 5 system by Cholesky.
 fn solve5(mut m: [[f64; 5]; 5], mut b: [f64; 5]) -> Option<[f64; 5]> {
     for j in 0..5 {

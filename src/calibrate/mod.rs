@@ -592,10 +592,9 @@ pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Option
         {
             values.push(f);
         }
-        if best
-            .as_ref()
-            .is_none_or(|(_, _, bk)| key.0 < bk.0 || (key.0 == bk.0 && key.1 < bk.1))
-        {
+        if best.as_ref().is_none_or(|(_, _, bk)| {
+            (key.0, key.1).partial_cmp(&(bk.0, bk.1)) == Some(std::cmp::Ordering::Less)
+        }) {
             best = Some((i, map, key));
         }
     }

@@ -52,6 +52,9 @@ fn merit_parts(
     (value, viol)
 }
 
+/// Per joint, a lower and an upper bound (radians).
+type Band = [(f64, f64); 5];
+
 /// The J5-row bound's shortfall (rad/count) counts in the merit as this many
 /// radians: a shortfall of 0.001 rad/count is 0.1 rad of motion over 100 counts.
 pub(super) const IJ_PENALTY_SCALE: f64 = 100.0;
@@ -76,7 +79,7 @@ const NEAR_CONE: f64 = 0.25;
 #[allow(clippy::too_many_arguments)]
 fn subproblem(
     evals: &[Eval],
-    (bounds, mean_bounds): (&[(f64, f64); 5], &[(f64, f64); 5]),
+    (bounds, mean_bounds): (&Band, &Band),
     ij: Option<(f64, f64, f64)>,
     lims: &[(f64, f64); 5],
     pieces: &[[Piece; 5]],
@@ -822,7 +825,7 @@ fn second_order_step(
     evals: &[Eval],
     s: &[f64],
     pieces: &[[Piece; 5]],
-    (bounds, lims): (&[(f64, f64); 5], &[(f64, f64); 5]),
+    (bounds, lims): (&Band, &Band),
     metric: Metric,
     o: &Options,
     bound: &[f64; N_PARAMS],
