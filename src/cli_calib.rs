@@ -8,9 +8,7 @@ use serde_json::json;
 use glovemap::assets;
 use glovemap::calibrate::certify::Reach;
 use glovemap::calibrate::identify::Determined;
-use glovemap::calibrate::{
-    self, robot_theta, Calibration, GraspCheck, Metric, Options, Problem, StartKind,
-};
+use glovemap::calibrate::{self, robot_theta, Calibration, GraspCheck, Metric, Options, Problem};
 use glovemap::contact::{grasp_report, ContactOptions, GraspGeometry};
 use glovemap::evaluate::{robot_grasps, summarize};
 use glovemap::glove::Grasp;
@@ -215,28 +213,10 @@ pub fn calibrate(a: CalibrateArgs) -> Result<()> {
 /// What the search tried and which start won.
 fn print_search(cal: &Calibration) {
     let s = &cal.search;
-    let Some(win) = s.winning() else {
+    if s.winning().is_none() {
         return;
-    };
-    let count = |f: fn(&StartKind) -> bool| s.starts.iter().filter(|r| f(&r.kind)).count();
-    let [lo, mid, hi] = s.fast_worst_spread();
-    println!(
-        "search: {} starts ({} lifted from reference poses, {} from the initial map, {} kicks{}); {} distinct optima refined; won by {}; worst error after the fast phase {:.2} / {:.2} / {:.2} mm (least / median / greatest)",
-        s.starts.len(),
-        count(|k| matches!(k, StartKind::Lifted { .. })),
-        count(|k| matches!(k, StartKind::Initial | StartKind::Restart { .. })),
-        count(|k| matches!(k, StartKind::Kick { .. })),
-        if count(|k| matches!(k, StartKind::ViaLeastSquares { .. })) > 0 {
-            ", 1 least-squares optimum"
-        } else {
-            ""
-        },
-        s.distinct,
-        win.kind.label(),
-        lo,
-        mid,
-        hi
-    );
+    }
+    println!("search: {}", s.summary());
     let motion: Vec<String> = cal
         .joint_motion
         .iter()

@@ -399,6 +399,34 @@ impl Search {
     pub fn winning(&self) -> Option<&StartReport> {
         self.starts.get(self.winner)
     }
+
+    /// One line: how many starts of each kind, how many distinct optima were
+    /// refined, which start won and the spread after the fast phase. The CLI
+    /// prints it and the viewer's calibration panel shows it.
+    pub fn summary(&self) -> String {
+        let Some(win) = self.winning() else {
+            return "no search (the calibration was not made by this calibrator)".into();
+        };
+        let count = |f: fn(&StartKind) -> bool| self.starts.iter().filter(|r| f(&r.kind)).count();
+        let [lo, mid, hi] = self.fast_worst_spread();
+        format!(
+            "{} starts ({} lifted from reference poses, {} from the initial map, {} kicks{}); {} distinct optima refined; won by {}; worst error after the fast phase {:.2} / {:.2} / {:.2} mm (least / median / greatest)",
+            self.starts.len(),
+            count(|k| matches!(k, StartKind::Lifted { .. })),
+            count(|k| matches!(k, StartKind::Initial | StartKind::Restart { .. })),
+            count(|k| matches!(k, StartKind::Kick { .. })),
+            if count(|k| matches!(k, StartKind::ViaLeastSquares { .. })) > 0 {
+                ", 1 least-squares optimum"
+            } else {
+                ""
+            },
+            self.distinct,
+            win.kind.label(),
+            lo,
+            mid,
+            hi
+        )
+    }
 }
 
 /// The fast phase from a start: Levenberg–Marquardt on positions, then with the

@@ -1036,6 +1036,9 @@ impl ViewerApp {
         ui.label(format!(
             "worst error: {worst:.2} mm, rms {rms:.2} mm on this session"
         ));
+        if let Some(cal) = &self.calibration {
+            search_section(ui, cal);
+        }
         ui.horizontal(|ui| {
             ui.selectable_value(&mut self.metric, Metric::Minimax, "minimax");
             ui.selectable_value(&mut self.metric, Metric::LeastSquares, "least squares");
@@ -1068,6 +1071,7 @@ impl ViewerApp {
                     ("calibrated", &after, egui::Color32::from_rgb(0, 114, 178)),
                 ],
             );
+            search_section(ui, cand);
             accept = ui.button("accept").clicked();
         }
         if accept {
@@ -1288,4 +1292,52 @@ pub fn save_color_image(img: &egui::ColorImage, path: &Path) -> Result<(), Strin
         c.pixels[i * 4..i * 4 + 4].copy_from_slice(&px.to_array());
     }
     crate::files::write_atomic(path, &c.to_png()).map_err(|e| e.to_string())
+}
+
+/// What the calibrator's search tried, which start won, how much each joint
+/// moves over the session and which grasps cannot meet the cone: the same
+/// report `glovemap calibrate` prints.
+fn search_section(ui: &mut egui::Ui, cal: &Calibration) {
+    egui::CollapsingHeader::new("search and joints")
+        .id_salt(("search", cal.solve_ms.to_bits()))
+        .default_open(true)
+        .show(ui, |ui| {
+            if cal.search.winning().is_some() {
+                ui.add(egui::Label::new(egui::RichText::new(cal.search.summary()).small()).wrap());
+            } else {
+                ui.label(egui::RichText::new("no search report in this calibration").small());
+            }
+            let still: Vec<String> = cal
+                .joint_motion
+                .iter()
+                .filter(|m| m.share_of_range < 0.05)
+                .map(|m| {
+                    format!(
+                        "{} barely moves ({:.1}°)",
+                        m.joint,
+                        (m.range_deg[1] - m.range_deg[0]).abs()
+                    )
+                })
+                .collect();
+            if !still.is_empty() {
+                ui.label(egui::RichText::new(still.join("; ")).small());
+            }
+            let impossible: Vec<String> = cal
+                .cone_check
+                .iter()
+                .filter(|c| matches!(c.reach, crate::calibrate::certify::Reach::Infeasible { .. }))
+                .map(|c| format!("{} mm", fmt_num(c.object_mm)))
+                .collect();
+            if !impossible.is_empty() {
+                ui.label(
+                    egui::RichText::new(format!(
+                        "cone cannot be met within {:.2} mm for {} (certified)",
+                        cal.worst_error_mm,
+                        impossible.join(", ")
+                    ))
+                    .small()
+                    .color(egui::Color32::from_rgb(213, 94, 0)),
+                );
+            }
+        });
 }
