@@ -45,12 +45,17 @@ pub struct CalibrateArgs {
     /// pose the hand takes for them, couplings such as FFJ1 ≤ FFJ2 applied).
     #[arg(long, value_enum, default_value_t = FfPose::Readings)]
     pub ff_pose: FfPose,
-    /// Keep THJ1 responsive: IJ flexion over the human IJ's range must move
-    /// THJ1 over at least this share of its range (e.g. 0.25). Off by default
-    /// (the paper's problem), at some cost in distance where the pinches
-    /// favour a straight distal joint.
+    /// Impose from the start that IJ flexion over the human IJ's range moves
+    /// THJ1 (flexion to flexion) over at least this share of its range, e.g.
+    /// 0.25, whatever it costs in distance. Without it, a calibration whose
+    /// J5 row comes out below a 0.25 floor is re-solved with the floor and
+    /// takes it when that costs at most 0.05 mm (see --free-thj1).
     #[arg(long)]
     pub ij_gain_share: Option<f64>,
+    /// Skip the THJ1 stage: the paper's problem as stated, even when its
+    /// optimum leaves THJ1 still.
+    #[arg(long, conflicts_with = "ij_gain_share")]
+    pub free_thj1: bool,
     /// The map's form: `eq9` (the paper's 17 parameters) or `eq8` (its
     /// 22-parameter form, J1..J3 through two human angles).
     #[arg(long, value_enum, default_value_t = ModelArg::Eq9)]
@@ -175,7 +180,14 @@ pub fn calibrate(a: CalibrateArgs) -> Result<()> {
     let options = Options {
         restarts: a.restarts,
         min_normal_angle_deg: a.min_normal_angle,
-        ij_gain_share: a.ij_gain_share,
+        ij_floor: a
+            .ij_gain_share
+            .map(|share| calibrate::IjFloor { share, side: None }),
+        keep_thj1: if a.free_thj1 {
+            None
+        } else {
+            Options::default().keep_thj1
+        },
         ..Options::default()
     };
     let conflicts = problem.coupling_conflicts();
@@ -236,14 +248,25 @@ fn print_search(cal: &Calibration) {
         })
         .collect();
     println!("joints over the grasps: {}", motion.join(", "));
+    if let Some(t) = &cal.thj1 {
+        println!("{}", t.summary(cal.metric));
+    }
     for m in &cal.joint_motion {
         if m.share_of_range < 0.05 {
             println!(
-                "  {} barely moves across the session ({:.1}° of its range): these pinches are best served with it still; the operator's motion will move it little{}",
+                "  {} barely moves across the session ({:.1}°): these pinches are best served with it {}; a quarter turn of the human joints it reads moves it {:.1}°{}",
                 m.joint,
                 (m.range_deg[1] - m.range_deg[0]).abs(),
-                if m.joint.ends_with("THJ1") || m.joint == "J5" {
-                    " (--ij-gain-share 0.25 keeps IJ flexion driving it)"
+                if m.grasps_at_limit * 2 > cal.grasps.len() {
+                    "at its limit"
+                } else {
+                    "still"
+                },
+                m.quarter_turn_deg,
+                if (m.joint.ends_with("THJ1") || m.joint == "J5")
+                    && cal.thj1.as_ref().is_some_and(|t| !t.applied)
+                {
+                    " (--ij-gain-share 0.25 keeps IJ flexion driving it, at a cost)"
                 } else {
                     ""
                 }

@@ -65,6 +65,7 @@ pub fn view(a: ViewArgs) -> Result<()> {
         }),
         workspace_samples: a.workspace_samples,
         show_workspaces: a.workspaces,
+        hide_timings: false,
     };
     match viewer::run(startup, [a.width, a.height]) {
         Ok(()) => Ok(()),

@@ -283,3 +283,106 @@ fn calibrated_grasps_are_inside_the_cone_not_on_its_edge() {
         }
     }
 }
+
+fn bundled_problem() -> Problem {
+    let hand = Hand::load("shadow-e-2013").unwrap();
+    let profile = Profile::bundled().unwrap();
+    let (file, text) = glovemap::assets::CALIBRATION_SESSION;
+    let session = Session::parse(text, file).unwrap();
+    Problem::from_session(&hand, &profile, &session, file).unwrap()
+}
+
+/// Squared distance to the initial map in the solvers' units (A in 0.01
+/// rad/count, offsets in 10 counts).
+fn distance_to_initial(m: &ThumbMap) -> f64 {
+    let (x, x0) = (m.params(), initial().params());
+    (0..x.len())
+        .map(|k| {
+            let s = if k < 13 { 0.01 } else { 10.0 };
+            ((x[k] - x0[k]) / s).powi(2)
+        })
+        .sum()
+}
+
+/// The search leaves the directions the session does not determine wherever
+/// it stopped (on the bundled session, a row of A that turns a quarter turn
+/// of the human thumb into 900° of THJ3). Settling keeps the worst error to
+/// 0.005 mm and the cone, and brings the map nearer the initial one and its
+/// gains down.
+#[test]
+fn settling_keeps_the_optimum_and_tames_the_gains() {
+    let p = bundled_problem();
+    let free = Options {
+        settle: false,
+        ..Options::default()
+    };
+    let raw = calibrate_from(&p, Metric::Minimax, initial(), &free);
+    let settled = calibrate_from(&p, Metric::Minimax, initial(), &Options::default());
+    assert!(
+        settled.worst_error_mm <= raw.worst_error_mm + glovemap::calibrate::SETTLE_TOLERANCE_MM,
+        "{} vs {}",
+        settled.worst_error_mm,
+        raw.worst_error_mm
+    );
+    assert!(settled.grasps.iter().all(|g| g.in_friction_cone));
+    let (d_raw, d_set) = (
+        distance_to_initial(&raw.map),
+        distance_to_initial(&settled.map),
+    );
+    assert!(
+        d_set < 0.5 * d_raw,
+        "distance² to the initial map {d_set} vs {d_raw}"
+    );
+    let swing = |c: &Calibration| {
+        c.joint_motion
+            .iter()
+            .map(|m| m.quarter_turn_deg)
+            .fold(0.0, f64::max)
+    };
+    assert!(swing(&raw) > 500.0, "raw swing {}", swing(&raw));
+    assert!(swing(&settled) < 250.0, "settled swing {}", swing(&settled));
+    assert!(!settled.identifiability.settled.is_empty());
+}
+
+/// THJ1 stays controllable: on the bundled session, least squares' optimum
+/// has a J5 gain near zero (IJ flexion would move nothing); the THJ1 stage
+/// raises it to the floor (a quarter turn of the human IJ moves THJ1 over a
+/// quarter of its range) for less than its tolerance, and says so. Without
+/// the stage (nor settling, which moves it too) the gain stays near zero.
+#[test]
+fn thj1_is_kept_controllable_at_a_bounded_cost() {
+    let p = bundled_problem();
+    let free = Options {
+        keep_thj1: None,
+        settle: false,
+        ..Options::default()
+    };
+    let still = calibrate_from(&p, Metric::LeastSquares, initial(), &free);
+    assert!(still.thj1.is_none());
+    assert!(
+        still.joint_motion[4].quarter_turn_deg < 10.0,
+        "{:?}",
+        still.joint_motion[4]
+    );
+    let kept = calibrate_from(&p, Metric::LeastSquares, initial(), &Options::default());
+    let stage = kept.thj1.as_ref().expect("the stage ran");
+    assert!(stage.applied, "{stage:?}");
+    assert!(stage.gain_before.abs() < stage.floor);
+    assert!(
+        kept.map.a[4][3].abs() >= stage.floor * (1.0 - 1e-6),
+        "{stage:?}"
+    );
+    let swing = kept.joint_motion[4].quarter_turn_deg;
+    assert!(swing >= 0.25 * 90.0 - 1e-3, "THJ1 swing {swing}°");
+    let tolerance = glovemap::calibrate::KeepThj1::default().tolerance_mm;
+    assert!(
+        kept.rms_error_mm
+            <= still.rms_error_mm + tolerance + glovemap::calibrate::SETTLE_TOLERANCE_MM,
+        "{} vs {}",
+        kept.rms_error_mm,
+        still.rms_error_mm
+    );
+    assert!(stage
+        .summary(Metric::LeastSquares)
+        .contains("kept controllable"));
+}

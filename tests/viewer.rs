@@ -40,6 +40,7 @@ fn snapshot_options() -> SnapshotOptions {
 fn app() -> ViewerApp {
     ViewerApp::new(&Startup {
         workspace_samples: 20_000,
+        hide_timings: true,
         ..Startup::default()
     })
     .unwrap()
@@ -252,6 +253,7 @@ fn the_viewer_attaches_to_a_stream_tee_and_shows_the_live_hands() {
         ViewerApp::new(&Startup {
             live: Some(addr.clone()),
             workspace_samples: 20_000,
+            hide_timings: true,
             ..Startup::default()
         })
         .unwrap(),

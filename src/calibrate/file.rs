@@ -49,6 +49,9 @@ struct CalibrationJson {
     model: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     eq8: Option<Eq8Json>,
+    /// The THJ1 stage, when it ran.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    thj1_floor: Option<super::Thj1Stage>,
 }
 
 /// Eq. 8's parameters as the file carries them.
@@ -114,6 +117,7 @@ impl Calibration {
                 k12: e.k12,
                 phi0: e.phi0,
             }),
+            thj1_floor: self.thj1.clone(),
         };
         serde_json::to_string_pretty(&j)
             .map(|s| s + "\n")
@@ -181,6 +185,7 @@ impl Calibration {
                 k12: e.k12,
                 phi0: e.phi0,
             }),
+            thj1: j.thj1_floor,
         })
     }
 

@@ -19,7 +19,6 @@
 
 use super::problem::Problem;
 use super::trust::SCALE;
-use super::{Metric, Options};
 use crate::mapping::{ThumbMap, N_PARAMS};
 
 /// The parameters' names, in the order of [`ThumbMap::params`].
@@ -84,6 +83,12 @@ pub struct JointMotion {
     /// Grasps at which the map's prediction is past a limit (the robot holds
     /// the joint there).
     pub grasps_at_limit: usize,
+    /// How far the joint's prediction moves, degrees, when every sensor its
+    /// row reads moves by a quarter turn of its human joint (through the
+    /// profile's gains), each in the direction that adds: how strongly the
+    /// operator drives the joint, whatever the session's grasps used.
+    #[serde(default)]
+    pub quarter_turn_deg: f64,
 }
 
 /// What a change of parameter `k` by `delta` does to the joint predictions
@@ -179,53 +184,6 @@ pub fn identify(p: &Problem, map: &ThumbMap) -> Identifiability {
     }
 }
 
-/// Moves `map` along the directions the session leaves undetermined (the null
-/// space of the tip Jacobian) towards `prior`, as far as the metric's merit
-/// stays put; returns the map and the names of the parameters moved.
-pub fn settle(
-    p: &Problem,
-    metric: Metric,
-    map: ThumbMap,
-    prior: &ThumbMap,
-    o: &Options,
-) -> (ThumbMap, Vec<String>) {
-    let eig = gram(p, &map).symmetric_eigen();
-    let top = eig.eigenvalues.iter().fold(0.0f64, |a, v| a.max(*v));
-    let floor = NULL_SHARE * top.max(1e-300);
-    let nulls: Vec<usize> = (0..N_PARAMS)
-        .filter(|&j| eig.eigenvalues[j] <= floor)
-        .collect();
-    if nulls.is_empty() {
-        return (map, Vec::new());
-    }
-    let x = map.params();
-    let xp = prior.params();
-    // The move in scaled coordinates: V₀V₀ᵀ (x_prior − x).
-    let d: [f64; N_PARAMS] = std::array::from_fn(|k| (xp[k] - x[k]) / SCALE[k]);
-    let mut mv = [0.0; N_PARAMS];
-    for &j in &nulls {
-        let proj: f64 = (0..N_PARAMS).map(|k| eig.eigenvectors[(k, j)] * d[k]).sum();
-        for k in 0..N_PARAMS {
-            mv[k] += eig.eigenvectors[(k, j)] * proj;
-        }
-    }
-    let base = super::trust::merit(p, &map, metric, o);
-    let mut step = 1.0;
-    for _ in 0..12 {
-        let trial = ThumbMap::from_params(&std::array::from_fn(|k| x[k] + step * mv[k] * SCALE[k]));
-        let m = super::trust::merit(p, &trial, metric, o);
-        if m <= base + 1e-9 * (1.0 + base.abs()) {
-            let moved = (0..N_PARAMS)
-                .filter(|&k| (step * mv[k]).abs() > 1e-6)
-                .map(|k| PARAM_NAMES[k].to_string())
-                .collect();
-            return (trial, moved);
-        }
-        step *= 0.5;
-    }
-    (map, Vec::new())
-}
-
 /// Each robot joint's motion across the session's grasps under a map.
 pub fn joint_motion(p: &Problem, map: &ThumbMap) -> Vec<JointMotion> {
     let names = p.thumb.hardware_names();
@@ -255,6 +213,13 @@ pub fn joint_motion(p: &Problem, map: &ThumbMap) -> Vec<JointMotion> {
                 range_deg: [lo.to_degrees(), hi.to_degrees()],
                 share_of_range: (hi - lo) / span,
                 grasps_at_limit: at,
+                quarter_turn_deg: (0..4)
+                    .map(|c| {
+                        map.a[k][c].abs() * std::f64::consts::FRAC_PI_2
+                            / p.thumb_gains[c].abs().max(1e-12)
+                    })
+                    .sum::<f64>()
+                    .to_degrees(),
             }
         })
         .collect()
@@ -265,10 +230,9 @@ mod tests {
     use super::*;
 
     /// A joint held past its limit at every grasp leaves its row's parameters
-    /// undetermined, and `settle` moves them to the prior without changing
-    /// the objective.
+    /// undetermined.
     #[test]
-    fn a_joint_held_at_a_limit_everywhere_is_undetermined_and_settled() {
+    fn a_joint_held_at_a_limit_everywhere_is_undetermined() {
         let hand = crate::hand::Hand::load("shadow-e-2013").expect("hand");
         let profile = crate::glove::Profile::bundled().expect("profile");
         let (file, text) = crate::assets::CALIBRATION_SESSION;
@@ -287,16 +251,6 @@ mod tests {
         }
         let a11 = &id.params[0];
         assert!(a11.change_per_mm.is_some(), "{a11:?}");
-        let o = Options::default();
-        let before = crate::calibrate::trust::merit(&p, &map, Metric::LeastSquares, &o);
-        let (settled, moved) = settle(&p, Metric::LeastSquares, map, &prior, &o);
-        let after = crate::calibrate::trust::merit(&p, &settled, Metric::LeastSquares, &o);
-        assert!(moved.contains(&"b4".to_string()), "{moved:?}");
-        assert!(after <= before + 1e-9 * before);
-        assert!(
-            (settled.b[0] - map.b[0]).abs() < 1e-9,
-            "determined b1 unmoved"
-        );
     }
 
     /// The change per mm agrees with a direct computation on a parameter the

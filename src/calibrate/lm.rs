@@ -116,10 +116,10 @@ pub(super) fn lm_width(
         for k in 0..N_PARAMS {
             jt[k * rb + ij_row] = 0.0;
         }
-        let short = p.ij_shortfall(m, o.ij_gain_share);
-        if short > 0.0 {
+        let short = p.ij_shortfall(m, o.ij_floor.as_ref());
+        if let (true, Some(f)) = (short > 0.0, o.ij_floor.as_ref()) {
             let on = swl * super::trust::IJ_PENALTY_SCALE;
-            let (side, _) = p.ij_bound(o.ij_gain_share.unwrap_or(0.0));
+            let (side, _) = p.ij_bound(f);
             rv[ij_row] = on * short;
             jt[12 * rb + ij_row] = -on * side * SCALE[12];
         } else {

@@ -44,10 +44,11 @@ mod lm;
 mod problem;
 mod trust;
 
+use crate::mapping::N_PARAMS;
 pub use file::CALIBRATION_FORMAT;
 use lm::{lm, LM_CONE_WEIGHT};
 pub use problem::{robot_theta, CouplingConflict, FingerPose, Problem, Target, LIMIT_MARGIN};
-use trust::{merit, run, MINIMAX_RADIUS, POLISH_RADIUS};
+use trust::{merit, run, MINIMAX_RADIUS, POLISH_RADIUS, SCALE};
 
 /// cos of the widest allowed angle between the pad normals (120°).
 pub const CONE_COS: f64 = -0.5;
@@ -162,12 +163,67 @@ pub struct Options {
     /// better-opposed pads at some cost in distance. Reports still flag the
     /// paper's 120° cone.
     pub min_normal_angle_deg: f64,
-    /// Keep THJ1 responsive: IJ flexion over the human IJ's range (through the
-    /// profile's IJ gain) must move J5 over at least this share of its range,
-    /// flexion to flexion. `None` (the default) is the paper's problem: a
-    /// session whose pinches are best served by a straight distal joint then
-    /// gets a J5 row that barely moves, and the report says so.
-    pub ij_gain_share: Option<f64>,
+    /// A bound on the J5 row's gain, imposed from the start (`--ij-gain-share`).
+    /// `None` (the default) leaves the row free; [`Options::keep_thj1`] then
+    /// decides afterwards whether THJ1 needs one.
+    pub ij_floor: Option<IjFloor>,
+    /// Keep THJ1 controllable: when the calibrated J5 row is below the floor
+    /// of this share (in either sign), the exact solver is run again from the
+    /// result with the floor imposed, and its map is taken when it costs at
+    /// most the tolerance. `None` is the paper's problem as stated.
+    pub keep_thj1: Option<KeepThj1>,
+    /// A prior the exact solvers add to the merit (see [`Prior`]); `None` in
+    /// the search, set by the final stage that picks, among the maps as good
+    /// as the optimum, the one nearest the initial map.
+    pub prior: Option<Prior>,
+    /// Among the maps as good as the optimum, take the one nearest the
+    /// initial map (see [`SETTLE_TOLERANCE_MM`]); default on.
+    pub settle: bool,
+}
+
+/// A quadratic pull toward a map: `weight · Σ ((x − x₀)/scale)²` over the 17
+/// parameters, with the solvers' scales (A entries in 0.01 rad/count, offsets
+/// in 10 counts), in the metric's units (mm for minimax, mm² for least
+/// squares).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Prior {
+    /// The map pulled toward.
+    pub map: ThumbMap,
+    /// The weight per squared scaled unit.
+    pub weight: f64,
+}
+
+/// A floor on the J5 row's gain: IJ flexion over the human IJ's range (a
+/// quarter turn through the profile's IJ gain) must move J5 over at least
+/// `share` of its range, in the direction `side` (the sign `s` of
+/// `s · a55 ≥ floor`; `None`: flexion to flexion).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IjFloor {
+    /// Share of J5's range.
+    pub share: f64,
+    /// Sign of the bounded gain; `None`: the sign that maps IJ flexion to J5
+    /// flexion through the profile's gain.
+    pub side: Option<f64>,
+}
+
+/// When and at what price the calibrator keeps THJ1 moving (see
+/// [`Options::keep_thj1`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KeepThj1 {
+    /// The floor's share of J5's range.
+    pub share: f64,
+    /// The most the floor may cost in the metric (worst Δd for minimax, RMS
+    /// for least squares), mm.
+    pub tolerance_mm: f64,
+}
+
+impl Default for KeepThj1 {
+    fn default() -> Self {
+        KeepThj1 {
+            share: 0.25,
+            tolerance_mm: 0.05,
+        }
+    }
 }
 
 impl Options {
@@ -186,7 +242,10 @@ impl Default for Options {
             tolerance: 1e-6,
             stall: 1e-3,
             min_normal_angle_deg: 120.0,
-            ij_gain_share: None,
+            ij_floor: None,
+            keep_thj1: Some(KeepThj1::default()),
+            prior: None,
+            settle: true,
         }
     }
 }
@@ -227,6 +286,31 @@ pub struct Calibration {
     /// The paper's 22-parameter form, for a calibration of that model (its
     /// Eq. 9 form is `map`).
     pub eq8: Option<crate::mapping::Eq8>,
+    /// What the THJ1 stage ([`Options::keep_thj1`]) found, when it ran.
+    pub thj1: Option<Thj1Stage>,
+}
+
+/// The THJ1 stage: the calibrated J5 row was below the floor, so the exact
+/// solver ran again with the floor imposed.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Thj1Stage {
+    /// The floor's share of J5's range.
+    pub share: f64,
+    /// The floor on |a55|, rad/count.
+    pub floor: f64,
+    /// a55 of the unconstrained optimum.
+    pub gain_before: f64,
+    /// a55 of the map written.
+    pub gain_after: f64,
+    /// The metric (worst Δd for minimax, RMS for least squares) without the
+    /// floor, mm.
+    pub free_mm: f64,
+    /// The metric with the floor, mm (`None`: no map on the floor was inside
+    /// the cone).
+    pub floor_mm: Option<f64>,
+    /// Whether the floor's map was taken (its cost within the tolerance, its
+    /// grasps inside the cone).
+    pub applied: bool,
 }
 
 /// The certificate search's verdict on a grasp left outside the cone.
@@ -285,6 +369,7 @@ fn summarize(
         identifiability: identify::identify(p, &map),
         joint_motion: identify::joint_motion(p, &map),
         eq8: None,
+        thj1: None,
     }
 }
 
@@ -627,19 +712,224 @@ pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Option
         }
     }
     let (winner, map) = best.map_or((0, initial), |(i, m, _)| (i, m));
+    let (map, thj1, o_final, it) = keep_thj1(p, metric, map, o, radius);
+    iters += it;
     // Where the session leaves the map undetermined, it goes towards the
-    // initial map (physically meaningful), the objective unchanged.
-    let (map, settled) = identify::settle(p, metric, map, &initial, o);
+    // initial map (physically meaningful), the metric all but unchanged.
+    let (map, settled, it) = settle(p, metric, map, &initial, &o_final, radius);
+    iters += it;
     let ms = t0.elapsed().as_secs_f64() * 1e3;
     let mut cal = summarize(p, metric, map, initial, ms, iters);
     cal.cone_check = check_cone(p, &cal, o);
     cal.identifiability.settled = settled;
+    cal.thj1 = thj1;
     cal.search = Search {
         starts: reports,
         winner,
         distinct: values.len(),
     };
     cal
+}
+
+impl Thj1Stage {
+    /// One line for the CLI and the viewer.
+    pub fn summary(&self, metric: Metric) -> String {
+        let what = if metric == Metric::Minimax {
+            "worst error"
+        } else {
+            "RMS"
+        };
+        match (self.applied, self.floor_mm) {
+            (true, Some(f)) => format!(
+                "THJ1 kept controllable: the optimum's J5 gain {:.2e} rad/count was below the floor {:.2e} (IJ flexion over a quarter turn moves THJ1 over {:.0} % of its range); with the floor, gain {:.2e}, {what} {:.3} mm instead of {:.3} mm",
+                self.gain_before, self.floor, 100.0 * self.share, self.gain_after, f, self.free_mm
+            ),
+            (false, Some(f)) => format!(
+                "THJ1 left nearly still: a J5 gain above the floor {:.2e} rad/count would cost {:.3} mm of {what} ({:.3} → {:.3} mm), more than the tolerance",
+                self.floor, f - self.free_mm, self.free_mm, f
+            ),
+            (_, None) => format!(
+                "THJ1 left nearly still: no map with a J5 gain above the floor {:.2e} rad/count kept every grasp inside the cone",
+                self.floor
+            ),
+        }
+    }
+}
+
+/// How much of the metric (mm) the settling stage may spend.
+pub const SETTLE_TOLERANCE_MM: f64 = 0.005;
+
+/// Prior weights the settling stage tries, heaviest first, as a share of the
+/// merit per 100 squared scaled units (a gain 0.1 rad/count or an offset 100
+/// counts away from the initial map).
+const SETTLE_WEIGHTS: [f64; 3] = [1e-2, 1e-3, 1e-4];
+
+/// Among the maps as good as `map` (to [`SETTLE_TOLERANCE_MM`]), the one
+/// nearest `prior`: the exact solver from `map` with a quadratic pull toward
+/// the prior added to the merit, the heaviest pull whose result keeps the
+/// metric, the cone and the J5 floor. A minimax optimum over nine grasps is a
+/// set of dimension at least 17 − 9 (every direction that leaves the active
+/// grasps' errors down), so most of the pull is free; the directions the
+/// session does not determine go to the initial map instead of wherever the
+/// search left them. Returns the map, the parameters that moved (by more than
+/// 0.001 rad/count or 1 count) and the iterations spent.
+fn settle(
+    p: &Problem,
+    metric: Metric,
+    map: ThumbMap,
+    prior: &ThumbMap,
+    o: &Options,
+    radius: f64,
+) -> (ThumbMap, Vec<String>, usize) {
+    if metric == Metric::Initial || !o.settle {
+        return (map, Vec::new(), 0);
+    }
+    let before = metric_mm(p, metric, &map);
+    let in_cone = p.in_cone(&map, o.cone_cos());
+    let base = merit(p, &map, metric, o).abs().max(1e-6);
+    let mut iters = 0;
+    for share in SETTLE_WEIGHTS {
+        let oi = Options {
+            prior: Some(Prior {
+                map: *prior,
+                weight: share * base / 100.0,
+            }),
+            tolerance: 1e-10,
+            stall: 0.0,
+            max_iterations: SETTLE_ITERATIONS,
+            ..o.clone()
+        };
+        let (m, it) = run(p, map, metric, &oi, radius);
+        iters += it;
+        let ok = metric_mm(p, metric, &m) <= before + SETTLE_TOLERANCE_MM
+            && (!in_cone || p.in_cone(&m, o.cone_cos()))
+            && p.ij_shortfall(&m, o.ij_floor.as_ref()) <= p.ij_shortfall(&map, o.ij_floor.as_ref());
+        if ok {
+            let (x, x1) = (map.params(), m.params());
+            let moved = (0..N_PARAMS)
+                .filter(|&k| (x1[k] - x[k]).abs() > 0.1 * SCALE[k])
+                .map(|k| identify::PARAM_NAMES[k].to_string())
+                .collect();
+            return (m, moved, iters);
+        }
+    }
+    (map, Vec::new(), iters)
+}
+
+/// Iterations of each settling run.
+const SETTLE_ITERATIONS: usize = 40;
+
+/// The metric of a map, mm: worst Δd for minimax, RMS otherwise.
+fn metric_mm(p: &Problem, metric: Metric, map: &ThumbMap) -> f64 {
+    let (worst, rms) = worst_rms(&p.report(map));
+    if metric == Metric::Minimax {
+        worst
+    } else {
+        rms
+    }
+}
+
+/// The THJ1 stage of [`Options::keep_thj1`]: when the J5 row of `map` is below
+/// the floor in both signs, the exact solver runs again from `map` with the
+/// floor imposed (on the side of the row's sign, or both sides when the row is
+/// all but zero), and the best such map is taken when it is inside the cone
+/// and costs at most the tolerance. Returns the map, the stage's report, the
+/// options the map was solved under and the iterations spent.
+fn keep_thj1(
+    p: &Problem,
+    metric: Metric,
+    map: ThumbMap,
+    o: &Options,
+    radius: f64,
+) -> (ThumbMap, Option<Thj1Stage>, Options, usize) {
+    let keep = match (o.keep_thj1, o.ij_floor) {
+        (Some(k), None) if metric != Metric::Initial => k,
+        _ => return (map, None, o.clone(), 0),
+    };
+    let probe = IjFloor {
+        share: keep.share,
+        side: Some(1.0),
+    };
+    let (_, floor) = p.ij_bound(&probe);
+    let a55 = map.a[4][3];
+    if a55.abs() >= floor * (1.0 - 1e-3) {
+        // Above the floor already: it holds from here on (the settling of
+        // undetermined directions must not take the gain below it).
+        let held = Options {
+            ij_floor: Some(IjFloor {
+                share: keep.share * (1.0 - 1e-3),
+                side: Some(a55.signum()),
+            }),
+            ..o.clone()
+        };
+        return (map, None, held, 0);
+    }
+    let sides: Vec<f64> = if a55.abs() > 0.1 * floor {
+        vec![a55.signum()]
+    } else {
+        let (flex, _) = p.ij_bound(&IjFloor {
+            share: keep.share,
+            side: None,
+        });
+        vec![flex, -flex]
+    };
+    let before = metric_mm(p, metric, &map);
+    let mean = p.mean_beta()[3];
+    let tried: Vec<(ThumbMap, Options, usize)> = sides
+        .par_iter()
+        .map(|&side| {
+            // Start on the floor, J5 at the session's mean readings unchanged.
+            let mut start = map;
+            let gain = side * floor;
+            let at_mean = a55 * (mean - map.b[3]);
+            start.a[4][3] = gain;
+            start.b[3] = mean - at_mean / gain;
+            let oi = Options {
+                ij_floor: Some(IjFloor {
+                    share: keep.share,
+                    side: Some(side),
+                }),
+                ..o.clone()
+            };
+            let (m, it) = run(p, start, metric, &oi, radius);
+            (m, oi, it)
+        })
+        .collect();
+    let iters = tried.iter().map(|t| t.2).sum();
+    let best = tried
+        .into_iter()
+        .filter(|(m, oi, _)| {
+            p.in_cone(m, o.cone_cos()) && p.ij_shortfall(m, oi.ij_floor.as_ref()) <= 1e-9 * floor
+        })
+        .map(|(m, oi, _)| (metric_mm(p, metric, &m), m, oi))
+        .min_by(|a, b| a.0.total_cmp(&b.0));
+    let Some((after, m, oi)) = best else {
+        let stage = Thj1Stage {
+            share: keep.share,
+            floor,
+            gain_before: a55,
+            gain_after: a55,
+            free_mm: before,
+            floor_mm: None,
+            applied: false,
+        };
+        return (map, Some(stage), o.clone(), iters);
+    };
+    let applied = after <= before + keep.tolerance_mm;
+    let stage = Thj1Stage {
+        share: keep.share,
+        floor,
+        gain_before: a55,
+        gain_after: if applied { m.a[4][3] } else { a55 },
+        free_mm: before,
+        floor_mm: Some(after),
+        applied,
+    };
+    if applied {
+        (m, Some(stage), oi, iters)
+    } else {
+        (map, Some(stage), o.clone(), iters)
+    }
 }
 
 /// Indices of `fast` by the metric's merit, best first (ties: earlier first).

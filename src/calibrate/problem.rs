@@ -42,9 +42,11 @@ pub struct Problem {
     pub glove: String,
     /// Where the first finger was taken to be in the grasps.
     pub finger: FingerPose,
-    /// The profile's gain of the IJ sensor (rad/count), for the optional bound
-    /// on the J5 row (see [`Problem::ij_shortfall`]).
-    pub ij_gain: f64,
+    /// The profile's gains of the four thumb sensors (rad/count), in
+    /// [`crate::glove::THUMB_SENSORS`] order: how many counts a quarter turn
+    /// of each human joint is, for the bound on the J5 row (see
+    /// [`Problem::ij_shortfall`]) and the joints' quarter-turn swing.
+    pub thumb_gains: [f64; 4],
 }
 
 /// Per-grasp evaluation with derivatives with respect to the 17 parameters.
@@ -153,7 +155,7 @@ impl Problem {
             hand: hand.name.clone(),
             glove: profile.name.clone(),
             finger,
-            ij_gain: profile.cal(crate::glove::THUMB_SENSORS[3]).gain,
+            thumb_gains: crate::glove::THUMB_SENSORS.map(|n| profile.cal(n).gain),
         })
     }
 
@@ -442,25 +444,29 @@ impl Problem {
             + excess(map.apply(&self.mean_beta()), &self.mean_bounds())
     }
 
-    /// The bound `s · a55 ≥ floor` an IJ-gain share asks of the J5 row (see
-    /// [`super::Options::ij_gain_share`]): IJ flexion over the human IJ's range
-    /// (a quarter turn through the profile's gain) moves J5 over at least that
-    /// share of its range, flexion to flexion (`s` is the sign of −g_IJ: the
-    /// human IJ flexes with a positive angle, J5 with a negative one).
-    /// Returns `(s, floor)`.
-    pub fn ij_bound(&self, share: f64) -> (f64, f64) {
+    /// The bound `s · a55 ≥ floor` an IJ floor asks of the J5 row (see
+    /// [`super::IjFloor`]): IJ flexion over the human IJ's range (a quarter
+    /// turn through the profile's gain) moves J5 over at least that share of
+    /// its range. `s` is the floor's side, or by default flexion to flexion:
+    /// the sign of −g_IJ (the human IJ flexes with a positive angle, J5 with a
+    /// negative one). Returns `(s, floor)`.
+    pub fn ij_bound(&self, f: &super::IjFloor) -> (f64, f64) {
         let j5 = &self.thumb.chain.joints[4];
-        let span = std::f64::consts::FRAC_PI_2 / self.ij_gain.abs().max(1e-12);
-        let side = if self.ij_gain >= 0.0 { -1.0 } else { 1.0 };
-        (side, share * (j5.upper - j5.lower) / span)
+        let span = std::f64::consts::FRAC_PI_2 / self.thumb_gains[3].abs().max(1e-12);
+        let side = f.side.unwrap_or(if self.thumb_gains[3] >= 0.0 {
+            -1.0
+        } else {
+            1.0
+        });
+        (side, f.share * (j5.upper - j5.lower) / span)
     }
 
-    /// How far the J5 row's gain falls short of the bound of `share`
-    /// (rad/count; 0 without a share).
-    pub fn ij_shortfall(&self, map: &ThumbMap, share: Option<f64>) -> f64 {
-        match share {
-            Some(s) => {
-                let (side, floor) = self.ij_bound(s);
+    /// How far the J5 row's gain falls short of an IJ floor (rad/count; 0
+    /// without one).
+    pub fn ij_shortfall(&self, map: &ThumbMap, f: Option<&super::IjFloor>) -> f64 {
+        match f {
+            Some(f) => {
+                let (side, floor) = self.ij_bound(f);
                 (floor - side * map.a[4][3]).max(0.0)
             }
             None => 0.0,

@@ -44,12 +44,26 @@ fn merit_parts(
     let (d, c) = p.residuals_with(map, smooth);
     let viol: f64 = c.iter().map(|c| (c - cone).max(0.0)).sum::<f64>()
         + p.limit_excess(map)
-        + IJ_PENALTY_SCALE * p.ij_shortfall(map, o.ij_gain_share);
+        + IJ_PENALTY_SCALE * p.ij_shortfall(map, o.ij_floor.as_ref());
     let value = match metric {
         Metric::LeastSquares => d.iter().map(|v| v * v).sum::<f64>() + penalty * viol,
         _ => d.iter().copied().fold(0.0, f64::max) + penalty * viol,
     };
-    (value, viol)
+    let reg = reg_at(map, o).map_or(0.0, |(w, d)| w * d.iter().map(|v| v * v).sum::<f64>());
+    (value + reg, viol)
+}
+
+/// The prior's term at a map (see [`super::Prior`]): its weight and the
+/// scaled distance `(x − x₀)/scale` per parameter.
+fn reg_at(map: &ThumbMap, o: &Options) -> Option<(f64, [f64; N_PARAMS])> {
+    o.prior.as_ref().map(|pr| {
+        let x = map.params();
+        let x0 = pr.map.params();
+        (
+            pr.weight,
+            std::array::from_fn(|k| (x[k] - x0[k]) / SCALE[k]),
+        )
+    })
 }
 
 /// Per joint, a lower and an upper bound (radians).
@@ -81,6 +95,7 @@ fn subproblem(
     evals: &[Eval],
     (bounds, mean_bounds): (&Band, &Band),
     ij: Option<(f64, f64, f64)>,
+    reg: Option<(f64, [f64; N_PARAMS])>,
     lims: &[(f64, f64); 5],
     pieces: &[[Piece; 5]],
     metric: Metric,
@@ -199,7 +214,9 @@ fn subproblem(
             .filter(|(_, u)| **u)
             .map(|(r, _)| *r)
             .collect();
-        let sub = solve_rows(evals, &e_sel, &c_sel, &h_sel, metric, o, bound, curvature)?;
+        let sub = solve_rows(
+            evals, &e_sel, &c_sel, &h_sel, metric, o, bound, curvature, reg,
+        )?;
         let lhs = |g: &[f64; N_PARAMS]| -> f64 { (0..ns).map(|i| g[i] * sub.s[i]).sum() };
         let mut added = false;
         for (k, (g, h)) in elastic.iter().enumerate() {
@@ -238,6 +255,7 @@ fn solve_rows(
     o: &Options,
     bound: &[f64; N_PARAMS],
     curvature: Option<&[[f64; N_PARAMS]; N_PARAMS]>,
+    reg: Option<(f64, [f64; N_PARAMS])>,
 ) -> Option<Sub> {
     let penalty = penalty_for(metric, o);
     let ns = N_PARAMS;
@@ -287,6 +305,13 @@ fn solve_rows(
         }
         for (k, row) in p_dense.iter_mut().enumerate() {
             row[k] += 1e-9;
+        }
+    }
+    // The prior's term: w Σ (d + s)² = w sᵀs + 2w dᵀs + const.
+    if let Some((w, d)) = &reg {
+        for (k, row) in p_dense.iter_mut().enumerate() {
+            row[k] += 2.0 * w;
+            q[k] += 2.0 * w * d[k];
         }
     }
     // The second-order part of the Lagrangian's Hessian (residual and cone
@@ -422,9 +447,16 @@ fn solve_rows(
     } else {
         Vec::new()
     };
+    let reg_model = reg.map_or(0.0, |(w, d)| {
+        w * d
+            .iter()
+            .zip(&s)
+            .map(|(a, b)| (a + b) * (a + b))
+            .sum::<f64>()
+    });
     Some(Sub {
         s,
-        model: model + quad + penalty * viol,
+        model: model + quad + penalty * viol + reg_model,
         cone_dual,
         soc_dual,
     })
@@ -576,8 +608,8 @@ const STALL_WINDOW: usize = 3;
 
 /// The J5-row bound for the subproblem at a map: (side, floor, a55).
 fn ij_of(p: &Problem, map: &ThumbMap, o: &Options) -> Option<(f64, f64, f64)> {
-    o.ij_gain_share.map(|share| {
-        let (side, floor) = p.ij_bound(share);
+    o.ij_floor.as_ref().map(|f| {
+        let (side, floor) = p.ij_bound(f);
         (side, floor, map.a[4][3])
     })
 }
@@ -699,6 +731,7 @@ pub(super) fn run(
                 &evals,
                 (&bounds, &mean_bounds),
                 ij_of(p, &map, o),
+                reg_at(&map, o),
                 &lims,
                 &pieces,
                 metric,
@@ -863,6 +896,7 @@ fn second_order_step(
         &corrected,
         (bounds, &mean_bounds),
         ij_of(p, map, o),
+        reg_at(map, o),
         lims,
         pieces,
         metric,

@@ -88,6 +88,9 @@ pub struct Startup {
     pub workspace_samples: usize,
     /// Start with the Fig. 5 and Fig. 7 clouds shown.
     pub show_workspaces: bool,
+    /// Show "—" for frame and solve times: pictures that do not depend on
+    /// the machine's load (golden-image tests).
+    pub hide_timings: bool,
 }
 
 type Job = Receiver<Result<(Calibration, Vec<f64>), String>>;
@@ -103,6 +106,8 @@ pub struct ViewerApp {
     grasps: Vec<Grasp>,
     /// Active input.
     pub input: InputMode,
+    /// See [`Startup::hide_timings`].
+    hide_timings: bool,
     /// Slider readings (SENSORS order), counts.
     pub sliders: [f64; 8],
     /// Object length of the slider and live inputs, mm.
@@ -261,6 +266,7 @@ impl ViewerApp {
             show_human_ws: s.show_workspaces,
             show_shadow_ws: s.show_workspaces,
             show_mapped_ws: false,
+            hide_timings: s.hide_timings,
             clouds: None,
             mapped: None,
             workspace_samples: s.workspace_samples.max(1000),
@@ -451,6 +457,16 @@ impl ViewerApp {
         self.status = format!("calibrating ({})…", self.metric.name());
     }
 
+    /// A time (or rate) for display, with `digits` decimals; "—" when
+    /// timings are hidden.
+    fn timing(&self, v: f64, digits: usize) -> String {
+        if self.hide_timings {
+            "—".into()
+        } else {
+            format!("{v:.digits$}")
+        }
+    }
+
     /// Whether the calibrator is running.
     pub fn calibrating(&self) -> bool {
         self.job.is_some()
@@ -461,12 +477,12 @@ impl ViewerApp {
         match rx.try_recv() {
             Ok(Ok((cal, before))) => {
                 self.status = format!(
-                    "{} calibration: worst {:.2} mm, rms {:.2} mm in {:.1} ms (wall {:.0} ms)",
+                    "{} calibration: worst {:.2} mm, rms {:.2} mm in {} ms (wall {} ms)",
                     cal.metric.name(),
                     cal.worst_error_mm,
                     cal.rms_error_mm,
-                    cal.solve_ms,
-                    t0.elapsed().as_secs_f64() * 1e3
+                    self.timing(cal.solve_ms, 1),
+                    self.timing(t0.elapsed().as_secs_f64() * 1e3, 0)
                 );
                 self.candidate = Some((cal, before));
                 self.job = None;
@@ -859,7 +875,10 @@ impl ViewerApp {
             let (ms, fps) = self.frame_stats();
             let render = self.viewport.as_ref().map_or(0.0, |v| v.last_render_ms);
             ui.label(format!(
-                "frame {ms:.1} ms ({fps:.0} fps), 3D {render:.1} ms"
+                "frame {} ms ({} fps), 3D {} ms",
+                self.timing(ms, 1),
+                self.timing(fps, 0),
+                self.timing(render, 1)
             ));
             ui.separator();
             if let Some(v) = &self.viewport {
@@ -1054,12 +1073,12 @@ impl ViewerApp {
         let mut accept = false;
         if let Some((cand, before)) = &self.candidate {
             ui.label(format!(
-                "result: {} worst {:.2} mm (initial {:.2} mm), rms {:.2} mm, {:.1} ms",
+                "result: {} worst {:.2} mm (initial {:.2} mm), rms {:.2} mm, {} ms",
                 cand.metric.name(),
                 cand.worst_error_mm,
                 before.iter().copied().fold(0.0, f64::max),
                 cand.rms_error_mm,
-                cand.solve_ms
+                self.timing(cand.solve_ms, 1)
             ));
             let after: Vec<f64> = cand.grasps.iter().map(|g| g.error_mm).collect();
             let labels: Vec<String> = cand.grasps.iter().map(|g| fmt_num(g.object_mm)).collect();
@@ -1306,6 +1325,9 @@ fn search_section(ui: &mut egui::Ui, cal: &Calibration) {
                 ui.add(egui::Label::new(egui::RichText::new(cal.search.summary()).small()).wrap());
             } else {
                 ui.label(egui::RichText::new("no search report in this calibration").small());
+            }
+            if let Some(t) = &cal.thj1 {
+                ui.add(egui::Label::new(egui::RichText::new(t.summary(cal.metric)).small()).wrap());
             }
             let still: Vec<String> = cal
                 .joint_motion

@@ -59,7 +59,7 @@ pub fn known_map_problem(seed: u64, noise: f64) -> (Problem, ThumbMap) {
         hand: hand.name.clone(),
         glove: profile.name.clone(),
         finger: glovemap::calibrate::FingerPose::Readings,
-        ij_gain: profile.cal("thumb_ij").gain,
+        thumb_gains: glovemap::glove::THUMB_SENSORS.map(|n| profile.cal(n).gain),
     };
     (problem, truth)
 }
