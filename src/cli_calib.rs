@@ -229,6 +229,7 @@ fn print_search(cal: &Calibration) {
         return;
     }
     println!("search: {}", s.summary());
+    println!("time by stage: {}", s.stages_line());
     let motion: Vec<String> = cal
         .joint_motion
         .iter()

@@ -181,10 +181,10 @@ pub struct Options {
     pub settle: bool,
 }
 
-/// A quadratic pull toward a map: `weight · Σ ((x − x₀)/scale)²` over the 17
+/// A quadratic pull toward a map, added to the metric's merit (mm for
+/// minimax, mm² for least squares): `weight · Σ ((x − x₀)/scale)²` over the 17
 /// parameters, with the solvers' scales (A entries in 0.01 rad/count, offsets
-/// in 10 counts), in the metric's units (mm for minimax, mm² for least
-/// squares).
+/// in 10 counts).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Prior {
     /// The map pulled toward.
@@ -466,6 +466,84 @@ pub struct Search {
     pub winner: usize,
     /// Distinct local optima among the refined starts.
     pub distinct: usize,
+    /// Wall time of each stage, ms, in order: where the calibration's time
+    /// went.
+    #[serde(default)]
+    pub stage_ms: Vec<StageTime>,
+}
+
+/// The wall time of one stage of the calibrator.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct StageTime {
+    /// What the stage does.
+    pub stage: Stage,
+    /// Wall time, ms.
+    pub ms: f64,
+}
+
+/// The calibrator's stages (see [`calibrate_from`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Stage {
+    /// Lifting the reference poses to starting maps.
+    Lift,
+    /// Levenberg–Marquardt from every start.
+    Fast,
+    /// Kicks of the best distinct results, and their fast phase.
+    Kicks,
+    /// The least-squares optimum as a minimax start.
+    ViaLeastSquares,
+    /// A few exact iterations from each chosen start.
+    Screen,
+    /// The exact solver to convergence from the finalists.
+    Finals,
+    /// The THJ1 floor.
+    Thj1,
+    /// Settling toward the initial map.
+    Settle,
+    /// Certificates for grasps outside the cone, identifiability, reports.
+    Report,
+}
+
+impl Stage {
+    /// The stage's name as the file writes it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Stage::Lift => "lift",
+            Stage::Fast => "fast",
+            Stage::Kicks => "kicks",
+            Stage::ViaLeastSquares => "via-least-squares",
+            Stage::Screen => "screen",
+            Stage::Finals => "finals",
+            Stage::Thj1 => "thj1",
+            Stage::Settle => "settle",
+            Stage::Report => "report",
+        }
+    }
+}
+
+/// Stage timing: `lap` records the time since the last lap.
+struct Laps {
+    last: Instant,
+    laps: Vec<StageTime>,
+}
+
+impl Laps {
+    fn new() -> Laps {
+        Laps {
+            last: Instant::now(),
+            laps: Vec::new(),
+        }
+    }
+
+    fn lap(&mut self, stage: Stage) {
+        let now = Instant::now();
+        self.laps.push(StageTime {
+            stage,
+            ms: (now - self.last).as_secs_f64() * 1e3,
+        });
+        self.last = now;
+    }
 }
 
 impl Search {
@@ -512,6 +590,16 @@ impl Search {
             hi
         )
     }
+
+    /// The stage times as one line ("lift 1.2, fast 20.3, … ms").
+    pub fn stages_line(&self) -> String {
+        self.stage_ms
+            .iter()
+            .map(|t| format!("{} {:.1}", t.stage.name(), t.ms))
+            .collect::<Vec<_>>()
+            .join(", ")
+            + " ms"
+    }
 }
 
 /// The fast phase from a start: Levenberg–Marquardt on positions, then with the
@@ -555,6 +643,7 @@ pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Option
         return summarize(p, metric, initial, initial, 0.0, 0);
     }
     let t0 = Instant::now();
+    let mut laps = Laps::new();
     let lift_options = lift::LiftOptions {
         cone_cos: o.cone_cos(),
         ..lift::LiftOptions::default()
@@ -578,7 +667,9 @@ pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Option
             StartKind::Kick { .. } | StartKind::ViaLeastSquares { .. } => initial,
         })
         .collect();
+    laps.lap(Stage::Lift);
     let mut fast: Vec<(ThumbMap, usize)> = begun.par_iter().map(|s| fast_phase(p, *s, o)).collect();
+    laps.lap(Stage::Fast);
     // Basin hopping: the best few distinct results, kicked (A scaled, b
     // shifted, as the restarts of the initial map are) and run again. Clamped
     // joints make the landscape a patchwork of basins; a kick from a good one
@@ -601,6 +692,7 @@ pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Option
         .collect();
     kinds.extend(kicked.iter().map(|(k, _)| *k));
     fast.extend(more);
+    laps.lap(Stage::Kicks);
     let mut iters: usize = fast.iter().map(|f| f.1).sum();
     let mut reports: Vec<StartReport> = kinds
         .iter()
@@ -641,6 +733,7 @@ pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Option
             forced = Some(fast.len() - 1);
             chosen.push(fast.len() - 1);
         }
+        laps.lap(Stage::ViaLeastSquares);
     }
     // The exact solver of the metric, in two stages: a few iterations from
     // every chosen start, then to convergence from the best of those.
@@ -660,6 +753,7 @@ pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Option
             (i, m, it)
         })
         .collect();
+    laps.lap(Stage::Screen);
     let mut by_merit: Vec<(f64, usize)> = screened
         .iter()
         .enumerate()
@@ -684,6 +778,7 @@ pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Option
             }
         })
         .collect();
+    laps.lap(Stage::Finals);
     // The winner: inside the asked cone first (the constraint is hard), then
     // the lowest merit.
     let mut best: Option<(usize, ThumbMap, (bool, f64))> = None;
@@ -714,19 +809,23 @@ pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Option
     let (winner, map) = best.map_or((0, initial), |(i, m, _)| (i, m));
     let (map, thj1, o_final, it) = keep_thj1(p, metric, map, o, radius);
     iters += it;
+    laps.lap(Stage::Thj1);
     // Where the session leaves the map undetermined, it goes towards the
     // initial map (physically meaningful), the metric all but unchanged.
     let (map, settled, it) = settle(p, metric, map, &initial, &o_final, radius);
     iters += it;
-    let ms = t0.elapsed().as_secs_f64() * 1e3;
-    let mut cal = summarize(p, metric, map, initial, ms, iters);
+    laps.lap(Stage::Settle);
+    let mut cal = summarize(p, metric, map, initial, 0.0, iters);
     cal.cone_check = check_cone(p, &cal, o);
     cal.identifiability.settled = settled;
     cal.thj1 = thj1;
+    laps.lap(Stage::Report);
+    cal.solve_ms = t0.elapsed().as_secs_f64() * 1e3;
     cal.search = Search {
         starts: reports,
         winner,
         distinct: values.len(),
+        stage_ms: laps.laps,
     };
     cal
 }
@@ -762,7 +861,7 @@ pub const SETTLE_TOLERANCE_MM: f64 = 0.005;
 /// Prior weights the settling stage tries, heaviest first, as a share of the
 /// merit per 100 squared scaled units (a gain 0.1 rad/count or an offset 100
 /// counts away from the initial map).
-const SETTLE_WEIGHTS: [f64; 3] = [1e-2, 1e-3, 1e-4];
+const SETTLE_WEIGHTS: [f64; 2] = [1e-2, 1e-3];
 
 /// Among the maps as good as `map` (to [`SETTLE_TOLERANCE_MM`]), the one
 /// nearest `prior`: the exact solver from `map` with a quadratic pull toward
@@ -787,37 +886,45 @@ fn settle(
     let before = metric_mm(p, metric, &map);
     let in_cone = p.in_cone(&map, o.cone_cos());
     let base = merit(p, &map, metric, o).abs().max(1e-6);
-    let mut iters = 0;
-    for share in SETTLE_WEIGHTS {
-        let oi = Options {
-            prior: Some(Prior {
-                map: *prior,
-                weight: share * base / 100.0,
-            }),
-            tolerance: 1e-10,
-            stall: 0.0,
-            max_iterations: SETTLE_ITERATIONS,
-            ..o.clone()
-        };
-        let (m, it) = run(p, map, metric, &oi, radius);
-        iters += it;
-        let ok = metric_mm(p, metric, &m) <= before + SETTLE_TOLERANCE_MM
-            && (!in_cone || p.in_cone(&m, o.cone_cos()))
-            && p.ij_shortfall(&m, o.ij_floor.as_ref()) <= p.ij_shortfall(&map, o.ij_floor.as_ref());
-        if ok {
-            let (x, x1) = (map.params(), m.params());
-            let moved = (0..N_PARAMS)
-                .filter(|&k| (x1[k] - x[k]).abs() > 0.1 * SCALE[k])
-                .map(|k| identify::PARAM_NAMES[k].to_string())
-                .collect();
-            return (m, moved, iters);
-        }
+    let check = |m: &ThumbMap| {
+        metric_mm(p, metric, m) <= before + SETTLE_TOLERANCE_MM
+            && (!in_cone || p.in_cone(m, o.cone_cos()))
+            && p.ij_shortfall(m, o.ij_floor.as_ref()) <= p.ij_shortfall(&map, o.ij_floor.as_ref())
+    };
+    let moved = |m: &ThumbMap| -> Vec<String> {
+        let (x, x1) = (map.params(), m.params());
+        (0..N_PARAMS)
+            .filter(|&k| (x1[k] - x[k]).abs() > 0.1 * SCALE[k])
+            .map(|k| identify::PARAM_NAMES[k].to_string())
+            .collect()
+    };
+    // Every weight in parallel (the heavier is often refused); the heaviest
+    // that keeps the metric wins.
+    let tried: Vec<(ThumbMap, usize)> = SETTLE_WEIGHTS
+        .par_iter()
+        .map(|share| {
+            let oi = Options {
+                prior: Some(Prior {
+                    map: *prior,
+                    weight: share * base / 100.0,
+                }),
+                tolerance: 1e-7,
+                stall: 0.0,
+                max_iterations: SETTLE_ITERATIONS,
+                ..o.clone()
+            };
+            run(p, map, metric, &oi, radius)
+        })
+        .collect();
+    let iters = tried.iter().map(|t| t.1).sum();
+    if let Some((m, _)) = tried.iter().find(|(m, _)| check(m)) {
+        return (*m, moved(m), iters);
     }
     (map, Vec::new(), iters)
 }
 
 /// Iterations of each settling run.
-const SETTLE_ITERATIONS: usize = 40;
+const SETTLE_ITERATIONS: usize = 30;
 
 /// The metric of a map, mm: worst Δd for minimax, RMS otherwise.
 fn metric_mm(p: &Problem, metric: Metric, map: &ThumbMap) -> f64 {

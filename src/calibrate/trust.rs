@@ -45,11 +45,11 @@ fn merit_parts(
     let viol: f64 = c.iter().map(|c| (c - cone).max(0.0)).sum::<f64>()
         + p.limit_excess(map)
         + IJ_PENALTY_SCALE * p.ij_shortfall(map, o.ij_floor.as_ref());
+    let reg = reg_at(map, o).map_or(0.0, |(w, d)| w * d.iter().map(|v| v * v).sum::<f64>());
     let value = match metric {
         Metric::LeastSquares => d.iter().map(|v| v * v).sum::<f64>() + penalty * viol,
         _ => d.iter().copied().fold(0.0, f64::max) + penalty * viol,
     };
-    let reg = reg_at(map, o).map_or(0.0, |(w, d)| w * d.iter().map(|v| v * v).sum::<f64>());
     (value + reg, viol)
 }
 
