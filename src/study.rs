@@ -406,7 +406,7 @@ impl Study {
         }
         let _ = writeln!(
             s,
-            "\n### Against the simulated truth\n\n             Every simulated subject has a true map (`glovemap simulate` writes it to `truth.json`): the \
+            "\n### Against the simulated truth\n\nEvery simulated subject has a true map (`glovemap simulate` writes it to `truth.json`): the \
              Eq. 9 map that puts the robot's tip exactly on every noise-free target. On the noisy \
              session it is not the optimum, but a calibrator that finds the global optimum does at \
              least as well as the truth. A method *reaches the truth's figure* when its worst Δd \

@@ -58,6 +58,12 @@ fn minimax_leads_least_squares_and_both_lead_the_initial_map() {
     ] {
         assert!(md.contains(needle), "report lacks {needle}");
     }
+    // No prose line indented into a Markdown code block.
+    for line in md.lines() {
+        assert!(!line.starts_with("    "), "indented line: {line}");
+    }
+    assert!(md.contains("## Where this departs from the paper"));
+    assert!(md.contains("reaches the truth's figure"));
 }
 
 #[test]
