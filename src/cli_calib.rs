@@ -56,6 +56,11 @@ pub struct CalibrateArgs {
     /// optimum leaves THJ1 still.
     #[arg(long, conflicts_with = "ij_gain_share")]
     pub free_thj1: bool,
+    /// Keep the optimum where the search left it, instead of moving it (for
+    /// at most 0.005 mm of the metric) toward the initial map along the
+    /// directions the session does not determine.
+    #[arg(long)]
+    pub no_settle: bool,
     /// The map's form: `eq9` (the paper's 17 parameters) or `eq8` (its
     /// 22-parameter form, J1..J3 through two human angles).
     #[arg(long, value_enum, default_value_t = ModelArg::Eq9)]
@@ -183,6 +188,7 @@ pub fn calibrate(a: CalibrateArgs) -> Result<()> {
         ij_floor: a
             .ij_gain_share
             .map(|share| calibrate::IjFloor { share, side: None }),
+        settle: !a.no_settle,
         keep_thj1: if a.free_thj1 {
             None
         } else {
