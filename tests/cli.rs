@@ -91,6 +91,30 @@ fn calibrate_then_evaluate_on_the_bundled_defaults() {
         out.contains("worst error") && out.contains("wrote calibration.json"),
         "{out}"
     );
+    // It says what the search did, and writes it down.
+    for needle in [
+        "search: 27 starts (17 lifted",
+        "won by",
+        "time by stage: lift",
+        "joints over the grasps: THJ5",
+        "identifiability: singular values",
+    ] {
+        assert!(out.contains(needle), "no {needle:?} in {out}");
+    }
+    let file: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("calibration.json")).unwrap(),
+    )
+    .unwrap();
+    let starts = file["search"]["starts"].as_array().unwrap();
+    assert_eq!(starts.len(), 27);
+    let winner = file["search"]["winner"].as_u64().unwrap() as usize;
+    assert!(winner < starts.len());
+    assert_eq!(file["search"]["fast_worst_mm"].as_array().unwrap().len(), 3);
+    assert_eq!(
+        file["identifiability"]["params"].as_array().unwrap().len(),
+        17
+    );
+    assert_eq!(file["joint_motion"].as_array().unwrap().len(), 5);
     let (code, out, err) = glovemap(&["evaluate", "--json"], dir.path());
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
