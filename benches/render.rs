@@ -8,8 +8,8 @@ use glovemap::calibrate::{self, Metric, Options, Problem};
 use glovemap::glove::{Profile, Session};
 use glovemap::hand::Hand;
 use glovemap::render::{Gpu, Renderer};
+use glovemap::scene::figures::{self, ShadowLimits};
 use glovemap::scene::PointData;
-use glovemap::scenes::{self, ShadowLimits};
 
 fn bench(c: &mut Criterion) {
     let hand = Hand::load("shadow-e-2013").expect("bundled hand");
@@ -20,8 +20,8 @@ fn bench(c: &mut Criterion) {
     let cal = calibrate::calibrate(&p, &profile, Metric::Minimax, &Options::default());
     let g = &session.grasps()[4];
     let readings = g.readings();
-    let mut frame = scenes::pose(&hand, &profile, &cal.map, &readings, g.object_mm).expect("pose");
-    let ws = scenes::shadow_workspace(ShadowLimits::Hardware, 200_000, 1).expect("workspace");
+    let mut frame = figures::pose(&hand, &profile, &cal.map, &readings, g.object_mm).expect("pose");
+    let ws = figures::shadow_workspace(ShadowLimits::Hardware, 200_000, 1).expect("workspace");
     let cloud = ws.views[0].scene.clouds[0].clone();
     frame.views[1].scene.clouds.push(cloud.clone());
     // Frame the Shadow view on the hand and its workspace, as the viewer does

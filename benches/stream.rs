@@ -7,8 +7,8 @@ use std::time::{Duration, Instant};
 use criterion::{criterion_group, criterion_main, Criterion};
 use glovemap::glove::{Profile, SENSORS};
 use glovemap::hand::Hand;
+use glovemap::io::{self, LoopOptions, Signals, Sink, Source};
 use glovemap::stream::{FrameParser, Parsed, Pipeline, RobotChains};
-use glovemap::stream_io::{self, LoopOptions, Signals, Sink, Source};
 
 fn pipeline() -> Pipeline {
     let chains =
@@ -76,7 +76,7 @@ fn udp_latency(c: &mut Criterion) {
             tee: None,
             verbose: false,
         };
-        stream_io::run(
+        io::run(
             pipeline(),
             Source::Udp(in_addr),
             Sink::Udp(out_addr),

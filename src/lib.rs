@@ -1,27 +1,23 @@
 //! glovemap: teleoperate the thumb of a Shadow Hand from a CyberGlove II.
 //!
-//! The core (kinematics, hands, glove, map, calibrator, contact, simulation) is
-//! pure: f64, no GPU, window or UI dependency. See `ARCHITECTURE.md`.
+//! This crate is the application: the `glovemap` command line, and this
+//! facade over the layers it is built from, each its own crate (see
+//! `ARCHITECTURE.md`):
+//!
+//! - [`core`] items, re-exported at the top: kinematics, hands, glove, map,
+//!   calibrator, contact, simulation, the stream's pipeline, the study. Pure.
+//! - [`scene`]: what to draw, the paper's figures, raster charts.
+//! - [`render`]: wgpu, headless or into the viewer.
+//! - [`io`]: the stream's sockets and clocks.
+//! - [`viewer`]: the interactive window.
 #![warn(missing_docs)]
 
-pub mod assets;
-pub mod calibrate;
-pub mod conic;
-pub mod contact;
-pub mod evaluate;
-pub mod files;
-pub mod glove;
-pub mod hand;
-pub mod kinematics;
-pub mod mapping;
-pub mod pinch;
-pub mod plot;
-pub mod render;
-pub mod scene;
-pub mod scenes;
-pub mod sim;
-pub mod stream;
-pub mod stream_io;
-pub mod study;
-pub mod viewer;
-pub mod workspace;
+pub use glovemap_core as core;
+pub use glovemap_core::{
+    assets, calibrate, conic, contact, evaluate, files, glove, hand, kinematics, mapping, pinch,
+    sim, stream, study, workspace,
+};
+pub use glovemap_io as io;
+pub use glovemap_render as render;
+pub use glovemap_scene as scene;
+pub use glovemap_viewer as viewer;

@@ -3,10 +3,6 @@
 use std::process::ExitCode;
 
 mod cli;
-mod cli_calib;
-mod cli_render;
-mod cli_stream;
-mod cli_view;
 
 fn main() -> ExitCode {
     match cli::run() {

@@ -5,17 +5,21 @@
 //! Goldens live in tests/snapshots/; update them with
 //! `GLOVEMAP_UPDATE_SNAPSHOTS=1 cargo test --release --test render`.
 
+#[path = "common/snapshot.rs"]
+#[allow(dead_code)]
+mod snapshot;
+
 use std::path::PathBuf;
 
 use glovemap::assets;
 use glovemap::calibrate::{self, Calibration, Metric, Options, Problem};
 use glovemap::glove::{Profile, Session};
 use glovemap::hand::Hand;
-use glovemap::plot::Canvas;
-use glovemap::render::snapshot::{check, Tolerance};
 use glovemap::render::{Gpu, Renderer};
+use glovemap::scene::figures::{self, ShadowLimits};
+use glovemap::scene::raster::Canvas;
 use glovemap::scene::{Camera, Frame, Scene, BACKGROUND, TIP_COLOR};
-use glovemap::scenes::{self, ShadowLimits};
+use snapshot::{check, Tolerance};
 
 const W: u32 = 320;
 const H: u32 = 180;
@@ -56,27 +60,29 @@ fn frames() -> Vec<(&'static str, Frame)> {
     vec![
         (
             "human-workspace",
-            scenes::human_workspace(20_000, 1).unwrap(),
+            figures::human_workspace(20_000, 1).unwrap(),
         ),
         (
             "shadow-workspace",
-            scenes::shadow_workspace(ShadowLimits::Hardware, 20_000, 1).unwrap(),
+            figures::shadow_workspace(ShadowLimits::Hardware, 20_000, 1).unwrap(),
         ),
         (
             "shadow-workspace-printed",
-            scenes::shadow_workspace(ShadowLimits::Printed, 20_000, 1).unwrap(),
+            figures::shadow_workspace(ShadowLimits::Printed, 20_000, 1).unwrap(),
         ),
         (
             "workspaces",
-            scenes::workspaces(&cal.map, &profile, 20_000, 1).unwrap().0,
+            figures::workspaces(&cal.map, &profile, 20_000, 1)
+                .unwrap()
+                .0,
         ),
         (
             "pose",
-            scenes::pose(&hand, &profile, &cal.map, &test_readings(50.0), 50.0).unwrap(),
+            figures::pose(&hand, &profile, &cal.map, &test_readings(50.0), 50.0).unwrap(),
         ),
         (
             "calibration",
-            scenes::calibration(&hand, &profile, &cal, &session.grasps()).unwrap(),
+            figures::calibration(&hand, &profile, &cal, &session.grasps()).unwrap(),
         ),
     ]
 }
@@ -156,7 +162,7 @@ fn near(a: [u8; 3], b: [u8; 3], tol: u8) -> bool {
 fn the_thumb_tip_pixel_has_the_tip_colour_in_both_views() {
     let (hand, profile, cal, _) = calibration();
     let readings = test_readings(50.0);
-    let mut frame = scenes::pose(&hand, &profile, &cal.map, &readings, 50.0).unwrap();
+    let mut frame = figures::pose(&hand, &profile, &cal.map, &readings, 50.0).unwrap();
     frame.title = None;
     frame.legend = None;
     for v in &mut frame.views {
@@ -211,8 +217,8 @@ fn differing_share(a: &Canvas, b: &Canvas) -> f64 {
 fn the_human_and_shadow_workspaces_differ_and_fill_the_view() {
     let gpu = gpu();
     let mut r = Renderer::new(&gpu);
-    let mut human = scenes::human_workspace(50_000, 1).unwrap();
-    let mut shadow = scenes::shadow_workspace(ShadowLimits::Hardware, 50_000, 1).unwrap();
+    let mut human = figures::human_workspace(50_000, 1).unwrap();
+    let mut shadow = figures::shadow_workspace(ShadowLimits::Hardware, 50_000, 1).unwrap();
     // Same camera, no text: only the clouds and hands can differ.
     shadow.views[0].camera = human.views[0].camera;
     for f in [&mut human, &mut shadow] {
@@ -246,8 +252,8 @@ fn the_human_and_shadow_workspaces_differ_and_fill_the_view() {
 
 #[test]
 fn printed_ranges_and_hardware_limits_give_different_workspaces() {
-    let printed = scenes::shadow_workspace(ShadowLimits::Printed, 20_000, 1).unwrap();
-    let hardware = scenes::shadow_workspace(ShadowLimits::Hardware, 20_000, 1).unwrap();
+    let printed = figures::shadow_workspace(ShadowLimits::Printed, 20_000, 1).unwrap();
+    let hardware = figures::shadow_workspace(ShadowLimits::Hardware, 20_000, 1).unwrap();
     let (a, b) = (
         printed.views[0].scene.bounds().unwrap(),
         hardware.views[0].scene.bounds().unwrap(),
@@ -263,7 +269,7 @@ fn multisampling_renders_the_same_picture_smoother() {
         return;
     }
     let (hand, profile, cal, _) = calibration();
-    let f = scenes::pose(&hand, &profile, &cal.map, &test_readings(25.0), 25.0).unwrap();
+    let f = figures::pose(&hand, &profile, &cal.map, &test_readings(25.0), 25.0).unwrap();
     let mut r = Renderer::new(&gpu);
     let a = r.render_image(&gpu, &f, W, H, false).unwrap();
     let b = r.render_image(&gpu, &f, W, H, true).unwrap();
@@ -294,7 +300,7 @@ fn render_command_writes_a_png_and_names_the_adapter() {
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(String::from_utf8_lossy(&o.stderr).contains("adapter"));
-    let img = glovemap::render::snapshot::read_png(&out).unwrap();
+    let img = snapshot::read_png(&out).unwrap();
     assert_eq!((img.width, img.height), (200, 120));
     // Bad input: exit 2, nothing written.
     let bad = dir.path().join("bad.png");

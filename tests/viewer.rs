@@ -6,6 +6,10 @@
 //! Snapshots: tests/snapshots/viewer-*.png; update with
 //! `UPDATE_SNAPSHOTS=1 cargo test --release --test viewer`.
 
+#[path = "common/snapshot.rs"]
+#[allow(dead_code)]
+mod snapshot;
+
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
@@ -174,7 +178,7 @@ fn the_real_window_under_xvfb_saves_a_screenshot_of_the_hands() {
         "{}",
         String::from_utf8_lossy(&status.stderr)
     );
-    let img = glovemap::render::snapshot::read_png(&out).unwrap();
+    let img = snapshot::read_png(&out).unwrap();
     assert_eq!((img.width, img.height), (900, 560), "the window's size");
     // Not blank: many colours.
     let mut colours = std::collections::HashSet::new();

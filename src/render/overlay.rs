@@ -1,10 +1,10 @@
 //! Text over a rendered frame, drawn on the CPU with the 5×7 font of
-//! [`crate::plot`]: titles, view captions, labels at their projected anchors and
+//! [`glovemap_scene::raster`]: titles, view captions, labels at their projected anchors and
 //! the colour legend. Deterministic to the pixel, whatever the GPU. (The viewer
 //! draws the same items with egui.)
 
-use crate::plot::Canvas;
-use crate::scene::{Colormap, Frame, Legend};
+use glovemap_scene::raster::Canvas;
+use glovemap_scene::{Colormap, Frame, Legend};
 
 const INK: [u8; 3] = [30, 30, 30];
 

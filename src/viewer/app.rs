@@ -12,12 +12,12 @@ use glam::DVec3;
 
 use super::live::LiveInput;
 use super::viewport::{interact, overlay, Viewport3d};
-use crate::calibrate::{self, Calibration, Metric, Options, Problem};
-use crate::glove::{fmt_num, Grasp, Profile, Session, SENSORS};
-use crate::hand::Hand;
-use crate::mapping::ThumbMap;
-use crate::scene::{Camera, Colormap, Frame, PointCloud, PointData, Scene, View, BACKGROUND};
-use crate::scenes::{self, ShadowLimits};
+use glovemap_core::calibrate::{self, Calibration, Metric, Options, Problem};
+use glovemap_core::glove::{fmt_num, Grasp, Profile, Session, SENSORS};
+use glovemap_core::hand::Hand;
+use glovemap_core::mapping::ThumbMap;
+use glovemap_scene::figures::{self, ShadowLimits};
+use glovemap_scene::{Camera, Colormap, Frame, PointCloud, PointData, Scene, View, BACKGROUND};
 
 /// Where the glove readings come from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -147,7 +147,7 @@ pub struct ViewerApp {
     msaa: bool,
     viewport: Option<Viewport3d>,
     /// The robot grasp of the current input, as last drawn.
-    pub robot: Option<scenes::RobotGrasp>,
+    pub robot: Option<figures::RobotGrasp>,
     frame_times: VecDeque<f64>,
     last_frame: Option<Instant>,
     /// Frames drawn.
@@ -190,7 +190,7 @@ impl ViewerApp {
                 p.display().to_string(),
             ),
             None => {
-                let (f, t) = crate::assets::CALIBRATION_SESSION;
+                let (f, t) = glovemap_core::assets::CALIBRATION_SESSION;
                 (
                     Session::parse(t, f).map_err(|e| e.to_string())?,
                     f.to_string(),
@@ -515,7 +515,7 @@ impl ViewerApp {
         };
         let p = PathBuf::from(self.save_path.trim());
         self.status = match c.to_json() {
-            Ok(text) => match crate::files::write_atomic(&p, text.as_bytes()) {
+            Ok(text) => match glovemap_core::files::write_atomic(&p, text.as_bytes()) {
                 Ok(()) => format!("wrote {}", p.display()),
                 Err(e) => e.to_string(),
             },
@@ -549,7 +549,7 @@ impl ViewerApp {
     fn clouds(&mut self) -> &(PointCloud, PointCloud) {
         let n = self.workspace_samples;
         self.clouds.get_or_insert_with(|| {
-            let pick = |f: Result<Frame, scenes::SceneError>| {
+            let pick = |f: Result<Frame, figures::SceneError>| {
                 f.ok()
                     .and_then(|f| f.views.into_iter().next())
                     .and_then(|v| v.scene.clouds.into_iter().next())
@@ -561,8 +561,8 @@ impl ViewerApp {
                     })
             };
             (
-                pick(scenes::human_workspace(n, 1)),
-                pick(scenes::shadow_workspace(ShadowLimits::Hardware, n, 1)),
+                pick(figures::human_workspace(n, 1)),
+                pick(figures::shadow_workspace(ShadowLimits::Hardware, n, 1)),
             )
         })
     }
@@ -570,16 +570,20 @@ impl ViewerApp {
     fn mapped_cloud(&mut self) -> Option<PointCloud> {
         let key = self.map.params();
         if self.mapped.as_ref().is_none_or(|(k, _)| *k != key) {
-            let pts =
-                scenes::mapped_human_workspace(&self.map, &self.profile, self.workspace_samples, 2)
-                    .ok()?;
+            let pts = figures::mapped_human_workspace(
+                &self.map,
+                &self.profile,
+                self.workspace_samples,
+                2,
+            )
+            .ok()?;
             let c = PointCloud {
                 data: Arc::new(PointData {
                     values: vec![0.0; pts.len()],
                     positions: pts,
                 }),
                 range: (0.0, 1.0),
-                colormap: Colormap::Solid(scenes::MAPPED_ONLY),
+                colormap: Colormap::Solid(figures::MAPPED_ONLY),
                 size_px: 3.0,
             };
             self.mapped = Some((key, c));
@@ -590,9 +594,9 @@ impl ViewerApp {
     /// The frame the viewport draws for the current input and settings.
     pub fn build_frame(&mut self) -> Frame {
         let (readings, object_mm, _) = self.current();
-        let human = scenes::human_hand_scene(&self.profile, &readings);
+        let human = figures::human_hand_scene(&self.profile, &readings);
         let robot =
-            scenes::robot_grasp(&self.hand, &self.profile, &self.map, &readings, object_mm).ok();
+            figures::robot_grasp(&self.hand, &self.profile, &self.map, &readings, object_mm).ok();
         let mut robot_scene = robot.as_ref().map(|r| r.scene.clone()).unwrap_or_default();
         let caption = robot
             .as_ref()
@@ -638,7 +642,7 @@ impl ViewerApp {
                 let mut a = rv([0.0, 0.0, 0.5, 1.0]);
                 a.caption = Some(format!("A (applied): {caption}"));
                 let rb =
-                    scenes::robot_grasp(&self.hand, &self.profile, &b.map, &readings, object_mm)
+                    figures::robot_grasp(&self.hand, &self.profile, &b.map, &readings, object_mm)
                         .ok();
                 let mut scene_b = rb.as_ref().map(|r| r.scene.clone()).unwrap_or_default();
                 scene_b.clouds = robot_scene.clouds.clone();
@@ -1306,11 +1310,11 @@ fn bar_chart(ui: &mut egui::Ui, labels: &[String], series: &[(&str, &[f64], egui
 /// Writes an egui screenshot as PNG, whole or not at all.
 pub fn save_color_image(img: &egui::ColorImage, path: &Path) -> Result<(), String> {
     let [w, h] = img.size;
-    let mut c = crate::plot::Canvas::new(w, h);
+    let mut c = glovemap_scene::raster::Canvas::new(w, h);
     for (i, px) in img.pixels.iter().enumerate() {
         c.pixels[i * 4..i * 4 + 4].copy_from_slice(&px.to_array());
     }
-    crate::files::write_atomic(path, &c.to_png()).map_err(|e| e.to_string())
+    glovemap_core::files::write_atomic(path, &c.to_png()).map_err(|e| e.to_string())
 }
 
 /// What the calibrator's search tried, which start won, how much each joint
@@ -1347,7 +1351,12 @@ fn search_section(ui: &mut egui::Ui, cal: &Calibration) {
             let impossible: Vec<String> = cal
                 .cone_check
                 .iter()
-                .filter(|c| matches!(c.reach, crate::calibrate::certify::Reach::Infeasible { .. }))
+                .filter(|c| {
+                    matches!(
+                        c.reach,
+                        glovemap_core::calibrate::certify::Reach::Infeasible { .. }
+                    )
+                })
                 .map(|c| format!("{} mm", fmt_num(c.object_mm)))
                 .collect();
             if !impossible.is_empty() {

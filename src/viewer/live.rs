@@ -7,7 +7,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use crate::stream::{FrameParser, GloveFrame, Parsed};
+use glovemap_core::stream::{FrameParser, GloveFrame, Parsed};
 
 type Latest = Arc<Mutex<Option<(GloveFrame, Instant)>>>;
 
@@ -22,7 +22,7 @@ pub struct LiveInput {
 impl LiveInput {
     /// Binds `udp://127.0.0.1:PORT` (loopback only) and starts reading.
     pub fn connect(addr: &str) -> Result<LiveInput, String> {
-        let a = crate::stream_io::parse_udp("live input", addr).map_err(|e| e.to_string())?;
+        let a = glovemap_io::parse_udp("live input", addr).map_err(|e| e.to_string())?;
         if !a.ip().is_loopback() {
             return Err(format!(
                 "live input {addr}: the viewer listens on loopback only (127.0.0.1)"

@@ -4,8 +4,8 @@
 use egui_wgpu::RenderState;
 use glam::DVec3;
 
-use crate::render::{Gpu, Renderer, FORMAT};
-use crate::scene::{Camera, Frame};
+use glovemap_render::{Gpu, Renderer, FORMAT};
+use glovemap_scene::{Camera, Frame};
 
 /// The GPU side of the viewport: our renderer on egui's device.
 pub struct Viewport3d {

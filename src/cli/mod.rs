@@ -1,5 +1,10 @@
 //! Subcommands, argument parsing and exit codes (0 ok, 2 bad input, 1 internal).
 
+pub mod calib;
+pub mod render;
+pub mod stream;
+pub mod view;
+
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
@@ -27,7 +32,7 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
             || cause.is::<HandError>()
             || cause.is::<glove::GloveError>()
             || cause.is::<glovemap::calibrate::CalibError>()
-            || cause.is::<glovemap::scenes::SceneError>()
+            || cause.is::<glovemap::scene::figures::SceneError>()
         {
             return 2;
         }
@@ -55,21 +60,21 @@ enum Command {
     /// Validate a session file and print its grasps.
     CheckSession(CheckSessionArgs),
     /// Calibrate the thumb map from a session (minimax by default).
-    Calibrate(crate::cli_calib::CalibrateArgs),
+    Calibrate(crate::cli::calib::CalibrateArgs),
     /// Apply a calibration to a test session: the paper's Table 3 figures.
-    Evaluate(crate::cli_calib::EvaluateArgs),
+    Evaluate(crate::cli::calib::EvaluateArgs),
     /// Full contact report (parry3d) of one grasp under a calibration.
-    Grasp(crate::cli_calib::GraspArgs),
+    Grasp(crate::cli::calib::GraspArgs),
     /// Simulate operators wearing a CyberGlove II: sessions, profiles, truth.
     Simulate(SimulateArgs),
     /// The interactive viewer: both hands live, calibration, workspaces.
-    View(crate::cli_view::ViewArgs),
+    View(crate::cli::view::ViewArgs),
     /// Render a scene to PNG without a window: workspaces, pose, calibration.
-    Render(crate::cli_render::RenderArgs),
+    Render(crate::cli::render::RenderArgs),
     /// Live teleoperation: glove frames in (stdin, UDP, a session), safe robot commands out.
-    Stream(crate::cli_stream::StreamArgs),
+    Stream(crate::cli::stream::StreamArgs),
     /// Send a session's samples as live glove frames over UDP (a glove stand-in).
-    GloveFeed(crate::cli_stream::FeedArgs),
+    GloveFeed(crate::cli::stream::FeedArgs),
     /// Rerun the paper's whole study on simulated operators; write DIR/report.md and charts.
     Reproduce(ReproduceArgs),
 }
@@ -180,15 +185,15 @@ pub fn run() -> Result<()> {
         Command::Fk(a) => fk(a),
         Command::Workspace(a) => workspace(a),
         Command::CheckSession(a) => check_session(a),
-        Command::Calibrate(a) => crate::cli_calib::calibrate(a),
-        Command::Evaluate(a) => crate::cli_calib::evaluate(a),
-        Command::Grasp(a) => crate::cli_calib::grasp(a),
+        Command::Calibrate(a) => crate::cli::calib::calibrate(a),
+        Command::Evaluate(a) => crate::cli::calib::evaluate(a),
+        Command::Grasp(a) => crate::cli::calib::grasp(a),
         Command::Simulate(a) => simulate(a),
         Command::Reproduce(a) => reproduce(a),
-        Command::View(a) => crate::cli_view::view(a),
-        Command::Render(a) => crate::cli_render::render(a),
-        Command::Stream(a) => crate::cli_stream::stream(a),
-        Command::GloveFeed(a) => crate::cli_stream::feed(a),
+        Command::View(a) => crate::cli::view::view(a),
+        Command::Render(a) => crate::cli::render::render(a),
+        Command::Stream(a) => crate::cli::stream::stream(a),
+        Command::GloveFeed(a) => crate::cli::stream::feed(a),
     }
 }
 
@@ -428,7 +433,7 @@ fn simulate(a: SimulateArgs) -> Result<()> {
 type Figure = (&'static str, String, Vec<u8>);
 
 fn render_workspaces(samples: usize) -> Result<(Vec<Figure>, String)> {
-    use glovemap::scenes;
+    use glovemap::scene::figures;
     let gpu = glovemap::render::Gpu::headless()?;
     let adapter = gpu.describe();
     let mut r = glovemap::render::Renderer::new(&gpu);
@@ -437,12 +442,12 @@ fn render_workspaces(samples: usize) -> Result<(Vec<Figure>, String)> {
         (
             "fig5-human-workspace.png",
             format!("Fig. 5: the human-thumb model's tip workspace ({samples} random poses of Table 1's ranges), coloured by height."),
-            scenes::human_workspace(samples, 1)?,
+            figures::human_workspace(samples, 1)?,
         ),
         (
             "fig7-shadow-workspace.png",
             format!("Fig. 7: the Shadow thumb's tip workspace ({samples} random poses within the hardware limits), coloured by height."),
-            scenes::shadow_workspace(scenes::ShadowLimits::Hardware, samples, 1)?,
+            figures::shadow_workspace(figures::ShadowLimits::Hardware, samples, 1)?,
         ),
     ];
     for (file, caption, frame) in figs {
@@ -453,7 +458,7 @@ fn render_workspaces(samples: usize) -> Result<(Vec<Figure>, String)> {
 }
 
 fn reproduce(a: ReproduceArgs) -> Result<()> {
-    use glovemap::plot::{bar_chart, line_chart, Series};
+    use glovemap::scene::raster::{bar_chart, line_chart, Series};
     use glovemap::study::{run_study, StudyOptions, METHODS};
     a.operators.check()?;
     let Operators {

@@ -33,7 +33,7 @@ pub const SESSION_MAGIC: &str = "# glovemap session v1";
 pub const RAW_MAX: f64 = 255.0;
 
 /// The bundled default profile.
-pub const DEFAULT_PROFILE: &str = include_str!("../assets/gloves/cyberglove2-manual.toml");
+pub const DEFAULT_PROFILE: &str = include_str!("../../assets/gloves/cyberglove2-manual.toml");
 /// Where the bundled default profile lives in the repository.
 pub const DEFAULT_PROFILE_PATH: &str = "assets/gloves/cyberglove2-manual.toml";
 

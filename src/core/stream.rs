@@ -1,7 +1,7 @@
 //! Live teleoperation, the pure part: glove frames (text lines) in, safe robot
 //! joint commands out. No clocks, no sockets: every function takes the time it
 //! should use, so that a replay is deterministic and testable. The I/O loop
-//! around it is [`crate::stream_io`].
+//! around it is `glovemap_io`.
 //!
 //! Per frame: parse and validate → map (the thumb through the calibration, the
 //! index through the glove profile) → clamp to the hardware limits and couplings

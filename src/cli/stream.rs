@@ -8,8 +8,8 @@ use anyhow::{Context, Result};
 use glovemap::calibrate::Calibration;
 use glovemap::glove::{Profile, Session};
 use glovemap::hand::Hand;
+use glovemap::io::{self, LoopOptions, Signals, Sink, Source};
 use glovemap::stream::{stats_text, Pipeline, RobotChains, N_JOINTS};
-use glovemap::stream_io::{self, LoopOptions, Signals, Sink, Source};
 
 use crate::cli::BadInput;
 
@@ -97,10 +97,10 @@ pub fn stream(a: StreamArgs) -> Result<()> {
     let source = if a.input == "-" {
         Source::Stdin
     } else if a.input.starts_with("udp://") {
-        let addr = stream_io::parse_udp("--input", &a.input).map_err(|e| bad(e.to_string()))?;
+        let addr = io::parse_udp("--input", &a.input).map_err(|e| bad(e.to_string()))?;
         if !addr.ip().is_loopback() && !a.allow_remote {
             return Err(bad(
-                stream_io::StreamError::NotLoopback(a.input.clone()).to_string()
+                io::StreamError::NotLoopback(a.input.clone()).to_string()
             ));
         }
         Source::Udp(addr)
@@ -115,12 +115,12 @@ pub fn stream(a: StreamArgs) -> Result<()> {
     let sink = if a.output == "-" {
         Sink::Stdout
     } else {
-        Sink::Udp(stream_io::parse_udp("--output", &a.output).map_err(|e| bad(e.to_string()))?)
+        Sink::Udp(io::parse_udp("--output", &a.output).map_err(|e| bad(e.to_string()))?)
     };
     let tee = a
         .tee
         .as_deref()
-        .map(|t| stream_io::parse_udp("--tee", t))
+        .map(|t| io::parse_udp("--tee", t))
         .transpose()
         .map_err(|e| bad(e.to_string()))?;
     let signals = Signals::default();
@@ -148,7 +148,7 @@ pub fn stream(a: StreamArgs) -> Result<()> {
         tee,
         verbose: !a.quiet,
     };
-    let summary = stream_io::run(pipeline, source, sink, &loop_options, &signals)?;
+    let summary = io::run(pipeline, source, sink, &loop_options, &signals)?;
     eprint!("{}", stats_text(&summary.counters, &summary.latency));
     if let Some(path) = &a.stats_json {
         let c = &summary.counters;
@@ -192,8 +192,9 @@ pub struct FeedArgs {
 }
 
 pub fn feed(a: FeedArgs) -> Result<()> {
-    let (session, file) = crate::cli_calib::session_or(&a.session, glovemap::assets::TEST_SESSION)?;
-    let to = stream_io::parse_udp("--to", &a.to).map_err(|e| bad(e.to_string()))?;
+    let (session, file) =
+        crate::cli::calib::session_or(&a.session, glovemap::assets::TEST_SESSION)?;
+    let to = io::parse_udp("--to", &a.to).map_err(|e| bad(e.to_string()))?;
     let rate = positive(a.rate, "--rate")?;
     let count = a.count.unwrap_or(session.rows.len());
     let bar = indicatif::ProgressBar::new(count as u64);
@@ -201,7 +202,7 @@ pub fn feed(a: FeedArgs) -> Result<()> {
         indicatif::ProgressStyle::with_template("glove-feed {bar:30} {pos}/{len} frames {per_sec}")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    let sent = stream_io::feed(&session, to, rate, count, a.csv, &mut |k| {
+    let sent = io::feed(&session, to, rate, count, a.csv, &mut |k| {
         if k % 100 == 0 {
             bar.set_position(k as u64)
         }

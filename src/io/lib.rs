@@ -1,7 +1,8 @@
 //! The I/O loop of `glovemap stream` and `glovemap glove-feed`: sources (stdin,
 //! UDP, a session replayed in real time), sinks (stdout, UDP), the watchdog and
-//! the statistics. The per-frame work is [`crate::stream`]; this module adds
+//! the statistics. The per-frame work is [`glovemap_core::stream`]; this module adds
 //! clocks and sockets only (no GPU, no UI).
+#![warn(missing_docs)]
 
 use std::io::{BufRead, Write};
 use std::net::{SocketAddr, ToSocketAddrs, UdpSocket};
@@ -10,8 +11,10 @@ use std::sync::mpsc::{self, Receiver, RecvTimeoutError, SyncSender};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use crate::glove::{Session, SENSORS};
-use crate::stream::{Command, Counters, FrameParser, GloveFrame, Latencies, Parsed, Pipeline};
+use glovemap_core::glove::{Session, SENSORS};
+use glovemap_core::stream::{
+    Command, Counters, FrameParser, GloveFrame, Latencies, Parsed, Pipeline,
+};
 
 /// Errors of the stream's setup and sockets.
 #[derive(Debug, thiserror::Error)]
@@ -200,7 +203,7 @@ struct Output {
     sock: Option<UdpSocket>,
     stdout: std::io::BufWriter<std::io::Stdout>,
     line: String,
-    names: [String; crate::stream::N_JOINTS],
+    names: [String; glovemap_core::stream::N_JOINTS],
     /// The reader of stdout went away: the stream ends.
     closed: bool,
 }
@@ -345,7 +348,7 @@ pub fn run(
         if signals.report.swap(false, Ordering::Relaxed) {
             eprint!(
                 "{}",
-                crate::stream::stats_text(&summary.counters, &summary.latency)
+                glovemap_core::stream::stats_text(&summary.counters, &summary.latency)
             );
         }
         let msg = match rx.recv_timeout(poll) {

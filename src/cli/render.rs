@@ -10,8 +10,8 @@ use glovemap::calibrate::{self, Calibration, Metric, Options, Problem};
 use glovemap::glove::{Profile, Session};
 use glovemap::hand::Hand;
 use glovemap::render::{Gpu, Renderer};
+use glovemap::scene::figures::{self, ShadowLimits, SCENES};
 use glovemap::scene::Frame;
-use glovemap::scenes::{self, ShadowLimits, SCENES};
 
 use crate::cli::BadInput;
 
@@ -107,7 +107,7 @@ pub fn parse_camera(text: &str) -> Result<(f64, f64, Option<f64>)> {
 pub fn build_frame(a: &RenderArgs) -> Result<Frame> {
     let profile = Profile::load(a.glove.as_deref())?;
     let frame = match a.scene.as_str() {
-        "human-workspace" => scenes::human_workspace(a.samples, a.seed)?,
+        "human-workspace" => figures::human_workspace(a.samples, a.seed)?,
         "shadow-workspace" => {
             let limits = match a.limits.as_str() {
                 "hardware" => ShadowLimits::Hardware,
@@ -118,12 +118,12 @@ pub fn build_frame(a: &RenderArgs) -> Result<Frame> {
                     )))
                 }
             };
-            scenes::shadow_workspace(limits, a.samples, a.seed)?
+            figures::shadow_workspace(limits, a.samples, a.seed)?
         }
         "workspaces" => {
             let hand = Hand::load("shadow-e-2013")?;
             let cal = calibration_or_default(&a.calibration, &hand, &profile)?;
-            let (f, o) = scenes::workspaces(&cal.map, &profile, a.samples, a.seed)?;
+            let (f, o) = figures::workspaces(&cal.map, &profile, a.samples, a.seed)?;
             eprintln!(
                 "render: overlap {} of {} Shadow voxels ({:.0}%), {} mapped-human voxels ({} mm)",
                 o.both,
@@ -147,7 +147,7 @@ pub fn build_frame(a: &RenderArgs) -> Result<Frame> {
                 }
                 None => {
                     let (session, file) =
-                        crate::cli_calib::session_or(&a.session, assets::TEST_SESSION)?;
+                        crate::cli::calib::session_or(&a.session, assets::TEST_SESSION)?;
                     let g = session
                         .grasps()
                         .into_iter()
@@ -161,12 +161,12 @@ pub fn build_frame(a: &RenderArgs) -> Result<Frame> {
                     g.readings()
                 }
             };
-            scenes::pose(&hand, &profile, &cal.map, &readings, a.object_mm)?
+            figures::pose(&hand, &profile, &cal.map, &readings, a.object_mm)?
         }
         "calibration" => {
             let hand = Hand::load("shadow-e-2013")?;
             let (session, _) =
-                crate::cli_calib::session_or(&a.session, assets::CALIBRATION_SESSION)?;
+                crate::cli::calib::session_or(&a.session, assets::CALIBRATION_SESSION)?;
             let cal = match &a.calibration {
                 Some(p) => Calibration::from_file(p)?,
                 None => {
@@ -174,7 +174,7 @@ pub fn build_frame(a: &RenderArgs) -> Result<Frame> {
                     calibrate::calibrate(&problem, &profile, Metric::Minimax, &Options::default())
                 }
             };
-            scenes::calibration(&hand, &profile, &cal, &session.grasps())?
+            figures::calibration(&hand, &profile, &cal, &session.grasps())?
         }
         other => {
             return Err(bad(format!(

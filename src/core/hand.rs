@@ -20,15 +20,15 @@ pub const HAND_FORMAT: &str = "glovemap-hand/1";
 pub const BUNDLED: &[(&str, &str)] = &[
     (
         "human-thumb",
-        include_str!("../assets/hands/human-thumb.toml"),
+        include_str!("../../assets/hands/human-thumb.toml"),
     ),
     (
         "shadow-thumb-paper",
-        include_str!("../assets/hands/shadow-thumb-paper.toml"),
+        include_str!("../../assets/hands/shadow-thumb-paper.toml"),
     ),
     (
         "shadow-e-2013",
-        include_str!("../assets/hands/shadow-e-2013.toml"),
+        include_str!("../../assets/hands/shadow-e-2013.toml"),
     ),
 ];
 

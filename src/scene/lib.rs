@@ -3,10 +3,15 @@
 //! and knows nothing of gloves or calibration. Lengths mm, f64 (a renderer
 //! converts to f32 on upload).
 
+#![warn(missing_docs)]
+
+pub mod figures;
+pub mod raster;
+
 use glam::DVec3;
 
-use crate::contact::{ContactOptions, ContactReport, GraspGeometry};
-use crate::kinematics::Chain;
+use glovemap_core::contact::{ContactOptions, ContactReport, GraspGeometry};
+use glovemap_core::kinematics::Chain;
 
 /// Colours by role, so that every view uses the same legend.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

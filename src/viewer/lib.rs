@@ -1,6 +1,7 @@
 //! `glovemap view`: the interactive viewer. A winit window (through eframe)
-//! with egui panels around the wgpu 3D viewport of [`crate::render`]. UI layer:
+//! with egui panels around the wgpu 3D viewport of [`glovemap_render`]. UI layer:
 //! depends on the core, never the reverse.
+#![warn(missing_docs)]
 
 mod app;
 mod live;

@@ -1,24 +1,24 @@
 //! The pictures of glovemap, each a function from domain data to a
 //! [`Frame`] of plain scene data: the two workspaces (paper Figs. 5 and 7), both
 //! through the linear map, a pose of both hands side by side, and the grasps of
-//! a calibration. Pure: no GPU here; `crate::render` draws the frames.
+//! a calibration. Pure: no GPU here; `glovemap_render` draws the frames.
 
 use std::collections::HashMap;
 use std::sync::Arc;
 
 use glam::DVec3;
 
-use crate::calibrate::{robot_theta, Calibration, CONE_COS};
-use crate::contact::{grasp_report, ContactOptions, GraspGeometry};
-use crate::glove::{Grasp, Profile, THUMB_SENSORS};
-use crate::hand::{Hand, HandError};
-use crate::kinematics::Chain;
-use crate::mapping::{index_joints, ThumbMap};
-use crate::scene::{
+use crate::{
     axes, chain_primitives, grasp_primitives, ground_grid, Camera, Color, Colormap, Frame, Label,
     Legend, Marker, PointCloud, PointData, Primitive, Role, Scene, View, BACKGROUND, TIP_COLOR,
 };
-use crate::workspace::{Sampling, Workspace};
+use glovemap_core::calibrate::{robot_theta, Calibration, CONE_COS};
+use glovemap_core::contact::{grasp_report, ContactOptions, GraspGeometry};
+use glovemap_core::glove::{Grasp, Profile, THUMB_SENSORS};
+use glovemap_core::hand::{Hand, HandError};
+use glovemap_core::kinematics::Chain;
+use glovemap_core::mapping::{index_joints, ThumbMap};
+use glovemap_core::workspace::{Sampling, Workspace};
 
 /// Why a scene cannot be built.
 #[derive(Debug, thiserror::Error)]
@@ -332,7 +332,7 @@ pub fn workspaces(
         size_px: size,
     };
     let all: Vec<DVec3> = ws.points.iter().chain(&mapped).copied().collect();
-    let (lo, hi) = crate::workspace::bounds(&all);
+    let (lo, hi) = glovemap_core::workspace::bounds(&all);
     let mut s = Scene {
         clouds: vec![
             solid(shadow_only, SHADOW_ONLY),
@@ -380,7 +380,7 @@ pub struct RobotGrasp {
     /// One line: distance, angle, outcome.
     pub caption: String,
     /// The contact report.
-    pub report: crate::contact::ContactReport,
+    pub report: glovemap_core::contact::ContactReport,
     /// Thumb joints (model convention, clamped).
     pub thumb: [f64; 5],
     /// Index joints (model convention, safe).
@@ -461,7 +461,7 @@ pub fn robot_grasp(
     }
     let caption = format!(
         "{} mm: {:.1} mm apart, {:.0} deg, {}",
-        crate::glove::fmt_num(object_mm),
+        glovemap_core::glove::fmt_num(object_mm),
         r.tip_distance_mm,
         r.normal_angle_deg,
         r.outcome.name()
@@ -480,8 +480,8 @@ pub fn robot_grasp(
 /// simulated hand, thumb angles RT, ABD, MPJ, IJ and index angles clamped to the
 /// model's ranges), with tip marker and pad normals.
 pub fn human_hand_scene(profile: &Profile, readings: &[f64; 8]) -> Scene {
-    let (thumb, index) = crate::sim::average_hand();
-    let geo = crate::sim::geometry_for(crate::sim::HAND_LENGTH_MEAN);
+    let (thumb, index) = glovemap_core::sim::average_hand();
+    let geo = glovemap_core::sim::geometry_for(glovemap_core::sim::HAND_LENGTH_MEAN);
     let ta = profile.thumb_angles(&[readings[0], readings[1], readings[2], readings[3]]);
     let ia = profile.index_angles(&[readings[4], readings[5], readings[6], readings[7]]);
     let qt = thumb.clamp(&ta);
@@ -577,7 +577,7 @@ pub fn pose(
         ],
         title: Some(format!(
             "Pose: {} mm object",
-            crate::glove::fmt_num(object_mm)
+            glovemap_core::glove::fmt_num(object_mm)
         )),
         legend: Some(Legend {
             title: "friction cone".into(),
@@ -633,7 +633,7 @@ pub fn calibration(
             scene,
             caption: Some(format!(
                 "{} mm: err {:.1} mm, {:.0} deg{}",
-                crate::glove::fmt_num(g.object_mm),
+                glovemap_core::glove::fmt_num(g.object_mm),
                 err,
                 cos.acos().to_degrees(),
                 if cos <= CONE_COS + 1e-9 {

@@ -1,4 +1,4 @@
-//! The wgpu renderer: draws [`crate::scene::Frame`]s, plain scene data, and
+//! The wgpu renderer: draws [`glovemap_scene::Frame`]s, plain scene data, and
 //! knows nothing of gloves or calibration. Headless rendering to an image (PNG)
 //! and drawing into a texture (the viewer) share one code path.
 //!
@@ -6,10 +6,11 @@
 //! sRGB bytes, are converted to linear f32 on upload, and the render target
 //! (`Rgba8UnormSrgb`) encodes them back.
 
+#![warn(missing_docs)]
+
 mod gpu;
 mod mesh;
 pub mod overlay;
-pub mod snapshot;
 
 use std::collections::HashMap;
 use std::sync::{Arc, Weak};
@@ -20,8 +21,8 @@ use wgpu::util::DeviceExt;
 
 pub use gpu::{Gpu, GpuError};
 
-use crate::plot::Canvas;
-use crate::scene::{Color, Frame, PointData, Primitive, Scene, View};
+use glovemap_scene::raster::Canvas;
+use glovemap_scene::{Color, Frame, PointData, Primitive, Scene, View};
 
 /// The colour format of every target.
 pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;

@@ -6,11 +6,11 @@
 /// manual's generic profile, the bundled one, so the defaults fit together.
 pub const CALIBRATION_SESSION: (&str, &str) = (
     "assets/sessions/example-calibration.csv",
-    include_str!("../assets/sessions/example-calibration.csv"),
+    include_str!("../../assets/sessions/example-calibration.csv"),
 );
 
 /// The example test session of the same subject: 25, 50, 75 mm, five trials each.
 pub const TEST_SESSION: (&str, &str) = (
     "assets/sessions/example-test.csv",
-    include_str!("../assets/sessions/example-test.csv"),
+    include_str!("../../assets/sessions/example-test.csv"),
 );

@@ -10,7 +10,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::plot::Canvas;
+use glovemap::scene::raster::Canvas;
 
 /// Tolerances of a comparison.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -117,7 +117,7 @@ fn sibling(golden: &Path, suffix: &str) -> PathBuf {
 pub fn check(image: &Canvas, golden: &Path, t: Tolerance) -> Result<Comparison, String> {
     let update = std::env::var("GLOVEMAP_UPDATE_SNAPSHOTS").ok();
     let write = |p: &Path, c: &Canvas| {
-        crate::files::write_atomic(p, &c.to_png()).map_err(|e| e.to_string())
+        glovemap::files::write_atomic(p, &c.to_png()).map_err(|e| e.to_string())
     };
     if update.as_deref().is_some_and(|v| v != "missing") || (update.is_some() && !golden.exists()) {
         write(golden, image)?;
