@@ -20,7 +20,14 @@ fn bench(c: &mut Criterion) {
     let cal = calibrate::calibrate(&p, &profile, Metric::Minimax, &Options::default());
     let g = &session.grasps()[4];
     let readings = g.readings();
-    let mut frame = figures::pose(&hand, &profile, &cal.map, &readings, g.object_mm).expect("pose");
+    let mut frame = figures::pose(
+        &glovemap::pose::RobotHand::new(&hand).expect("hand"),
+        &profile,
+        &cal.map,
+        &readings,
+        g.object_mm,
+    )
+    .expect("pose");
     let ws = figures::shadow_workspace(ShadowLimits::Hardware, 200_000, 1).expect("workspace");
     let cloud = ws.views[0].scene.clouds[0].clone();
     frame.views[1].scene.clouds.push(cloud.clone());

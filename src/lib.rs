@@ -15,7 +15,7 @@
 pub use glovemap_core as core;
 pub use glovemap_core::{
     assets, calibrate, conic, contact, evaluate, files, glove, hand, kinematics, mapping, pinch,
-    sim, stream, study, workspace,
+    pose, sim, stream, study, workspace,
 };
 pub use glovemap_io as io;
 pub use glovemap_render as render;

@@ -194,7 +194,12 @@ fn pad_distances_agree_with_the_papers_point_distances_within_the_pad_geometry()
     let mut diffs = Vec::new();
     for g in &grasps {
         let c = g.contact.as_ref().unwrap();
-        let (pt, nt, pf, nf) = g.tips;
+        let (pt, nt, pf, nf) = (
+            g.pose.thumb_tip,
+            g.pose.thumb_normal,
+            g.pose.ff_tip,
+            g.pose.ff_normal,
+        );
         let d = (pt - pf).length();
         let u = (pt - pf) / d;
         let lower = d - rt * (1.0 + nt.dot(u)) - rf * (1.0 - nf.dot(u));

@@ -78,11 +78,24 @@ fn frames() -> Vec<(&'static str, Frame)> {
         ),
         (
             "pose",
-            figures::pose(&hand, &profile, &cal.map, &test_readings(50.0), 50.0).unwrap(),
+            figures::pose(
+                &glovemap::pose::RobotHand::new(&hand).unwrap(),
+                &profile,
+                &cal.map,
+                &test_readings(50.0),
+                50.0,
+            )
+            .unwrap(),
         ),
         (
             "calibration",
-            figures::calibration(&hand, &profile, &cal, &session.grasps()).unwrap(),
+            figures::calibration(
+                &glovemap::pose::RobotHand::new(&hand).unwrap(),
+                &profile,
+                &cal,
+                &session.grasps(),
+            )
+            .unwrap(),
         ),
     ]
 }
@@ -162,7 +175,14 @@ fn near(a: [u8; 3], b: [u8; 3], tol: u8) -> bool {
 fn the_thumb_tip_pixel_has_the_tip_colour_in_both_views() {
     let (hand, profile, cal, _) = calibration();
     let readings = test_readings(50.0);
-    let mut frame = figures::pose(&hand, &profile, &cal.map, &readings, 50.0).unwrap();
+    let mut frame = figures::pose(
+        &glovemap::pose::RobotHand::new(&hand).unwrap(),
+        &profile,
+        &cal.map,
+        &readings,
+        50.0,
+    )
+    .unwrap();
     frame.title = None;
     frame.legend = None;
     for v in &mut frame.views {
@@ -174,7 +194,7 @@ fn the_thumb_tip_pixel_has_the_tip_colour_in_both_views() {
     let img = r.render_image(&gpu, &frame, w, h, false).unwrap();
     let thumb = &hand.chain("thumb").unwrap().chain;
     let robot_tip = thumb
-        .tip_frame(&calibrate::robot_theta(
+        .tip_frame(&glovemap::pose::thumb_joints(
             thumb,
             &cal.map,
             &[readings[0], readings[1], readings[2], readings[3]],
@@ -269,7 +289,14 @@ fn multisampling_renders_the_same_picture_smoother() {
         return;
     }
     let (hand, profile, cal, _) = calibration();
-    let f = figures::pose(&hand, &profile, &cal.map, &test_readings(25.0), 25.0).unwrap();
+    let f = figures::pose(
+        &glovemap::pose::RobotHand::new(&hand).unwrap(),
+        &profile,
+        &cal.map,
+        &test_readings(25.0),
+        25.0,
+    )
+    .unwrap();
     let mut r = Renderer::new(&gpu);
     let a = r.render_image(&gpu, &f, W, H, false).unwrap();
     let b = r.render_image(&gpu, &f, W, H, true).unwrap();

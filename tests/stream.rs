@@ -105,7 +105,7 @@ fn replayed_session_equals_the_offline_map() {
         let v = parse_command(line);
         assert_eq!(v["seq"].as_u64(), Some(k as u64));
         let got = joints_of(&v, &c.names);
-        let want = c.target(&cal.map, &profile, &session.frame(row));
+        let want = c.target(&cal.map, &profile, &session.readings_of(row));
         // Shortest round-trip numbers: equal to the last bit.
         assert_eq!(got, want, "frame {k}");
         assert_safe(&c, &got);

@@ -54,14 +54,14 @@ fn app() -> ViewerApp {
 fn a_slider_moves_the_shadow_thumb() {
     let mut h = harness(app());
     h.run();
-    let before = h.state().robot.as_ref().unwrap().tip;
-    let before_theta = h.state().robot.as_ref().unwrap().thumb;
+    let before = h.state().robot.as_ref().unwrap().pose.thumb_tip;
+    let before_theta = h.state().robot.as_ref().unwrap().pose.thumb;
     h.get_by_role_and_label(egui::accesskit::Role::Slider, "thumb_rotation")
         .set_value_accesskit(200.0);
     h.run();
     assert_eq!(h.state().sliders[0], 200.0);
-    let after = h.state().robot.as_ref().unwrap().tip;
-    let after_theta = h.state().robot.as_ref().unwrap().thumb;
+    let after = h.state().robot.as_ref().unwrap().pose.thumb_tip;
+    let after_theta = h.state().robot.as_ref().unwrap().pose.thumb;
     assert!(
         (after - before).length() > 2.0,
         "tip moved {:.2} mm",
@@ -293,13 +293,16 @@ fn the_viewer_attaches_to_a_stream_tee_and_shows_the_live_hands() {
     let (readings, object, _) = h.state().current();
     let hand = glovemap::hand::Hand::load("shadow-e-2013").unwrap();
     let thumb = &hand.chain("thumb").unwrap().chain;
-    let want = glovemap::calibrate::robot_theta(
+    let want = glovemap::pose::thumb_joints(
         thumb,
         &h.state().map,
         &[readings[0], readings[1], readings[2], readings[3]],
     );
     let robot = h.state().robot.as_ref().unwrap();
-    assert_eq!(robot.thumb, want, "the Shadow thumb follows the live frame");
+    assert_eq!(
+        robot.pose.thumb, want,
+        "the Shadow thumb follows the live frame"
+    );
     assert_eq!(robot.report.object_mm, object);
     assert!(readings.iter().all(|v| (0.0..=255.0).contains(v)));
 }

@@ -8,12 +8,13 @@ use serde_json::json;
 use glovemap::assets;
 use glovemap::calibrate::certify::Reach;
 use glovemap::calibrate::identify::Determined;
-use glovemap::calibrate::{self, robot_theta, Calibration, GraspCheck, Metric, Options, Problem};
-use glovemap::contact::{grasp_report, ContactOptions, GraspGeometry};
+use glovemap::calibrate::{self, Calibration, GraspCheck, Metric, Options, Problem};
+use glovemap::contact::ContactOptions;
 use glovemap::evaluate::{robot_grasps, summarize};
 use glovemap::glove::Grasp;
 use glovemap::glove::{self, Profile, Session};
 use glovemap::hand::Hand;
+use glovemap::pose::RobotHand;
 
 use crate::cli::BadInput;
 
@@ -465,12 +466,16 @@ pub fn grasp(a: GraspArgs) -> Result<()> {
     let cal = Calibration::from_file(&a.calibration)?;
     let hand = Hand::load(&a.hand)?;
     let profile = Profile::load(a.glove.as_deref())?;
-    let geo = GraspGeometry::of_hand(&hand).ok_or_else(|| {
+    let robot = RobotHand::new(&hand)?;
+    let no_geometry = || {
         BadInput(format!(
             "hand `{}` has no collision geometry for `thumb` and `ff`",
             hand.name
         ))
-    })?;
+    };
+    if robot.geometry.is_none() {
+        return Err(no_geometry().into());
+    }
     let (grasp, source) = match &a.readings {
         Some(text) => {
             let v = crate::cli::parse_list(text, "--readings")?;
@@ -505,30 +510,20 @@ pub fn grasp(a: GraspArgs) -> Result<()> {
             (g, source)
         }
     };
-    let thumb = hand.chain("thumb")?;
-    let ff = hand.chain("ff")?;
-    let qf = glovemap::mapping::index_joints(&profile, ff, &grasp.index);
-    let qt = robot_theta(&thumb.chain, &cal.map, &grasp.thumb);
+    let pose = robot.pose(&profile, &cal.map, &grasp.readings());
     let options = ContactOptions {
         friction: a.friction,
         ..ContactOptions::default()
     };
-    let names = (thumb.hardware_names(), ff.hardware_names());
-    let r = grasp_report(
-        &thumb.chain,
-        &qt,
-        &ff.chain,
-        &qf,
-        a.object_mm,
-        &geo,
-        (&names.0, &names.1),
-        &options,
-    );
+    let r = robot
+        .contact(&pose, a.object_mm, &options)
+        .ok_or_else(no_geometry)?;
+    let names = robot.names();
     if a.json {
         println!("{}", serde_json::to_string_pretty(&r)?);
         return Ok(());
     }
-    let hw = thumb.to_hardware(&qt);
+    let hw = robot.thumb_hardware(&pose);
     println!(
         "grasp of {} mm from {source}, {} calibration",
         glove::fmt_num(a.object_mm),
@@ -549,7 +544,7 @@ pub fn grasp(a: GraspArgs) -> Result<()> {
         names
             .1
             .iter()
-            .zip(&qf)
+            .zip(&pose.ff)
             .map(|(n, v)| format!("{n} {v:+.3}"))
             .collect::<Vec<_>>()
             .join("  ")

@@ -9,6 +9,7 @@ use glovemap::assets;
 use glovemap::calibrate::{self, Calibration, Metric, Options, Problem};
 use glovemap::glove::{Profile, Session};
 use glovemap::hand::Hand;
+use glovemap::pose::RobotHand;
 use glovemap::render::{Gpu, Renderer};
 use glovemap::scene::figures::{self, ShadowLimits, SCENES};
 use glovemap::scene::Frame;
@@ -161,7 +162,13 @@ pub fn build_frame(a: &RenderArgs) -> Result<Frame> {
                     g.readings()
                 }
             };
-            figures::pose(&hand, &profile, &cal.map, &readings, a.object_mm)?
+            figures::pose(
+                &RobotHand::new(&hand)?,
+                &profile,
+                &cal.map,
+                &readings,
+                a.object_mm,
+            )?
         }
         "calibration" => {
             let hand = Hand::load("shadow-e-2013")?;
@@ -174,7 +181,7 @@ pub fn build_frame(a: &RenderArgs) -> Result<Frame> {
                     calibrate::calibrate(&problem, &profile, Metric::Minimax, &Options::default())
                 }
             };
-            figures::calibration(&hand, &profile, &cal, &session.grasps())?
+            figures::calibration(&RobotHand::new(&hand)?, &profile, &cal, &session.grasps())?
         }
         other => {
             return Err(bad(format!(

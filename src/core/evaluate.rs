@@ -1,13 +1,12 @@
 //! Applying a calibration to a test session: what the robot's fingertips do for
 //! each grasp, and the paper's Table 3 figures per object length.
 
-use glam::DVec3;
-
-use crate::calibrate::{robot_theta, CalibError, CONE_COS};
-use crate::contact::{grasp_report, ContactOptions, ContactReport, GraspGeometry, Outcome};
+use crate::calibrate::CalibError;
+use crate::contact::{ContactOptions, ContactReport, Outcome};
 use crate::glove::{Grasp, Profile};
 use crate::hand::Hand;
 use crate::mapping::ThumbMap;
+use crate::pose::{RobotHand, RobotPose};
 
 /// The robot's pinch for one test grasp.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -24,15 +23,9 @@ pub struct RobotGrasp {
     pub error_mm: f64,
     /// Normals 120°–180° apart.
     pub in_friction_cone: bool,
-    /// Thumb joints J1..J5 (model convention, clamped).
+    /// The robot's pose: joints, tips, normals.
     #[serde(skip)]
-    pub thumb: [f64; 5],
-    /// FF joints FFJ4..FFJ1.
-    #[serde(skip)]
-    pub ff: Vec<f64>,
-    /// Thumb tip and normal, FF tip and normal.
-    #[serde(skip)]
-    pub tips: (DVec3, DVec3, DVec3, DVec3),
+    pub pose: RobotPose,
     /// The contact report (when the hand has collision geometry).
     pub contact: Option<ContactReport>,
 }
@@ -89,16 +82,11 @@ pub fn robot_grasps(
     map: &ThumbMap,
     grasps: &[Grasp],
 ) -> Result<Vec<RobotGrasp>, CalibError> {
-    let chain = |n: &str| {
-        hand.chain(n).map_err(|_| CalibError::Hand {
-            hand: hand.name.clone(),
-            chain: n.into(),
-        })
-    };
-    let thumb = chain("thumb")?;
-    let ff = chain("ff")?;
-    let geometry = GraspGeometry::of_hand(hand);
-    let names = (thumb.hardware_names(), ff.hardware_names());
+    let robot = RobotHand::new(hand).map_err(|e| CalibError::Hand {
+        hand: hand.name.clone(),
+        chain: "thumb, ff".into(),
+        source: Some(Box::new(e)),
+    })?;
     let options = ContactOptions::default();
     grasps
         .iter()
@@ -108,34 +96,16 @@ pub fn robot_grasps(
                     what: format!("grasp of {} mm", g.object_mm),
                 });
             }
-            let q = crate::mapping::index_joints(profile, ff, &g.index);
-            let (f, zf) = ff.chain.tip_and_normal(&q);
-            let th = robot_theta(&thumb.chain, map, &g.thumb);
-            let (t, zt) = thumb.chain.tip_and_normal(&th);
-            let cos = zt.dot(zf).clamp(-1.0, 1.0);
-            let contact = geometry.as_ref().map(|geo| {
-                grasp_report(
-                    &thumb.chain,
-                    &th,
-                    &ff.chain,
-                    &q,
-                    g.object_mm,
-                    geo,
-                    (&names.0, &names.1),
-                    &options,
-                )
-            });
+            let pose = robot.pose(profile, map, &g.readings());
             Ok(RobotGrasp {
                 object_mm: g.object_mm,
                 trial: g.trial,
-                distance_mm: (t - f).length(),
-                normal_angle_deg: cos.acos().to_degrees(),
-                error_mm: (t - (f + g.object_mm * zf)).length(),
-                in_friction_cone: cos <= CONE_COS + 1e-9,
-                thumb: th,
-                ff: q,
-                tips: (t, zt, f, zf),
-                contact,
+                distance_mm: pose.distance_mm(),
+                normal_angle_deg: pose.normal_angle_deg(),
+                error_mm: pose.error_mm(g.object_mm),
+                in_friction_cone: pose.in_cone(),
+                contact: robot.contact(&pose, g.object_mm, &options),
+                pose,
             })
         })
         .collect()

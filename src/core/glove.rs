@@ -144,8 +144,8 @@ pub struct Grasp {
     pub first_line: usize,
 }
 
-/// Readings of the eight sensors of one glove frame, in [`SENSORS`] order.
-pub type Frame = [f64; 8];
+/// The eight sensors' readings of one glove sample, in [`SENSORS`] order.
+pub type Readings = [f64; 8];
 
 fn sensor_known(name: &str) -> bool {
     // Other CyberGlove sensors may be present: accept any lower-case identifier.
@@ -157,7 +157,7 @@ fn sensor_known(name: &str) -> bool {
 
 impl Grasp {
     /// The eight mean readings in [`SENSORS`] order (thumb, then index).
-    pub fn readings(&self) -> Frame {
+    pub fn readings(&self) -> Readings {
         let (t, i) = (self.thumb, self.index);
         [t[0], t[1], t[2], t[3], i[0], i[1], i[2], i[3]]
     }
@@ -362,7 +362,7 @@ impl Session {
     }
 
     /// A session in memory with the eight sensors, from frames.
-    pub fn from_frames(comments: Vec<String>, grasps: &[(f64, u32, Vec<Frame>)]) -> Session {
+    pub fn from_frames(comments: Vec<String>, grasps: &[(f64, u32, Vec<Readings>)]) -> Session {
         let mut rows = Vec::new();
         for (object_mm, trial, frames) in grasps {
             for (k, f) in frames.iter().enumerate() {
@@ -390,7 +390,7 @@ impl Session {
     }
 
     /// The eight used readings of a row, in [`SENSORS`] order.
-    pub fn frame(&self, row: &Row) -> Frame {
+    pub fn readings_of(&self, row: &Row) -> Readings {
         let mut f = [0.0; 8];
         for (k, s) in SENSORS.iter().enumerate() {
             if let Some(i) = self.sensor_index(s) {
@@ -404,7 +404,7 @@ impl Session {
     pub fn grasps(&self) -> Vec<Grasp> {
         let mut out: Vec<(Grasp, [f64; 8])> = Vec::new();
         for row in &self.rows {
-            let f = self.frame(row);
+            let f = self.readings_of(row);
             let key = (row.object_mm, row.trial);
             let pos = out.iter().position(|(g, _)| (g.object_mm, g.trial) == key);
             let (g, sum) = match pos {

@@ -18,6 +18,7 @@ pub mod hand;
 pub mod kinematics;
 pub mod mapping;
 pub mod pinch;
+pub mod pose;
 pub mod sim;
 pub mod stream;
 pub mod study;

@@ -33,12 +33,12 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
-use crate::calibrate::robot_theta;
-use crate::glove::{Frame, Profile, SensorCal, Session, SENSORS};
+use crate::glove::{Profile, Readings, SensorCal, Session, SENSORS};
 use crate::hand::Hand;
 use crate::kinematics::{Chain, Joint};
 use crate::mapping::ThumbMap;
 use crate::pinch::{solve_pinch, PinchOptions};
+use crate::pose::thumb_joints;
 
 /// Mean hand length of the paper's subjects, mm.
 pub const HAND_LENGTH_MEAN: f64 = 204.2;
@@ -480,7 +480,7 @@ impl Subject {
         ideal: &[f64; 8],
         slipped: bool,
         rng: &mut ChaCha8Rng,
-    ) -> Vec<Frame> {
+    ) -> Vec<Readings> {
         let per_count: [f64; 8] = std::array::from_fn(|k| 1.0 / self.glove.gain[k].abs().max(1e-6));
         let trial: [f64; 8] =
             std::array::from_fn(|k| normal(rng, 1.5f64.to_radians()) * per_count[k]);
@@ -570,7 +570,7 @@ pub struct SubjectData {
 }
 
 /// One recorded grasp: object, trial, samples.
-type Recorded = (f64, u32, Vec<Frame>);
+type Recorded = (f64, u32, Vec<Readings>);
 
 /// Why a simulation could not be made.
 #[derive(Debug, thiserror::Error)]
@@ -603,15 +603,17 @@ pub fn simulate_subject(
     let subject = Subject::draw(id, seed);
     let thumb = hand
         .chain("thumb")
-        .map_err(|_| crate::calibrate::CalibError::Hand {
+        .map_err(|e| crate::calibrate::CalibError::Hand {
             hand: hand.name.clone(),
             chain: "thumb".into(),
+            source: Some(Box::new(e)),
         })?;
     let ff = hand
         .chain("ff")
-        .map_err(|_| crate::calibrate::CalibError::Hand {
+        .map_err(|e| crate::calibrate::CalibError::Hand {
             hand: hand.name.clone(),
             chain: "ff".into(),
+            source: Some(Box::new(e)),
         })?;
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x005e_ed0f_91a5);
     rng.set_stream(id as u64);
@@ -648,7 +650,7 @@ pub fn simulate_subject(
                     let (natural, q_nat) = subject.robot_pinch(l, &thumb.chain, ff, rng);
                     let (beta, q_ff) =
                         exact_pinch(&thumb.chain, ff, &truth, l, &beta_h, &natural, &q_nat);
-                    let th = robot_theta(&thumb.chain, &truth, &beta);
+                    let th = thumb_joints(&thumb.chain, &truth, &beta);
                     let (pt, zt) = thumb.chain.tip_and_normal(&th);
                     let (pf, zf) = ff.chain.tip_and_normal(&q_ff);
                     let miss = (pt - (pf + l * zf)).length()
@@ -672,7 +674,7 @@ pub fn simulate_subject(
                         .raw(q_ff[k]);
                 }
                 grasps.push((l, trial, subject.record_readings(&ideal, slipped, rng)));
-                let robot_thumb = robot_theta(&thumb.chain, &truth, &beta);
+                let robot_thumb = thumb_joints(&thumb.chain, &truth, &beta);
                 let (tip, zt) = thumb.chain.tip_and_normal(&robot_thumb);
                 let (pf, zf) = ff.chain.tip_and_normal(&q_ff);
                 let (human_thumb, _) = subject.glove.angles(&ideal);
@@ -744,7 +746,7 @@ fn exact_pinch(
     let residuals = |x: &[f64; 8]| -> [f64; 24] {
         let beta = [x[0], x[1], x[2], x[3]];
         let q: Vec<f64> = ff.make_safe(&x[4..8]);
-        let th = robot_theta(thumb, truth, &beta);
+        let th = thumb_joints(thumb, truth, &beta);
         let (pt, zt) = thumb.tip_and_normal(&th);
         let (pf, zf) = ff.chain.tip_and_normal(&q);
         let e = pt - (pf + l * zf);

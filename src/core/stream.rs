@@ -9,9 +9,10 @@
 
 use std::fmt::Write as _;
 
-use crate::glove::{Frame, Profile, RAW_MAX, SENSORS};
-use crate::hand::{Hand, HandChain};
-use crate::mapping::{index_joints, ThumbMap};
+use crate::glove::{Profile, Readings, RAW_MAX, SENSORS};
+use crate::hand::Hand;
+use crate::mapping::ThumbMap;
+use crate::pose::RobotHand;
 
 /// Joints of a command: the thumb's THJ1..THJ5, then the index's FFJ1..FFJ4
 /// (robot names, FORMATS.md order).
@@ -63,7 +64,7 @@ impl DropReason {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GloveFrame {
     /// The eight readings in [`SENSORS`] order, counts.
-    pub readings: Frame,
+    pub readings: Readings,
     /// The sender's time stamp (`t_s`), if it gave one.
     pub t_s: Option<f64>,
     /// The sender's sequence number (`seq`), if it gave one: passed through as
@@ -300,10 +301,9 @@ pub const DEFAULT_VELOCITY: f64 = 2.0;
 /// The chains a stream drives and their command order.
 #[derive(Debug, Clone)]
 pub struct RobotChains {
-    /// The thumb (Table 2 joints J1..J5 = THJ5..THJ1).
-    pub thumb: HandChain,
-    /// The first finger (FFJ4..FFJ1 in chain order).
-    pub ff: HandChain,
+    /// The thumb (Table 2 joints J1..J5 = THJ5..THJ1) and the first finger
+    /// (FFJ4..FFJ1 in chain order): the robot the readings pose.
+    pub robot: RobotHand,
     /// Robot joint names in command order.
     pub names: [String; N_JOINTS],
     /// For command slot k: (true for thumb / false for ff, index in that chain).
@@ -328,10 +328,9 @@ impl RobotChains {
             hand: hand.name.clone(),
             message: m,
         };
-        let thumb = hand.chain("thumb").map_err(|e| err(e.to_string()))?.clone();
-        let ff = hand.chain("ff").map_err(|e| err(e.to_string()))?.clone();
-        let tn = thumb.hardware_names();
-        let fnames = ff.hardware_names();
+        let robot = RobotHand::new(hand).map_err(|e| err(e.to_string()))?;
+        let tn = robot.thumb.hardware_names();
+        let fnames = robot.ff.hardware_names();
         let wanted: [&str; N_JOINTS] = [
             "THJ1", "THJ2", "THJ3", "THJ4", "THJ5", "FFJ1", "FFJ2", "FFJ3", "FFJ4",
         ];
@@ -349,8 +348,7 @@ impl RobotChains {
             };
         }
         Ok(RobotChains {
-            thumb,
-            ff,
+            robot,
             names: wanted.map(String::from),
             slots,
         })
@@ -360,7 +358,11 @@ impl RobotChains {
     pub fn limits(&self) -> [(f64, f64); N_JOINTS] {
         std::array::from_fn(|k| {
             let (is_thumb, i) = self.slots[k];
-            let c = if is_thumb { &self.thumb } else { &self.ff };
+            let c = if is_thumb {
+                &self.robot.thumb
+            } else {
+                &self.robot.ff
+            };
             match &c.hardware {
                 Some(h) => (h[i].lower, h[i].upper),
                 None => (c.chain.joints[i].lower, c.chain.joints[i].upper),
@@ -372,7 +374,11 @@ impl RobotChains {
     pub fn velocities(&self) -> [f64; N_JOINTS] {
         std::array::from_fn(|k| {
             let (is_thumb, i) = self.slots[k];
-            let c = if is_thumb { &self.thumb } else { &self.ff };
+            let c = if is_thumb {
+                &self.robot.thumb
+            } else {
+                &self.robot.ff
+            };
             c.hardware
                 .as_ref()
                 .and_then(|h| h[i].velocity)
@@ -383,8 +389,8 @@ impl RobotChains {
     /// Model joint values (thumb chain order, ff chain order) → command order,
     /// robot convention.
     pub fn to_command(&self, thumb_q: &[f64], ff_q: &[f64]) -> [f64; N_JOINTS] {
-        let th = self.thumb.to_hardware(thumb_q);
-        let ff = self.ff.to_hardware(ff_q);
+        let th = self.robot.thumb.to_hardware(thumb_q);
+        let ff = self.robot.ff.to_hardware(ff_q);
         std::array::from_fn(|k| {
             let (is_thumb, i) = self.slots[k];
             if is_thumb {
@@ -397,8 +403,8 @@ impl RobotChains {
 
     /// Command order, robot convention → model values (thumb, ff).
     pub fn from_command(&self, cmd: &[f64; N_JOINTS]) -> (Vec<f64>, Vec<f64>) {
-        let mut th = vec![0.0; self.thumb.chain.dof()];
-        let mut ff = vec![0.0; self.ff.chain.dof()];
+        let mut th = vec![0.0; self.robot.thumb.chain.dof()];
+        let mut ff = vec![0.0; self.robot.ff.chain.dof()];
         for k in 0..N_JOINTS {
             let (is_thumb, i) = self.slots[k];
             if is_thumb {
@@ -407,25 +413,25 @@ impl RobotChains {
                 ff[i] = cmd[k];
             }
         }
-        (self.thumb.from_hardware(&th), self.ff.from_hardware(&ff))
+        (
+            self.robot.thumb.from_hardware(&th),
+            self.robot.ff.from_hardware(&ff),
+        )
     }
 
     /// The command a frame maps to before any filtering: the thumb through the
     /// map, clamped to the limits; the index through the profile, clamped, with
     /// the couplings (FFJ1 ≤ FFJ2). This is the calibration applied offline.
-    pub fn target(&self, map: &ThumbMap, profile: &Profile, f: &Frame) -> [f64; N_JOINTS] {
-        let beta = [f[0], f[1], f[2], f[3]];
-        let index = [f[4], f[5], f[6], f[7]];
-        let th = crate::calibrate::robot_theta(&self.thumb.chain, map, &beta);
-        let ff = index_joints(profile, &self.ff, &index);
-        self.to_command(&th, &ff)
+    pub fn target(&self, map: &ThumbMap, profile: &Profile, f: &Readings) -> [f64; N_JOINTS] {
+        let pose = self.robot.pose(profile, map, f);
+        self.to_command(&pose.thumb, &pose.ff)
     }
 
     /// Makes a command safe: inside the hardware limits, couplings held.
     pub fn make_safe(&self, cmd: &[f64; N_JOINTS]) -> [f64; N_JOINTS] {
         let (th, ff) = self.from_command(cmd);
-        let th = self.thumb.make_safe(&th);
-        let ff = self.ff.make_safe(&ff);
+        let th = self.robot.thumb.make_safe(&th);
+        let ff = self.robot.ff.make_safe(&ff);
         let mut out = self.to_command(&th, &ff);
         // Belt and braces against rounding in the model↔hardware conversion.
         for (v, (lo, hi)) in out.iter_mut().zip(self.limits()) {

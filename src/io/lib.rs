@@ -172,7 +172,7 @@ fn spawn_source(src: Source, start: Instant, tx: SyncSender<Msg>) -> Result<(), 
                         }
                     }
                     let f = GloveFrame {
-                        readings: session.frame(row),
+                        readings: session.readings_of(row),
                         t_s: Some(t),
                         seq: None,
                     };
@@ -465,7 +465,7 @@ pub fn feed(
         }
         let row = &session.rows[k % session.rows.len()];
         let f = GloveFrame {
-            readings: session.frame(row),
+            readings: session.readings_of(row),
             t_s: Some(k as f64 * period),
             seq: Some(k as u64),
         };

@@ -12,12 +12,15 @@ use crate::{
     axes, chain_primitives, grasp_primitives, ground_grid, Camera, Color, Colormap, Frame, Label,
     Legend, Marker, PointCloud, PointData, Primitive, Role, Scene, View, BACKGROUND, TIP_COLOR,
 };
-use glovemap_core::calibrate::{robot_theta, Calibration, CONE_COS};
-use glovemap_core::contact::{grasp_report, ContactOptions, GraspGeometry};
+use glovemap_core::calibrate::Calibration;
+use glovemap_core::contact::ContactOptions;
+use glovemap_core::contact::ContactReport;
+use glovemap_core::glove::Readings;
 use glovemap_core::glove::{Grasp, Profile, THUMB_SENSORS};
 use glovemap_core::hand::{Hand, HandError};
 use glovemap_core::kinematics::Chain;
-use glovemap_core::mapping::{index_joints, ThumbMap};
+use glovemap_core::mapping::ThumbMap;
+use glovemap_core::pose::{thumb_joints, RobotHand, RobotPose};
 use glovemap_core::workspace::{Sampling, Workspace};
 
 /// Why a scene cannot be built.
@@ -235,7 +238,7 @@ pub fn mapped_human_workspace(
                     .raw(a.get(k).copied().unwrap_or(0.0))
                     .clamp(0.0, 255.0)
             });
-            let th = robot_theta(shadow, map, &beta);
+            let th = thumb_joints(shadow, map, &beta);
             shadow.tip_frame(&th).translation
         })
         .collect())
@@ -379,73 +382,59 @@ pub struct RobotGrasp {
     pub scene: Scene,
     /// One line: distance, angle, outcome.
     pub caption: String,
+    /// The robot's pose: joints, tips, normals.
+    pub pose: RobotPose,
     /// The contact report.
-    pub report: glovemap_core::contact::ContactReport,
-    /// Thumb joints (model convention, clamped).
-    pub thumb: [f64; 5],
-    /// Index joints (model convention, safe).
-    pub ff: Vec<f64>,
-    /// Thumb tip, mm.
-    pub tip: DVec3,
+    pub report: ContactReport,
 }
 
 /// One robot grasp: the readings through the map and the profile, the contact
 /// report, and its primitives with a tip marker. Returns the scene and a caption.
 pub fn robot_grasp_scene(
-    hand: &Hand,
+    robot: &RobotHand,
     profile: &Profile,
     map: &ThumbMap,
-    readings: &[f64; 8],
+    readings: &Readings,
     object_mm: f64,
 ) -> Result<(Scene, String), SceneError> {
-    let g = robot_grasp(hand, profile, map, readings, object_mm)?;
+    let g = robot_grasp(robot, profile, map, readings, object_mm)?;
     Ok((g.scene, g.caption))
 }
 
 /// [`robot_grasp_scene`] with the numbers.
 pub fn robot_grasp(
-    hand: &Hand,
+    robot: &RobotHand,
     profile: &Profile,
     map: &ThumbMap,
-    readings: &[f64; 8],
+    readings: &Readings,
     object_mm: f64,
 ) -> Result<RobotGrasp, SceneError> {
-    let thumb = hand.chain("thumb")?;
-    let ff = hand.chain("ff")?;
-    let geo = GraspGeometry::of_hand(hand).ok_or_else(|| SceneError::Missing {
-        hand: hand.name.clone(),
+    let geo = robot.geometry.as_ref().ok_or_else(|| SceneError::Missing {
+        hand: robot.name.clone(),
         what: "no collision geometry (geometry = {...} on its chains)".into(),
     })?;
-    let beta = [readings[0], readings[1], readings[2], readings[3]];
-    let index = [readings[4], readings[5], readings[6], readings[7]];
-    let qt = robot_theta(&thumb.chain, map, &beta);
-    let qf = index_joints(profile, ff, &index);
-    let names = (thumb.hardware_names(), ff.hardware_names());
+    let pose = robot.pose(profile, map, readings);
     let o = ContactOptions::default();
-    let r = grasp_report(
-        &thumb.chain,
-        &qt,
-        &ff.chain,
-        &qf,
-        object_mm,
-        &geo,
-        (&names.0, &names.1),
-        &o,
-    );
+    let r = robot
+        .contact(&pose, object_mm, &o)
+        .ok_or_else(|| SceneError::Missing {
+            hand: robot.name.clone(),
+            what: "no collision geometry".into(),
+        })?;
     let mut s = Scene {
         primitives: grasp_primitives(
-            &thumb.chain,
-            &qt,
-            &ff.chain,
-            &qf,
-            &geo,
-            (&names.0, &names.1),
+            &robot.thumb.chain,
+            &pose.thumb,
+            &robot.ff.chain,
+            &pose.ff,
+            geo,
+            robot.names(),
             &r,
             &o,
         ),
         ..Scene::default()
     };
-    let (tip, _) = thumb.chain.tip_and_normal(&qt);
+    let tip = pose.thumb_tip;
     s.markers.push(Marker {
         position: tip,
         diameter_px: 9.0,
@@ -469,10 +458,8 @@ pub fn robot_grasp(
     Ok(RobotGrasp {
         scene: s,
         caption,
+        pose,
         report: r,
-        thumb: qt,
-        ff: qf,
-        tip,
     })
 }
 
@@ -542,10 +529,10 @@ fn linked_camera(scenes: &[&Scene], azimuth: f64, elevation: f64) -> Camera {
 /// The human hand and the Shadow hand side by side for the given readings and
 /// thumb map, with tips, normals, cones, the object and the contact checks.
 pub fn pose(
-    hand: &Hand,
+    robot: &RobotHand,
     profile: &Profile,
     map: &ThumbMap,
-    readings: &[f64; 8],
+    readings: &Readings,
     object_mm: f64,
 ) -> Result<Frame, SceneError> {
     if !(object_mm.is_finite() && object_mm > 0.0) {
@@ -557,9 +544,9 @@ pub fn pose(
         return Err(SceneError::Invalid(format!("reading {k} is not finite")));
     }
     let human = human_hand_scene(profile, readings);
-    let (robot, caption) = robot_grasp_scene(hand, profile, map, readings, object_mm)?;
+    let (shadow, caption) = robot_grasp_scene(robot, profile, map, readings, object_mm)?;
     let cam_h = linked_camera(&[&human], -40.0, 20.0);
-    let cam_r = linked_camera(&[&robot], -40.0, 20.0);
+    let cam_r = linked_camera(&[&shadow], -40.0, 20.0);
     Ok(Frame {
         views: vec![
             View {
@@ -571,7 +558,7 @@ pub fn pose(
             View {
                 rect: [0.5, 0.0, 0.5, 1.0],
                 camera: cam_r,
-                scene: robot,
+                scene: shadow,
                 caption: Some(format!("Shadow: {caption}")),
             },
         ],
@@ -597,7 +584,7 @@ pub fn pose(
 /// The grasps of a calibration session under a calibration: a grid of small
 /// views, each with its error, normal angle and outcome.
 pub fn calibration(
-    hand: &Hand,
+    robot: &RobotHand,
     profile: &Profile,
     cal: &Calibration,
     grasps: &[Grasp],
@@ -609,17 +596,10 @@ pub fn calibration(
     let cols = (n as f64).sqrt().ceil() as usize;
     let rows = n.div_ceil(cols);
     let mut views = Vec::with_capacity(n);
-    let ff = hand.chain("ff")?;
     for (k, g) in grasps.iter().enumerate() {
-        let readings = g.readings();
-        let (scene, _) = robot_grasp_scene(hand, profile, &cal.map, &readings, g.object_mm)?;
-        let q = index_joints(profile, ff, &g.index);
-        let (f, z) = ff.chain.tip_and_normal(&q);
-        let thumb = &hand.chain("thumb")?.chain;
-        let th = robot_theta(thumb, &cal.map, &g.thumb);
-        let (t, zt) = thumb.tip_and_normal(&th);
-        let err = (t - (f + g.object_mm * z)).length();
-        let cos = zt.dot(z).clamp(-1.0, 1.0);
+        let grasp = robot_grasp(robot, profile, &cal.map, &g.readings(), g.object_mm)?;
+        let scene = grasp.scene;
+        let err = grasp.pose.error_mm(g.object_mm);
         let camera = linked_camera(&[&scene], -40.0, 20.0);
         let (c, r) = (k % cols, k / cols);
         views.push(View {
@@ -635,12 +615,8 @@ pub fn calibration(
                 "{} mm: err {:.1} mm, {:.0} deg{}",
                 glovemap_core::glove::fmt_num(g.object_mm),
                 err,
-                cos.acos().to_degrees(),
-                if cos <= CONE_COS + 1e-9 {
-                    ""
-                } else {
-                    " (cone!)"
-                }
+                grasp.pose.normal_angle_deg(),
+                if grasp.pose.in_cone() { "" } else { " (cone!)" }
             )),
         });
     }

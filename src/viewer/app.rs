@@ -16,6 +16,7 @@ use glovemap_core::calibrate::{self, Calibration, Metric, Options, Problem};
 use glovemap_core::glove::{fmt_num, Grasp, Profile, Session, SENSORS};
 use glovemap_core::hand::Hand;
 use glovemap_core::mapping::ThumbMap;
+use glovemap_core::pose::RobotHand;
 use glovemap_scene::figures::{self, ShadowLimits};
 use glovemap_scene::{Camera, Colormap, Frame, PointCloud, PointData, Scene, View, BACKGROUND};
 
@@ -98,6 +99,8 @@ type Job = Receiver<Result<(Calibration, Vec<f64>), String>>;
 /// Everything the viewer knows.
 pub struct ViewerApp {
     hand: Hand,
+    /// The Shadow hand ready to pose.
+    shadow: RobotHand,
     profile: Profile,
     profile_path: String,
     session: Session,
@@ -183,6 +186,7 @@ impl ViewerApp {
     /// The viewer with its defaults and the startup files; errors name the file.
     pub fn new(s: &Startup) -> Result<ViewerApp, String> {
         let hand = Hand::load("shadow-e-2013").map_err(|e| e.to_string())?;
+        let shadow = RobotHand::new(&hand).map_err(|e| e.to_string())?;
         let profile = Profile::load(s.glove.as_deref()).map_err(|e| e.to_string())?;
         let (session, session_name) = match &s.session {
             Some(p) => (
@@ -218,6 +222,7 @@ impl ViewerApp {
         let errors = session_errors(&hand, &profile, &session, &map);
         let mut app = ViewerApp {
             hand,
+            shadow,
             profile,
             profile_path: s
                 .glove
@@ -308,7 +313,7 @@ impl ViewerApp {
                         rows.get(self.playback.sample.min(rows.len().saturating_sub(1)))
                     {
                         return (
-                            self.session.frame(r),
+                            self.session.readings_of(r),
                             g.object_mm,
                             format!("{} line {}", self.session_name, r.line),
                         );
@@ -596,7 +601,7 @@ impl ViewerApp {
         let (readings, object_mm, _) = self.current();
         let human = figures::human_hand_scene(&self.profile, &readings);
         let robot =
-            figures::robot_grasp(&self.hand, &self.profile, &self.map, &readings, object_mm).ok();
+            figures::robot_grasp(&self.shadow, &self.profile, &self.map, &readings, object_mm).ok();
         let mut robot_scene = robot.as_ref().map(|r| r.scene.clone()).unwrap_or_default();
         let caption = robot
             .as_ref()
@@ -642,7 +647,7 @@ impl ViewerApp {
                 let mut a = rv([0.0, 0.0, 0.5, 1.0]);
                 a.caption = Some(format!("A (applied): {caption}"));
                 let rb =
-                    figures::robot_grasp(&self.hand, &self.profile, &b.map, &readings, object_mm)
+                    figures::robot_grasp(&self.shadow, &self.profile, &b.map, &readings, object_mm)
                         .ok();
                 let mut scene_b = rb.as_ref().map(|r| r.scene.clone()).unwrap_or_default();
                 scene_b.clouds = robot_scene.clouds.clone();
@@ -1010,7 +1015,10 @@ impl ViewerApp {
         let c = &r.report;
         egui::Grid::new("contact").num_columns(2).show(ui, |ui| {
             ui.label("thumb tip");
-            ui.label(format!("{:.1}, {:.1}, {:.1} mm", r.tip.x, r.tip.y, r.tip.z));
+            ui.label(format!(
+                "{:.1}, {:.1}, {:.1} mm",
+                r.pose.thumb_tip.x, r.pose.thumb_tip.y, r.pose.thumb_tip.z
+            ));
             ui.end_row();
             ui.label("tip distance");
             ui.label(format!(

@@ -47,11 +47,10 @@ mod trust;
 use crate::mapping::N_PARAMS;
 pub use file::CALIBRATION_FORMAT;
 use lm::{lm, LM_CONE_WEIGHT};
-pub use problem::{robot_theta, CouplingConflict, FingerPose, Problem, Target, LIMIT_MARGIN};
+pub use problem::{CouplingConflict, FingerPose, Problem, Target, LIMIT_MARGIN};
 use trust::{merit, run, MINIMAX_RADIUS, POLISH_RADIUS, SCALE};
 
-/// cos of the widest allowed angle between the pad normals (120°).
-pub const CONE_COS: f64 = -0.5;
+pub use crate::pose::CONE_COS;
 /// The fewest grasps a calibration accepts (17 parameters need 6 grasps of three
 /// position equations each); the paper's protocol has nine.
 pub const MIN_GRASPS: usize = 6;
@@ -77,6 +76,9 @@ pub enum CalibError {
         hand: String,
         /// The chain.
         chain: String,
+        /// The hand file's error, when there was one.
+        #[source]
+        source: Option<Box<crate::hand::HandError>>,
     },
     /// A number that must be finite is not.
     #[error("{what} is not finite")]

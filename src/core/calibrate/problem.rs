@@ -3,7 +3,7 @@
 
 use glam::DVec3;
 
-use super::{CalibError, GraspReport, CONE_COS, MIN_GRASPS};
+use super::{CalibError, GraspReport, MIN_GRASPS};
 use crate::glove::{Grasp, Profile, Session};
 use crate::hand::{Hand, HandChain};
 use crate::mapping::{index_joints, ThumbMap, NOMINAL, N_PARAMS};
@@ -121,9 +121,10 @@ impl Problem {
         finger: FingerPose,
     ) -> Result<Problem, CalibError> {
         let chain = |n: &str| {
-            hand.chain(n).cloned().map_err(|_| CalibError::Hand {
+            hand.chain(n).cloned().map_err(|e| CalibError::Hand {
                 hand: hand.name.clone(),
                 chain: n.into(),
+                source: Some(Box::new(e)),
             })
         };
         let thumb = chain("thumb")?;
@@ -132,6 +133,7 @@ impl Problem {
             return Err(CalibError::Hand {
                 hand: hand.name.clone(),
                 chain: "thumb (5 joints) / ff (4 joints)".into(),
+                source: None,
             });
         }
         let mut objects: Vec<f64> = grasps.iter().map(|g| g.object_mm).collect();
@@ -171,7 +173,7 @@ impl Problem {
 
     /// The robot's thumb joints (model convention) for thumb readings.
     pub fn theta(&self, map: &ThumbMap, beta: &[f64; 4]) -> [f64; 5] {
-        robot_theta(&self.thumb.chain, map, beta)
+        crate::pose::thumb_joints(&self.thumb.chain, map, beta)
     }
 
     /// Figures of every grasp under a map.
@@ -179,19 +181,36 @@ impl Problem {
         self.targets
             .iter()
             .map(|t| {
-                let raw = map.apply(&t.beta);
-                let th = self.theta(map, &t.beta);
-                let (p, z) = self.thumb.chain.tip_and_normal(&th);
-                let cos = z.dot(t.ff_normal).clamp(-1.0, 1.0);
+                let pose = self.pose(map, t);
                 GraspReport {
                     object_mm: t.object_mm,
-                    error_mm: (p - t.target).length(),
-                    normal_angle_deg: cos.acos().to_degrees(),
-                    in_friction_cone: cos <= CONE_COS + 1e-9,
-                    at_joint_limit: raw.iter().zip(&th).any(|(a, b)| a != b),
+                    // The problem's target, which is where Eq. 10 put it when
+                    // the problem was built (the same point as
+                    // `pose.error_mm(object_mm)` for a problem from a session).
+                    error_mm: (pose.thumb_tip - t.target).length(),
+                    normal_angle_deg: pose.normal_angle_deg(),
+                    in_friction_cone: pose.in_cone(),
+                    at_joint_limit: pose.thumb_at_limit,
                 }
             })
             .collect()
+    }
+
+    /// The robot's pose for a grasp under a map: the thumb as the robot takes
+    /// it, the first finger where the problem puts it (see [`FingerPose`]).
+    pub fn pose(&self, map: &ThumbMap, t: &Target) -> crate::pose::RobotPose {
+        let raw = map.apply(&t.beta);
+        let thumb = self.theta(map, &t.beta);
+        let (thumb_tip, thumb_normal) = self.thumb.chain.tip_and_normal(&thumb);
+        crate::pose::RobotPose {
+            thumb,
+            ff: t.ff_joints.clone(),
+            thumb_tip,
+            thumb_normal,
+            ff_tip: t.ff_tip,
+            ff_normal: t.ff_normal,
+            thumb_at_limit: raw.iter().zip(&thumb).any(|(a, b)| a != b),
+        }
     }
 
     pub(super) fn eval(&self, map: &ThumbMap, t: &Target) -> Eval {
@@ -568,16 +587,6 @@ pub(super) fn softplus_sigmoid(z: f64) -> (f64, f64) {
         e / (1.0 + e)
     };
     (sp, sig)
-}
-
-/// `clamp(A (β − b))`: the Table 2 joints the robot takes for thumb readings.
-pub fn robot_theta(thumb: &crate::kinematics::Chain, map: &ThumbMap, beta: &[f64; 4]) -> [f64; 5] {
-    let t = map.apply(beta);
-    let mut out = [0.0; 5];
-    for (k, j) in thumb.joints.iter().enumerate() {
-        out[k] = j.clamp(t[k]);
-    }
-    out
 }
 
 /// A grasp whose first-finger pose breaks a coupling of the hand.
