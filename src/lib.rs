@@ -14,10 +14,11 @@
 
 pub use glovemap_core as core;
 pub use glovemap_core::{
-    assets, calibrate, conic, contact, evaluate, files, glove, hand, kinematics, mapping, pinch,
-    pose, sim, stream, study, workspace,
+    assets, calibrate, conic, contact, error, evaluate, files, glove, hand, kinematics, mapping,
+    pinch, pose, sim, stream, study, workspace,
 };
 pub use glovemap_io as io;
+pub mod report;
 pub use glovemap_render as render;
 pub use glovemap_scene as scene;
 pub use glovemap_viewer as viewer;

@@ -8,8 +8,8 @@ fn main() -> ExitCode {
     match cli::run() {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("glovemap: error: {e:#}");
-            ExitCode::from(cli::exit_code(&e))
+            eprintln!("glovemap: error: {e}");
+            ExitCode::from(e.exit_code())
         }
     }
 }

@@ -386,3 +386,32 @@ fn thj1_is_kept_controllable_at_a_bounded_cost() {
         .summary(Metric::LeastSquares)
         .contains("kept controllable"));
 }
+
+/// The Clarabel path of the exact solver (the fallback when glovemap's own
+/// interior-point solver fails on a subproblem) is counted, and forced it
+/// reaches the same optimum on the bundled session.
+#[test]
+fn the_clarabel_subproblem_path_is_counted_and_reaches_the_same_optimum() {
+    use glovemap::calibrate::{calibrate, subproblem_counts, Subproblem};
+    let hand = Hand::load("shadow-e-2013").unwrap();
+    let profile = Profile::bundled().unwrap();
+    let (file, text) = glovemap::assets::CALIBRATION_SESSION;
+    let session = Session::parse(text, file).unwrap();
+    let p = Problem::from_session(&hand, &profile, &session, file).unwrap();
+    let own = calibrate(&p, &profile, Metric::Minimax, &Options::default());
+    let before = subproblem_counts();
+    let forced = Options {
+        subproblem: Subproblem::Clarabel,
+        ..Options::default()
+    };
+    let cla = calibrate(&p, &profile, Metric::Minimax, &forced);
+    let d = subproblem_counts().since(&before);
+    assert!(d.clarabel > 10, "{d:?}");
+    assert!(
+        (cla.worst_error_mm - own.worst_error_mm).abs() < 0.02,
+        "Clarabel {} mm, own {} mm",
+        cla.worst_error_mm,
+        own.worst_error_mm
+    );
+    assert!(cla.outside_cone().is_empty());
+}

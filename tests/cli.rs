@@ -257,14 +257,46 @@ fn reproduce_writes_the_report_and_charts() {
             "1",
             "--out",
             "t",
+            "--no-render",
         ],
         dir.path(),
     );
     assert_eq!(code, 0);
+    // Figures left out are said to be missing, not dropped quietly.
+    let md_t = std::fs::read_to_string(dir.path().join("t/report.md")).unwrap();
+    assert!(
+        md_t.contains("**Not in this report: Figs. 5 and 7"),
+        "{md_t}"
+    );
+    assert!(
+        md.contains("fig5-human-workspace.png")
+            || md.contains("**Not in this report: Figs. 5 and 7")
+    );
     for png in ["table3-distance.png", "calibration-errors.png"] {
         assert_eq!(
             std::fs::read(dir.path().join("s").join(png)).unwrap(),
             std::fs::read(dir.path().join("t").join(png)).unwrap()
         );
     }
+}
+
+/// An output path in a directory that does not exist is an error (exit 2,
+/// naming it), not a new tree of directories; an output directory is created
+/// only when its parent exists.
+#[test]
+fn outputs_in_missing_directories_fail_and_create_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, _, err) = glovemap(&["calibrate", "--out", "nowhere/deeper/c.json"], dir.path());
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("nowhere/deeper"), "{err}");
+    assert!(!dir.path().join("nowhere").exists());
+    let (code, _, err) = glovemap(
+        &["simulate", "--subjects", "1", "--out", "missing/sim"],
+        dir.path(),
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(!dir.path().join("missing").exists());
+    let (code, _, err) = glovemap(&["simulate", "--subjects", "1", "--out", "sim"], dir.path());
+    assert_eq!(code, 0, "{err}");
+    assert!(dir.path().join("sim/subject-1/test.csv").exists());
 }

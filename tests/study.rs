@@ -46,7 +46,11 @@ fn minimax_leads_least_squares_and_both_lead_the_initial_map() {
     assert!(t
         .iter()
         .all(|r| r.outcomes.iter().map(|x| x.1).sum::<usize>() == 3 * 2 && r.grasps == 3 * 2));
-    let md = s.report_markdown(&[("a.png", "caption")]);
+    let md = s.report_markdown(&[("a.png", "caption")], &[("Fig. 5", "no adapter")]);
+    assert!(
+        md.contains("**Not in this report: Fig. 5.** no adapter"),
+        "a missing figure is said, not dropped"
+    );
     for needle in [
         "## Table 3",
         "| 25 | 22.3 ± 3.2 | 168.7 ± 18.3 |",

@@ -75,11 +75,49 @@ fn a_slider_moves_the_shadow_thumb() {
         .unwrap();
 }
 
+/// The derived state is brought up to date before the panels that show it:
+/// one frame after a slider moves, the contact panel already shows the new tip
+/// (it used to be a frame behind).
+#[test]
+fn the_contact_panel_is_current_in_the_same_frame() {
+    let mut h = harness(app());
+    h.run();
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "thumb_rotation")
+        .set_value_accesskit(60.0);
+    h.step();
+    assert_eq!(h.state().sliders[0], 60.0);
+    let tip = h.state().robot.as_ref().unwrap().pose.thumb_tip;
+    let text = format!("{:.1}, {:.1}, {:.1} mm", tip.x, tip.y, tip.z);
+    assert!(h.query_by_label(&text).is_some(), "panel shows {text}");
+}
+
+/// A session that cannot be calibrated says why instead of "NaN mm".
+#[test]
+fn a_session_without_a_calibration_says_why() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("test.csv");
+    let (_, text) = glovemap::assets::TEST_SESSION;
+    std::fs::write(&path, text).unwrap();
+    let app = ViewerApp::new(&Startup {
+        session: Some(path),
+        workspace_samples: 20_000,
+        hide_timings: true,
+        ..Startup::default()
+    })
+    .unwrap();
+    let mut h = harness(app);
+    h.run();
+    let why = h.state().session_errors.clone().unwrap_err();
+    assert!(why.contains("distinct objects"), "{why}");
+    assert!(h.query_by_label_contains("distinct objects").is_some());
+    assert!(h.query_by_label_contains("NaN").is_none());
+}
+
 #[test]
 fn running_the_calibration_lowers_the_shown_worst_error() {
     let mut h = harness(app());
     h.run();
-    let before = h.state().session_errors.0;
+    let before = h.state().session_errors.as_ref().unwrap().worst;
     assert!(h
         .query_by_label_contains(&format!("worst error: {before:.2} mm"))
         .is_some());
@@ -102,7 +140,7 @@ fn running_the_calibration_lowers_the_shown_worst_error() {
     assert!(h.state().candidate.is_some());
     h.get_by_label("accept").click();
     h.run();
-    let after = h.state().session_errors.0;
+    let after = h.state().session_errors.as_ref().unwrap().worst;
     assert!(
         after < before * 0.5,
         "worst error {before:.2} -> {after:.2} mm"
@@ -210,7 +248,8 @@ fn without_a_display_view_names_render() {
         .env_remove("WAYLAND_DISPLAY")
         .output()
         .unwrap();
-    assert!(!out.status.success());
+    // No display is the user's environment, not a fault of glovemap: exit 2.
+    assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("glovemap render"), "{err}");
 }

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use crate::cli::error::{BadInput, Context, Result};
 use serde_json::json;
 
 use glovemap::assets;
@@ -16,8 +16,6 @@ use glovemap::glove::{self, Profile, Session};
 use glovemap::hand::Hand;
 use glovemap::pose::RobotHand;
 
-use crate::cli::BadInput;
-
 #[derive(clap::Args, Debug)]
 pub struct CalibrateArgs {
     /// Calibration session (CSV). Default: the bundled example session.
@@ -25,9 +23,9 @@ pub struct CalibrateArgs {
     /// Glove profile (TOML). Default: the bundled CyberGlove II profile.
     #[arg(long)]
     pub glove: Option<PathBuf>,
-    /// minimax (the paper's), least-squares, or initial (no optimisation).
-    #[arg(long, default_value = "minimax")]
-    pub metric: String,
+    /// What to minimise.
+    #[arg(long, value_enum, default_value_t = MetricArg::Minimax)]
+    pub metric: MetricArg,
     /// Robot hand model.
     #[arg(long, default_value = "shadow-e-2013")]
     pub hand: String,
@@ -66,6 +64,49 @@ pub struct CalibrateArgs {
     /// 22-parameter form, J1..J3 through two human angles).
     #[arg(long, value_enum, default_value_t = ModelArg::Eq9)]
     pub model: ModelArg,
+    /// Solver of the exact trust region's conic subproblems.
+    #[arg(long, value_enum, default_value_t = SubproblemArg::Own)]
+    pub subproblem_solver: SubproblemArg,
+}
+
+/// `--metric`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MetricArg {
+    /// The worst grasp's Δd (the paper's Eq. 12).
+    Minimax,
+    /// The sum of squared Δd.
+    #[value(alias = "lsq", alias = "ls")]
+    LeastSquares,
+    /// No optimisation: the profile's initial map.
+    Initial,
+}
+
+impl From<MetricArg> for Metric {
+    fn from(m: MetricArg) -> Self {
+        match m {
+            MetricArg::Minimax => Metric::Minimax,
+            MetricArg::LeastSquares => Metric::LeastSquares,
+            MetricArg::Initial => Metric::Initial,
+        }
+    }
+}
+
+/// `--subproblem-solver`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SubproblemArg {
+    /// glovemap's own interior-point solver, Clarabel where it fails (counted).
+    Own,
+    /// Clarabel for every subproblem.
+    Clarabel,
+}
+
+impl From<SubproblemArg> for calibrate::Subproblem {
+    fn from(s: SubproblemArg) -> Self {
+        match s {
+            SubproblemArg::Own => calibrate::Subproblem::Own,
+            SubproblemArg::Clarabel => calibrate::Subproblem::Clarabel,
+        }
+    }
 }
 
 /// `--model`.
@@ -164,12 +205,7 @@ pub fn session_or(path: &Option<PathBuf>, bundled: (&str, &str)) -> Result<(Sess
 }
 
 pub fn calibrate(a: CalibrateArgs) -> Result<()> {
-    let metric = Metric::parse(&a.metric).ok_or_else(|| {
-        BadInput(format!(
-            "--metric `{}`: expected minimax, least-squares or initial",
-            a.metric
-        ))
-    })?;
+    let metric = Metric::from(a.metric);
     let hand = Hand::load(&a.hand)?;
     let profile = Profile::load(a.glove.as_deref())?;
     let (session, file) = session_or(&a.session, assets::CALIBRATION_SESSION)?;
@@ -190,6 +226,7 @@ pub fn calibrate(a: CalibrateArgs) -> Result<()> {
             .ij_gain_share
             .map(|share| calibrate::IjFloor { share, side: None }),
         settle: !a.no_settle,
+        subproblem: a.subproblem_solver.into(),
         keep_thj1: if a.free_thj1 {
             None
         } else {
@@ -237,6 +274,11 @@ fn print_search(cal: &Calibration) {
     }
     println!("search: {}", s.summary());
     println!("time by stage: {}", s.stages_line());
+    let c = calibrate::subproblem_counts();
+    println!(
+        "subproblems: {} by glovemap's solver ({} failed, each then taken by Clarabel), {} by Clarabel ({} failed)",
+        c.own, c.own_failed, c.clarabel, c.clarabel_failed
+    );
     let motion: Vec<String> = cal
         .joint_motion
         .iter()

@@ -1,44 +1,21 @@
 //! Subcommands, argument parsing and exit codes (0 ok, 2 bad input, 1 internal).
 
 pub mod calib;
+pub mod error;
 pub mod render;
 pub mod stream;
 pub mod view;
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
+use crate::cli::error::{bad, Context, Result};
 use clap::{Parser, Subcommand};
 use glam::{DAffine3, DVec3};
 use serde_json::json;
 
 use glovemap::glove::{self, Session};
-use glovemap::hand::{Hand, HandError};
+use glovemap::hand::Hand;
 use glovemap::workspace::{Sampling, Workspace};
-
-/// Marks an error as the user's input (exit code 2).
-#[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct BadInput(pub String);
-
-fn bad(msg: impl Into<String>) -> anyhow::Error {
-    BadInput(msg.into()).into()
-}
-
-/// 2 for bad input (our typed input errors, clap's), 1 for everything else.
-pub fn exit_code(e: &anyhow::Error) -> u8 {
-    for cause in e.chain() {
-        if cause.is::<BadInput>()
-            || cause.is::<HandError>()
-            || cause.is::<glove::GloveError>()
-            || cause.is::<glovemap::calibrate::CalibError>()
-            || cause.is::<glovemap::scene::figures::SceneError>()
-        {
-            return 2;
-        }
-    }
-    1
-}
 
 #[derive(Parser, Debug)]
 #[command(
@@ -397,9 +374,11 @@ fn simulate(a: SimulateArgs) -> Result<()> {
     );
     let mut written = Vec::new();
     let hand = Hand::load(glovemap::hand::SHADOW_E_2013)?;
+    glovemap::files::output_dir(&a.out)?;
     for id in 1..=subjects {
         let d = glovemap::sim::simulate_subject(&hand, id, seed, trials)?;
         let dir = a.out.join(format!("subject-{id}"));
+        glovemap::files::output_dir(&dir)?;
         let files = [
             ("calibration.csv", d.calibration.to_csv()),
             ("test.csv", d.test.to_csv()),
@@ -428,37 +407,8 @@ fn simulate(a: SimulateArgs) -> Result<()> {
     Ok(())
 }
 
-/// Fig. 5 and Fig. 7 (hardware limits), rendered headless: (file, caption, PNG), and the adapter.
-/// A rendered figure: file name, caption, PNG bytes.
-type Figure = (&'static str, String, Vec<u8>);
-
-fn render_workspaces(samples: usize) -> Result<(Vec<Figure>, String)> {
-    use glovemap::scene::figures;
-    let gpu = glovemap::render::Gpu::headless()?;
-    let adapter = gpu.describe();
-    let mut r = glovemap::render::Renderer::new(&gpu);
-    let mut out = Vec::new();
-    let figs = [
-        (
-            "fig5-human-workspace.png",
-            format!("Fig. 5: the human-thumb model's tip workspace ({samples} random poses of Table 1's ranges), coloured by height."),
-            figures::human_workspace(samples, 1)?,
-        ),
-        (
-            "fig7-shadow-workspace.png",
-            format!("Fig. 7: the Shadow thumb's tip workspace ({samples} random poses within the hardware limits), coloured by height."),
-            figures::shadow_workspace(figures::ShadowLimits::Hardware, samples, 1)?,
-        ),
-    ];
-    for (file, caption, frame) in figs {
-        let img = r.render_image(&gpu, &frame, 1280, 720, true)?;
-        out.push((file, caption, img.to_png()));
-    }
-    Ok((out, adapter))
-}
-
 fn reproduce(a: ReproduceArgs) -> Result<()> {
-    use glovemap::scene::raster::{bar_chart, line_chart, Series};
+    use glovemap::report::Renders;
     use glovemap::study::{run_study, StudyOptions, METHODS};
     a.operators.check()?;
     let Operators {
@@ -485,107 +435,26 @@ fn reproduce(a: ReproduceArgs) -> Result<()> {
     let study = run_study(&hand, &options, &|| bar.inc(1))?;
     bar.finish_and_clear();
 
-    // Charts.
-    let paper = glovemap::evaluate::PAPER_TABLE3;
-    let groups: Vec<String> = paper.iter().map(|p| format!("{:.0} MM", p.0)).collect();
-    let mut dist = vec![Series {
-        name: "PAPER".into(),
-        values: paper.iter().map(|p| (p.1.mean, p.1.std)).collect(),
-    }];
-    let mut ang = vec![Series {
-        name: "PAPER".into(),
-        values: paper.iter().map(|p| (p.2.mean, p.2.std)).collect(),
-    }];
-    for m in METHODS {
-        let t = study.table3(m);
-        let pick = |l: f64, f: &dyn Fn(&glovemap::evaluate::ObjectSummary) -> (f64, f64)| {
-            t.iter()
-                .find(|r| r.object_mm == l)
-                .map_or((f64::NAN, 0.0), f)
-        };
-        dist.push(Series {
-            name: m.name().to_uppercase(),
-            values: paper
-                .iter()
-                .map(|p| pick(p.0, &|r| (r.distance_mm.mean, r.distance_mm.std)))
-                .collect(),
-        });
-        ang.push(Series {
-            name: m.name().to_uppercase(),
-            values: paper
-                .iter()
-                .map(|p| pick(p.0, &|r| (r.angle_deg.mean, r.angle_deg.std)))
-                .collect(),
-        });
-    }
-    let lengths: Vec<f64> = paper.iter().map(|p| p.0).collect();
-    let c1 = bar_chart(
-        "ROBOT FINGERTIP DISTANCE (DASHES: OBJECT LENGTH)",
-        "OBJECT",
-        "DISTANCE (MM)",
-        &groups,
-        &dist,
-        Some(&lengths),
-        &[],
-        true,
-    );
-    let c2 = bar_chart(
-        "ANGLE BETWEEN PAD NORMALS (DASHES: 150 AND 120 DEG)",
-        "OBJECT",
-        "ANGLE (DEG)",
-        &groups,
-        &ang,
-        None,
-        &[150.0, 120.0],
-        false,
-    );
-    let xs: Vec<f64> = glovemap::sim::CALIBRATION_OBJECTS.to_vec();
-    let cal_series: Vec<Series> = METHODS
-        .iter()
-        .map(|m| Series {
-            name: m.name().to_uppercase(),
-            values: study
-                .calibration_grasp_errors(*m)
-                .iter()
-                .map(|(_, e)| (e.mean, e.std))
-                .collect(),
-        })
-        .collect();
-    let c3 = line_chart(
-        "ERROR PER CALIBRATION GRASP (MEAN ± STD OVER SUBJECTS)",
-        "OBJECT (MM)",
-        "ERROR (MM)",
-        &xs,
-        &cal_series,
-    );
-    let mut figures = vec![
-        ("table3-distance.png", "Robot fingertip distance per test object, mean ± std over subjects and trials; dashes mark the object length.".to_string()),
-        ("table3-angle.png", "Angle between the robot's pad normals per test object; dashes mark 150° and the 120° cone limit.".to_string()),
-        ("calibration-errors.png", "Distance error Δd of each calibration grasp, mean ± std over subjects.".to_string()),
-    ];
-    let mut images = vec![c1.to_png(), c2.to_png(), c3.to_png()];
-    if a.no_render {
-        eprintln!("reproduce: --no-render: the workspace figures are not rendered");
+    let renders = if a.no_render {
+        Renders::Skip
     } else {
-        match render_workspaces(a.render_samples) {
-            Ok((renders, adapter)) => {
-                for (file, caption, png) in renders {
-                    figures.push((file, format!("{caption} Rendered on {adapter}.")));
-                    images.push(png);
-                }
-            }
-            Err(e) => eprintln!("reproduce: warning: workspace figures not rendered: {e:#}"),
-        }
+        Renders::Samples(a.render_samples)
+    };
+    let report = glovemap::report::study_report(&study, renders)?;
+    if let Some(why) = &report.not_rendered {
+        eprintln!(
+            "reproduce: warning: {} are not in the report. {why}",
+            glovemap::report::WORKSPACE_FIGURES
+        );
     }
-    let fig_refs: Vec<(&str, &str)> = figures.iter().map(|(f, c)| (*f, c.as_str())).collect();
-    let report = study.report_markdown(&fig_refs);
-    let mut files: Vec<(PathBuf, Vec<u8>)> = vec![(a.out.join("report.md"), report.into_bytes())];
-    for ((file, _), png) in figures.iter().zip(images) {
-        files.push((a.out.join(file), png));
+    glovemap::files::output_dir(&a.out)?;
+    let mut files: Vec<(PathBuf, &[u8])> =
+        vec![(a.out.join("report.md"), report.markdown.as_bytes())];
+    for f in &report.figures {
+        files.push((a.out.join(f.file), &f.png));
     }
     for (path, bytes) in &files {
-        glovemap::files::write_atomic(path, bytes)
-            .with_context(|| format!("writing {}", path.display()))?;
+        glovemap::files::write_atomic(path, bytes)?;
     }
     println!(
         "reproduced the study on {} subjects (seed {}) in {:.2} s",
@@ -598,7 +467,7 @@ fn reproduce(a: ReproduceArgs) -> Result<()> {
         "object_mm", "paper", "minimax", "least-squares", "initial"
     );
     let tables: Vec<_> = METHODS.iter().map(|m| study.table3(*m)).collect();
-    for p in paper {
+    for p in glovemap::evaluate::PAPER_TABLE3 {
         let cell = |t: &Vec<glovemap::evaluate::ObjectSummary>| {
             t.iter()
                 .find(|r| r.object_mm == p.0)

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use crate::cli::error::{bad, Context, Result};
 
 use glovemap::assets;
 use glovemap::calibrate::{self, Calibration, Metric, Options, Problem};
@@ -11,20 +11,14 @@ use glovemap::glove::{Profile, Session};
 use glovemap::hand::Hand;
 use glovemap::pose::RobotHand;
 use glovemap::render::{Gpu, Renderer};
-use glovemap::scene::figures::{self, ShadowLimits, SCENES};
+use glovemap::scene::figures::{self, ShadowLimits};
 use glovemap::scene::Frame;
-
-use crate::cli::BadInput;
-
-fn bad(msg: impl Into<String>) -> anyhow::Error {
-    BadInput(msg.into()).into()
-}
 
 #[derive(clap::Args, Debug)]
 pub struct RenderArgs {
-    /// human-workspace (Fig. 5), shadow-workspace (Fig. 7), workspaces (both through
-    /// the map), pose (both hands side by side), calibration (the session's grasps).
-    pub scene: String,
+    /// The scene.
+    #[arg(value_enum)]
+    pub scene: SceneArg,
     /// The PNG to write.
     #[arg(long)]
     pub out: PathBuf,
@@ -53,9 +47,9 @@ pub struct RenderArgs {
     /// `pose`: eight raw readings instead of a session grasp (SENSORS order).
     #[arg(long)]
     pub readings: Option<String>,
-    /// `shadow-workspace`: `hardware` limits or Table 2's `printed` ranges.
-    #[arg(long, default_value = "hardware")]
-    pub limits: String,
+    /// `shadow-workspace`: the joint ranges.
+    #[arg(long, value_enum, default_value_t = LimitsArg::Hardware)]
+    pub limits: LimitsArg,
     /// Workspace samples.
     #[arg(long, default_value_t = 200_000)]
     pub samples: usize,
@@ -68,6 +62,39 @@ pub struct RenderArgs {
     /// No 4x multisampling (goldens are rendered without).
     #[arg(long)]
     pub no_msaa: bool,
+}
+
+/// `glovemap render`'s scenes.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SceneArg {
+    /// Fig. 5: the human thumb's tip workspace.
+    HumanWorkspace,
+    /// Fig. 7: the Shadow thumb's tip workspace.
+    ShadowWorkspace,
+    /// Both workspaces through the map, coloured by overlap.
+    Workspaces,
+    /// Both hands side by side in one grasp, with contacts and cones.
+    Pose,
+    /// The nine grasps of a calibration session, each with its error.
+    Calibration,
+}
+
+/// `--limits`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LimitsArg {
+    /// The robot's hardware limits (`shadow-e-2013`).
+    Hardware,
+    /// Table 2's printed ranges (`shadow-thumb-paper`), as the paper's Fig. 7.
+    Printed,
+}
+
+impl From<LimitsArg> for ShadowLimits {
+    fn from(l: LimitsArg) -> Self {
+        match l {
+            LimitsArg::Hardware => ShadowLimits::Hardware,
+            LimitsArg::Printed => ShadowLimits::Printed,
+        }
+    }
 }
 
 /// A calibration file, or the bundled session calibrated now (minimax).
@@ -107,21 +134,10 @@ pub fn parse_camera(text: &str) -> Result<(f64, f64, Option<f64>)> {
 /// Builds the frame of a named scene.
 pub fn build_frame(a: &RenderArgs) -> Result<Frame> {
     let profile = Profile::load(a.glove.as_deref())?;
-    let frame = match a.scene.as_str() {
-        "human-workspace" => figures::human_workspace(a.samples, a.seed)?,
-        "shadow-workspace" => {
-            let limits = match a.limits.as_str() {
-                "hardware" => ShadowLimits::Hardware,
-                "printed" => ShadowLimits::Printed,
-                other => {
-                    return Err(bad(format!(
-                        "--limits `{other}`: expected hardware or printed"
-                    )))
-                }
-            };
-            figures::shadow_workspace(limits, a.samples, a.seed)?
-        }
-        "workspaces" => {
+    let frame = match a.scene {
+        SceneArg::HumanWorkspace => figures::human_workspace(a.samples, a.seed)?,
+        SceneArg::ShadowWorkspace => figures::shadow_workspace(a.limits.into(), a.samples, a.seed)?,
+        SceneArg::Workspaces => {
             let hand = Hand::load("shadow-e-2013")?;
             let cal = calibration_or_default(&a.calibration, &hand, &profile)?;
             let (f, o) = figures::workspaces(&cal.map, &profile, a.samples, a.seed)?;
@@ -135,7 +151,7 @@ pub fn build_frame(a: &RenderArgs) -> Result<Frame> {
             );
             f
         }
-        "pose" => {
+        SceneArg::Pose => {
             let hand = Hand::load("shadow-e-2013")?;
             let cal = calibration_or_default(&a.calibration, &hand, &profile)?;
             let readings: [f64; 8] = match &a.readings {
@@ -170,7 +186,7 @@ pub fn build_frame(a: &RenderArgs) -> Result<Frame> {
                 a.object_mm,
             )?
         }
-        "calibration" => {
+        SceneArg::Calibration => {
             let hand = Hand::load("shadow-e-2013")?;
             let (session, _) =
                 crate::cli::calib::session_or(&a.session, assets::CALIBRATION_SESSION)?;
@@ -182,12 +198,6 @@ pub fn build_frame(a: &RenderArgs) -> Result<Frame> {
                 }
             };
             figures::calibration(&RobotHand::new(&hand)?, &profile, &cal, &session.grasps())?
-        }
-        other => {
-            return Err(bad(format!(
-                "unknown scene `{other}`: expected one of {}",
-                SCENES.join(", ")
-            )))
         }
     };
     let mut frame = frame;
@@ -217,11 +227,12 @@ pub fn render(a: RenderArgs) -> Result<()> {
     let mut r = Renderer::new(&gpu);
     let t = std::time::Instant::now();
     let img = r.render_image(&gpu, &frame, a.width, a.height, !a.no_msaa)?;
-    glovemap::files::write_atomic(&a.out, &img.to_png())
+    glovemap::files::write_atomic(&a.out, &img.to_png()?)
         .with_context(|| format!("writing {}", a.out.display()))?;
     eprintln!(
         "render: {} {}x{} in {:.0} ms -> {}",
-        a.scene,
+        clap::ValueEnum::to_possible_value(&a.scene)
+            .map_or_else(String::new, |v| v.get_name().to_string()),
         a.width,
         a.height,
         t.elapsed().as_secs_f64() * 1e3,

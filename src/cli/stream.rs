@@ -3,19 +3,13 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use crate::cli::error::{bad, Context, Result};
 
 use glovemap::calibrate::Calibration;
 use glovemap::glove::{Profile, Session};
 use glovemap::hand::Hand;
 use glovemap::io::{self, LoopOptions, Signals, Sink, Source};
 use glovemap::stream::{stats_text, Pipeline, RobotChains, N_JOINTS};
-
-use crate::cli::BadInput;
-
-fn bad(msg: impl Into<String>) -> anyhow::Error {
-    BadInput(msg.into()).into()
-}
 
 #[derive(clap::Args, Debug)]
 pub struct StreamArgs {
@@ -150,6 +144,12 @@ pub fn stream(a: StreamArgs) -> Result<()> {
     };
     let summary = io::run(pipeline, source, sink, &loop_options, &signals)?;
     eprint!("{}", stats_text(&summary.counters, &summary.latency));
+    if summary.tee_failed > 0 {
+        eprintln!(
+            "stream: warning: {} frame(s) could not be sent to --tee",
+            summary.tee_failed
+        );
+    }
     if let Some(path) = &a.stats_json {
         let c = &summary.counters;
         let dropped: serde_json::Map<String, serde_json::Value> = glovemap::stream::DropReason::ALL
@@ -166,7 +166,8 @@ pub fn stream(a: StreamArgs) -> Result<()> {
             "dropped": c.dropped_total(),
             "dropped_by_reason": dropped,
             "latency_us": { "p50": pct(50.0), "p90": pct(90.0), "p99": pct(99.0), "max": pct(100.0) },
-            "ended_by": summary.ended_by,
+            "ended_by": summary.ended_by.name(),
+            "tee_failed": summary.tee_failed,
         });
         glovemap::files::write_atomic(path, serde_json::to_string_pretty(&j)?.as_bytes())?;
     }

@@ -2,11 +2,9 @@
 
 use std::path::PathBuf;
 
-use anyhow::Result;
+use crate::cli::error::{BadInput, Result};
 
-use glovemap::viewer::{self, ScreenshotPlan, Startup, ViewError};
-
-use crate::cli::BadInput;
+use glovemap::viewer::{self, ScreenshotPlan, Startup};
 
 #[derive(clap::Args, Debug)]
 pub struct ViewArgs {
@@ -53,6 +51,13 @@ pub fn view(a: ViewArgs) -> Result<()> {
     if a.frames == 0 {
         return Err(BadInput("--frames must be at least 1".into()).into());
     }
+    if a.live.is_some() && a.calibration.is_none() {
+        eprintln!(
+            "view: warning: --live without --calibration draws the robot under the profile's \
+             initial map, not the calibration your stream drives; pass the stream's \
+             --calibration file to see what the robot does"
+        );
+    }
     let startup = Startup {
         session: a.session,
         glove: a.glove,
@@ -67,9 +72,6 @@ pub fn view(a: ViewArgs) -> Result<()> {
         show_workspaces: a.workspaces,
         hide_timings: false,
     };
-    match viewer::run(startup, [a.width, a.height]) {
-        Ok(()) => Ok(()),
-        Err(ViewError::Input(m)) => Err(BadInput(m).into()),
-        Err(e) => Err(e.into()),
-    }
+    viewer::run(startup, [a.width, a.height])?;
+    Ok(())
 }

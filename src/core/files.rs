@@ -37,14 +37,43 @@ pub struct WriteError {
     pub source: std::io::Error,
 }
 
+/// Creates an output directory (one level: its parent must exist, so that a
+/// mistyped path fails instead of growing a tree); an existing directory is
+/// fine.
+pub fn output_dir(dir: &Path) -> Result<(), WriteError> {
+    let err = |source| WriteError {
+        file: dir.display().to_string(),
+        source,
+    };
+    if dir.is_dir() {
+        return Ok(());
+    }
+    if let Some(parent) = dir.parent().filter(|d| !d.as_os_str().is_empty()) {
+        if !parent.is_dir() {
+            return Err(err(std::io::Error::new(
+                std::io::ErrorKind::NotFound,
+                format!("directory {} does not exist", parent.display()),
+            )));
+        }
+    }
+    std::fs::create_dir(dir).map_err(err)
+}
+
 /// Writes a file whole or not at all: a temporary file beside it, then a rename.
 pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), WriteError> {
     let io = |source| WriteError {
         file: path.display().to_string(),
         source,
     };
+    // The directory must exist: a typo in an output path is an error, not a
+    // new tree of directories.
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(io)?;
+        if !dir.is_dir() {
+            return Err(io(std::io::Error::new(
+                std::io::ErrorKind::NotFound,
+                format!("directory {} does not exist", dir.display()),
+            )));
+        }
     }
     let name = path
         .file_name()

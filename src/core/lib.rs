@@ -11,6 +11,7 @@ pub mod assets;
 pub mod calibrate;
 pub mod conic;
 pub mod contact;
+pub mod error;
 pub mod evaluate;
 pub mod files;
 pub mod glove;

@@ -322,8 +322,10 @@ impl Study {
         s
     }
 
-    /// The report, as Markdown. `figures` are the PNG names to embed, with captions.
-    pub fn report_markdown(&self, figures: &[(&str, &str)]) -> String {
+    /// The report, as Markdown. `figures` are the PNG names to embed, with
+    /// captions; `missing` the figures that were not made, with the reason
+    /// (the report says so rather than dropping them quietly).
+    pub fn report_markdown(&self, figures: &[(&str, &str)], missing: &[(&str, &str)]) -> String {
         let o = &self.options;
         let mut s = String::new();
         let _ = writeln!(
@@ -498,10 +500,13 @@ impl Study {
                 let _ = writeln!(s);
             }
         }
-        if !figures.is_empty() {
+        if !figures.is_empty() || !missing.is_empty() {
             let _ = writeln!(s, "\n## Figures\n");
             for (file, caption) in figures {
                 let _ = writeln!(s, "![{caption}]({file})\n\n*{caption}*\n");
+            }
+            for (what, why) in missing {
+                let _ = writeln!(s, "**Not in this report: {what}.** {why}\n");
             }
         }
         let _ = writeln!(

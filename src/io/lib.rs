@@ -290,8 +290,34 @@ pub struct Summary {
     pub counters: Counters,
     /// Receipt-to-emit latencies.
     pub latency: Latencies,
-    /// Why it ended: `end of input` or `signal`.
-    pub ended_by: String,
+    /// Why it ended.
+    pub ended_by: EndedBy,
+    /// Frames the `--tee` socket failed to send (the stream goes on; the
+    /// viewer then misses them).
+    pub tee_failed: u64,
+}
+
+/// Why a stream ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum EndedBy {
+    /// The input ended (end of file, end of a replayed session).
+    #[default]
+    EndOfInput,
+    /// SIGINT or SIGTERM.
+    Signal,
+    /// The output was closed (a closed pipe).
+    OutputClosed,
+}
+
+impl EndedBy {
+    /// The name in statistics files.
+    pub fn name(self) -> &'static str {
+        match self {
+            EndedBy::EndOfInput => "end of input",
+            EndedBy::Signal => "signal",
+            EndedBy::OutputClosed => "output closed",
+        }
+    }
 }
 
 /// Flags a signal handler sets: stop, and print statistics now.
@@ -338,11 +364,11 @@ pub fn run(
         .min(Duration::from_millis(50));
     loop {
         if signals.stop.load(Ordering::Relaxed) {
-            summary.ended_by = "signal".into();
+            summary.ended_by = EndedBy::Signal;
             break;
         }
         if out.closed {
-            summary.ended_by = "output closed".into();
+            summary.ended_by = EndedBy::OutputClosed;
             break;
         }
         if signals.report.swap(false, Ordering::Relaxed) {
@@ -358,7 +384,7 @@ pub fn run(
         };
         let (frame, t, at) = match msg {
             Some(Msg::End) => {
-                summary.ended_by = "end of input".into();
+                summary.ended_by = EndedBy::EndOfInput;
                 break;
             }
             Some(Msg::Failed(e)) => return Err(e),
@@ -390,7 +416,9 @@ pub fn run(
             summary.counters.frames_out += 1;
             summary.latency.push(at.elapsed().as_secs_f64());
             if let Some(s) = &tee {
-                let _ = s.send(frame_json(&f).as_bytes());
+                if s.send(frame_json(&f).as_bytes()).is_err() {
+                    summary.tee_failed += 1;
+                }
             }
             continue;
         }
@@ -479,4 +507,12 @@ pub fn feed(
         progress(k + 1);
     }
     Ok(count)
+}
+
+impl glovemap_core::error::Blamed for StreamError {
+    /// Every stream error is about the addresses, files and sockets the user
+    /// named.
+    fn blame(&self) -> glovemap_core::error::Blame {
+        glovemap_core::error::Blame::Input
+    }
 }

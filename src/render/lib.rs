@@ -21,6 +21,7 @@ use wgpu::util::DeviceExt;
 
 pub use gpu::{Gpu, GpuError};
 
+use glovemap_core::error::{Blame, Blamed};
 use glovemap_scene::raster::Canvas;
 use glovemap_scene::{Color, Frame, PointData, Primitive, Scene, View};
 
@@ -1014,4 +1015,22 @@ fn readback(
     drop(data);
     buffer.unmap();
     Ok(out)
+}
+
+impl Blamed for GpuError {
+    /// No adapter (or one that refuses a device) is the machine the user runs
+    /// on: install Mesa or pick a backend.
+    fn blame(&self) -> Blame {
+        Blame::Input
+    }
+}
+
+impl Blamed for RenderError {
+    fn blame(&self) -> Blame {
+        match self {
+            RenderError::Gpu(e) => e.blame(),
+            RenderError::Size { .. } => Blame::Input,
+            RenderError::Readback(_) => Blame::Internal,
+        }
+    }
 }

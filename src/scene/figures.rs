@@ -42,15 +42,6 @@ pub enum SceneError {
     Invalid(String),
 }
 
-/// The scene names `glovemap render` takes.
-pub const SCENES: [&str; 5] = [
-    "human-workspace",
-    "shadow-workspace",
-    "workspaces",
-    "pose",
-    "calibration",
-];
-
 /// Which joint ranges the Shadow workspace uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ShadowLimits {
@@ -631,4 +622,10 @@ pub fn calibration(
         legend: None,
         background: BACKGROUND,
     })
+}
+
+impl glovemap_core::error::Blamed for SceneError {
+    fn blame(&self) -> glovemap_core::error::Blame {
+        glovemap_core::error::Blame::Input
+    }
 }

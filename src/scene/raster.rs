@@ -174,19 +174,19 @@ impl Canvas {
         }
     }
 
-    /// PNG bytes.
-    pub fn to_png(&self) -> Vec<u8> {
+    /// PNG bytes. Fails only if the pixel buffer no longer matches the
+    /// canvas's size (someone resized `pixels` by hand).
+    pub fn to_png(&self) -> Result<Vec<u8>, png::EncodingError> {
         let mut out = Vec::new();
         {
             let mut enc = png::Encoder::new(&mut out, self.width as u32, self.height as u32);
             enc.set_color(png::ColorType::Rgba);
             enc.set_depth(png::BitDepth::Eight);
-            // Writing into a Vec cannot fail for a well-formed image.
-            if let Ok(mut w) = enc.write_header() {
-                let _ = w.write_image_data(&self.pixels);
-            }
+            let mut w = enc.write_header()?;
+            w.write_image_data(&self.pixels)?;
+            w.finish()?;
         }
-        out
+        Ok(out)
     }
 }
 
@@ -462,7 +462,7 @@ mod tests {
         let x2 = (90.0 + gw * 1.5) as usize;
         let (h1, h2) = (col(x1) as f64, col(x2) as f64);
         assert!(h1 > 10.0 && (h2 / h1 - 2.0).abs() < 0.05, "{h1} {h2}");
-        let png = c.to_png();
+        let png = c.to_png().unwrap_or_default();
         assert_eq!(&png[1..4], b"PNG");
     }
 

@@ -12,6 +12,7 @@ use glam::DVec3;
 
 use super::live::LiveInput;
 use super::viewport::{interact, overlay, Viewport3d};
+use crate::ViewError;
 use glovemap_core::calibrate::{self, Calibration, Metric, Options, Problem};
 use glovemap_core::glove::{fmt_num, Grasp, Profile, Session, SENSORS};
 use glovemap_core::hand::Hand;
@@ -133,8 +134,9 @@ pub struct ViewerApp {
     job: Option<(Job, Instant)>,
     save_path: String,
     status: String,
-    /// Worst and RMS error of the applied map on the loaded session, mm.
-    pub session_errors: (f64, f64, Vec<f64>),
+    /// The applied map's errors on the loaded session, or why there are none
+    /// (a session that cannot be calibrated: too few objects, bad values).
+    pub session_errors: Result<SessionErrors, String>,
     /// Viewport layout.
     pub layout: Layout,
     /// The camera of the Shadow view (the human view shares its angles and distance).
@@ -149,8 +151,11 @@ pub struct ViewerApp {
     workspace_samples: usize,
     msaa: bool,
     viewport: Option<Viewport3d>,
-    /// The robot grasp of the current input, as last drawn.
+    /// The robot grasp of the current input (updated before the panels
+    /// that show it are drawn, see [`ViewerApp::update`]).
     pub robot: Option<figures::RobotGrasp>,
+    /// The robot grasp of the current input under calibration B.
+    robot_b: Option<figures::RobotGrasp>,
     frame_times: VecDeque<f64>,
     last_frame: Option<Instant>,
     /// Frames drawn.
@@ -164,46 +169,49 @@ pub struct ViewerApp {
     pub close_requested: bool,
 }
 
-/// Errors of a map on a session's grasps (the pose the robot takes): worst,
-/// RMS, per grasp.
+/// A map's errors on a session's grasps (the pose the robot takes), mm.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SessionErrors {
+    /// The worst grasp's Δd.
+    pub worst: f64,
+    /// RMS Δd.
+    pub rms: f64,
+    /// Δd per grasp, in the session's order.
+    pub per_grasp: Vec<f64>,
+}
+
+/// A map's errors on a session, or the parser's reason it has none.
 fn session_errors(
     hand: &Hand,
     profile: &Profile,
     session: &Session,
     map: &ThumbMap,
-) -> (f64, f64, Vec<f64>) {
-    match Problem::from_session(hand, profile, session, "session") {
-        Ok(p) => {
-            let c = calibrate::calibrate_from(&p, Metric::Initial, *map, &Options::default());
-            let e = c.grasps.iter().map(|g| g.error_mm).collect();
-            (c.worst_error_mm, c.rms_error_mm, e)
-        }
-        Err(_) => (f64::NAN, f64::NAN, Vec::new()),
-    }
+) -> Result<SessionErrors, String> {
+    let p = Problem::from_session(hand, profile, session, "session").map_err(|e| e.to_string())?;
+    let c = calibrate::calibrate_from(&p, Metric::Initial, *map, &Options::default());
+    Ok(SessionErrors {
+        worst: c.worst_error_mm,
+        rms: c.rms_error_mm,
+        per_grasp: c.grasps.iter().map(|g| g.error_mm).collect(),
+    })
 }
 
 impl ViewerApp {
     /// The viewer with its defaults and the startup files; errors name the file.
-    pub fn new(s: &Startup) -> Result<ViewerApp, String> {
-        let hand = Hand::load("shadow-e-2013").map_err(|e| e.to_string())?;
-        let shadow = RobotHand::new(&hand).map_err(|e| e.to_string())?;
-        let profile = Profile::load(s.glove.as_deref()).map_err(|e| e.to_string())?;
+    pub fn new(s: &Startup) -> Result<ViewerApp, ViewError> {
+        let hand = Hand::load("shadow-e-2013")?;
+        let shadow = RobotHand::new(&hand)?;
+        let profile = Profile::load(s.glove.as_deref())?;
         let (session, session_name) = match &s.session {
-            Some(p) => (
-                Session::from_file(p).map_err(|e| e.to_string())?,
-                p.display().to_string(),
-            ),
+            Some(p) => (Session::from_file(p)?, p.display().to_string()),
             None => {
                 let (f, t) = glovemap_core::assets::CALIBRATION_SESSION;
-                (
-                    Session::parse(t, f).map_err(|e| e.to_string())?,
-                    f.to_string(),
-                )
+                (Session::parse(t, f)?, f.to_string())
             }
         };
         let (map, map_name, calibration) = match &s.calibration {
             Some(p) => {
-                let c = Calibration::from_file(p).map_err(|e| e.to_string())?;
+                let c = Calibration::from_file(p)?;
                 (
                     c.map,
                     format!("{} ({})", p.display(), c.metric.name()),
@@ -278,6 +286,7 @@ impl ViewerApp {
             msaa: true,
             viewport: None,
             robot: None,
+            robot_b: None,
             frame_times: VecDeque::new(),
             last_frame: None,
             frames: 0,
@@ -381,7 +390,7 @@ impl ViewerApp {
                 self.live = Some(l);
                 self.input = InputMode::Live;
             }
-            Err(e) => self.status = e,
+            Err(e) => self.status = e.to_string(),
         }
     }
 
@@ -396,7 +405,9 @@ impl ViewerApp {
     fn refresh_errors(&mut self) {
         self.session_errors = session_errors(&self.hand, &self.profile, &self.session, &self.map);
         if let Some((_, b, errors)) = &mut self.compare {
-            *errors = session_errors(&self.hand, &self.profile, &self.session, &b.map).2;
+            *errors = session_errors(&self.hand, &self.profile, &self.session, &b.map)
+                .map(|e| e.per_grasp)
+                .unwrap_or_default();
         }
     }
 
@@ -538,7 +549,9 @@ impl ViewerApp {
         match Calibration::from_file(&p) {
             Ok(c) => {
                 if as_compare {
-                    let errors = session_errors(&self.hand, &self.profile, &self.session, &c.map).2;
+                    let errors = session_errors(&self.hand, &self.profile, &self.session, &c.map)
+                        .map(|e| e.per_grasp)
+                        .unwrap_or_default();
                     self.compare = Some((p.display().to_string(), c, errors));
                     self.layout = Layout::CompareAB;
                 } else {
@@ -596,33 +609,60 @@ impl ViewerApp {
         self.mapped.as_ref().map(|(_, c)| c.clone())
     }
 
-    /// The frame the viewport draws for the current input and settings.
-    pub fn build_frame(&mut self) -> Frame {
+    /// Brings the derived state up to date with the inputs: the robot grasps
+    /// (A and B), the workspace clouds that are shown, the camera. Called
+    /// once a frame after the input widgets and before anything that shows
+    /// derived state, so no panel is a frame behind.
+    pub fn update(&mut self) {
         let (readings, object_mm, _) = self.current();
-        let human = figures::human_hand_scene(&self.profile, &readings);
-        let robot =
+        self.robot =
             figures::robot_grasp(&self.shadow, &self.profile, &self.map, &readings, object_mm).ok();
-        let mut robot_scene = robot.as_ref().map(|r| r.scene.clone()).unwrap_or_default();
-        let caption = robot
+        self.robot_b = self.compare.as_ref().and_then(|(_, b, _)| {
+            figures::robot_grasp(&self.shadow, &self.profile, &b.map, &readings, object_mm).ok()
+        });
+        if self.show_human_ws || self.show_shadow_ws {
+            self.clouds();
+        }
+        if self.show_mapped_ws {
+            self.mapped_cloud();
+        }
+        if !self.camera_set {
+            let human = figures::human_hand_scene(&self.profile, &readings);
+            let robot_scene = self
+                .robot
+                .as_ref()
+                .map(|r| r.scene.clone())
+                .unwrap_or_default();
+            self.reset_camera_for(&human, &robot_scene);
+        }
+    }
+
+    /// The frame the viewport draws, from the state [`ViewerApp::update`]
+    /// brought up to date (draws only; computes no pose).
+    pub fn build_frame(&self) -> Frame {
+        let (readings, _, _) = self.current();
+        let mut human_scene = figures::human_hand_scene(&self.profile, &readings);
+        let mut robot_scene = self
+            .robot
+            .as_ref()
+            .map(|r| r.scene.clone())
+            .unwrap_or_default();
+        let caption = self
+            .robot
             .as_ref()
             .map(|r| r.caption.clone())
             .unwrap_or_else(|| "no robot pose".into());
-        self.robot = robot;
-        if !self.camera_set {
-            self.reset_camera_for(&human, &robot_scene);
-        }
-        let mut human_scene = human;
-        if self.show_human_ws {
-            let c = self.clouds().0.clone();
-            human_scene.clouds.push(c);
-        }
-        if self.show_shadow_ws {
-            let c = self.clouds().1.clone();
-            robot_scene.clouds.push(c);
+        if let Some((h, r)) = &self.clouds {
+            if self.show_human_ws {
+                human_scene.clouds.push(h.clone());
+            }
+            if self.show_shadow_ws {
+                robot_scene.clouds.push(r.clone());
+            }
         }
         if self.show_mapped_ws {
-            if let Some(c) = self.mapped_cloud() {
-                robot_scene.clouds.push(c);
+            if let Some((_, c)) = &self.mapped {
+                robot_scene.clouds.push(c.clone());
             }
         }
         let mut hcam = self.camera;
@@ -646,13 +686,11 @@ impl ViewerApp {
             (Layout::CompareAB, Some((_, b, _))) => {
                 let mut a = rv([0.0, 0.0, 0.5, 1.0]);
                 a.caption = Some(format!("A (applied): {caption}"));
-                let rb =
-                    figures::robot_grasp(&self.shadow, &self.profile, &b.map, &readings, object_mm)
-                        .ok();
-                let mut scene_b = rb.as_ref().map(|r| r.scene.clone()).unwrap_or_default();
+                let rb = self.robot_b.as_ref();
+                let mut scene_b = rb.map(|r| r.scene.clone()).unwrap_or_default();
                 scene_b.clouds = robot_scene.clouds.clone();
                 let cap_b = rb
-                    .map(|r| r.caption)
+                    .map(|r| r.caption.clone())
                     .unwrap_or_else(|| "no robot pose".into());
                 vec![
                     a,
@@ -824,22 +862,25 @@ impl ViewerApp {
     pub fn ui(&mut self, ui: &mut egui::Ui, rs: Option<&egui_wgpu::RenderState>) {
         self.tick(ui);
         self.keys(ui);
-        egui::Panel::top("menu").show(ui, |ui| self.top_bar(ui));
-        egui::Panel::bottom("status").show(ui, |ui| self.status_bar(ui));
+        egui::Panel::top("menu").show(ui, |ui| self.top_bar_ui(ui));
+        egui::Panel::bottom("status").show(ui, |ui| self.status_bar_ui(ui));
         egui::Panel::left("inputs")
             .resizable(true)
             .default_size(300.0)
             .show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| self.input_panel(ui));
+                egui::ScrollArea::vertical().show(ui, |ui| self.input_panel_ui(ui));
             });
+        // The inputs have their values for this frame: derive from them now,
+        // before the contact panel and the viewport show the result.
+        self.update();
         egui::Panel::right("calibration")
             .resizable(true)
             .default_size(330.0)
             .show(ui, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| {
-                    self.contact_panel(ui);
+                    self.contact_panel_ui(ui);
                     ui.separator();
-                    self.calibration_panel(ui);
+                    self.calibration_panel_ui(ui);
                 });
             });
         egui::CentralPanel::default().show(ui, |ui| self.viewport_ui(ui, rs));
@@ -852,7 +893,7 @@ impl ViewerApp {
         }
     }
 
-    fn top_bar(&mut self, ui: &mut egui::Ui) {
+    fn top_bar_ui(&mut self, ui: &mut egui::Ui) {
         ui.horizontal(|ui| {
             ui.strong("glovemap view");
             ui.separator();
@@ -879,7 +920,7 @@ impl ViewerApp {
         });
     }
 
-    fn status_bar(&mut self, ui: &mut egui::Ui) {
+    fn status_bar_ui(&mut self, ui: &mut egui::Ui) {
         ui.horizontal(|ui| {
             let (ms, fps) = self.frame_stats();
             let render = self.viewport.as_ref().map_or(0.0, |v| v.last_render_ms);
@@ -898,7 +939,7 @@ impl ViewerApp {
         });
     }
 
-    fn input_panel(&mut self, ui: &mut egui::Ui) {
+    fn input_panel_ui(&mut self, ui: &mut egui::Ui) {
         ui.heading("Input");
         ui.horizontal(|ui| {
             ui.selectable_value(&mut self.input, InputMode::Sliders, "sliders");
@@ -1006,7 +1047,7 @@ impl ViewerApp {
         }
     }
 
-    fn contact_panel(&mut self, ui: &mut egui::Ui) {
+    fn contact_panel_ui(&mut self, ui: &mut egui::Ui) {
         ui.heading("Contact (Shadow)");
         let Some(r) = &self.robot else {
             ui.label("no robot pose");
@@ -1060,13 +1101,22 @@ impl ViewerApp {
         });
     }
 
-    fn calibration_panel(&mut self, ui: &mut egui::Ui) {
+    fn calibration_panel_ui(&mut self, ui: &mut egui::Ui) {
         ui.heading("Calibration");
         ui.label(format!("applied: {}", self.map_name));
-        let (worst, rms, errors) = self.session_errors.clone();
-        ui.label(format!(
-            "worst error: {worst:.2} mm, rms {rms:.2} mm on this session"
-        ));
+        let errors = match &self.session_errors {
+            Ok(e) => {
+                ui.label(format!(
+                    "worst error: {:.2} mm, rms {:.2} mm on this session",
+                    e.worst, e.rms
+                ));
+                e.per_grasp.clone()
+            }
+            Err(why) => {
+                ui.colored_label(egui::Color32::from_rgb(180, 60, 0), why);
+                Vec::new()
+            }
+        };
         if let Some(cal) = &self.calibration {
             search_section(ui, cal);
         }
@@ -1178,6 +1228,7 @@ impl ViewerApp {
         }
         if response.double_clicked() {
             self.reset_camera();
+            ui.ctx().request_repaint();
         }
         let frame = self.build_frame();
         let Some(rs) = rs else {
@@ -1316,13 +1367,14 @@ fn bar_chart(ui: &mut egui::Ui, labels: &[String], series: &[(&str, &[f64], egui
 }
 
 /// Writes an egui screenshot as PNG, whole or not at all.
-pub fn save_color_image(img: &egui::ColorImage, path: &Path) -> Result<(), String> {
+pub fn save_color_image(img: &egui::ColorImage, path: &Path) -> Result<(), ViewError> {
     let [w, h] = img.size;
     let mut c = glovemap_scene::raster::Canvas::new(w, h);
     for (i, px) in img.pixels.iter().enumerate() {
         c.pixels[i * 4..i * 4 + 4].copy_from_slice(&px.to_array());
     }
-    glovemap_core::files::write_atomic(path, &c.to_png()).map_err(|e| e.to_string())
+    glovemap_core::files::write_atomic(path, &c.to_png()?)?;
+    Ok(())
 }
 
 /// What the calibrator's search tried, which start won, how much each joint

@@ -7,7 +7,7 @@ mod app;
 mod live;
 mod viewport;
 
-pub use app::{InputMode, Layout, Playback, ScreenshotPlan, Startup, ViewerApp};
+pub use app::{InputMode, Layout, Playback, ScreenshotPlan, SessionErrors, Startup, ViewerApp};
 pub use live::LiveInput;
 
 /// Why the viewer cannot run.
@@ -16,12 +16,56 @@ pub enum ViewError {
     /// No display to open a window on.
     #[error("no display: $DISPLAY and $WAYLAND_DISPLAY are unset, so glovemap view cannot open a window. Use `glovemap render SCENE --out FILE.png` for pictures without a display, or run under `xvfb-run -a`.")]
     NoDisplay,
-    /// A startup file is bad.
-    #[error("{0}")]
-    Input(String),
+    /// The robot hand would not load.
+    #[error(transparent)]
+    Hand(#[from] glovemap_core::hand::HandError),
+    /// A glove profile or session file is bad.
+    #[error(transparent)]
+    Glove(#[from] glovemap_core::glove::GloveError),
+    /// A calibration file is bad.
+    #[error(transparent)]
+    Calibration(#[from] glovemap_core::calibrate::CalibError),
+    /// The live input's address is bad.
+    #[error(transparent)]
+    Address(#[from] glovemap_io::StreamError),
+    /// The live input is not on loopback.
+    #[error("live input {0}: the viewer listens on loopback only (127.0.0.1)")]
+    NotLoopback(String),
+    /// The live input's socket failed.
+    #[error("live input {addr}: {source}")]
+    Socket {
+        /// The address.
+        addr: String,
+        /// The error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A screenshot could not be written.
+    #[error(transparent)]
+    Write(#[from] glovemap_core::files::WriteError),
+    /// A screenshot could not be encoded.
+    #[error("encoding the screenshot: {0}")]
+    Encode(#[from] png::EncodingError),
     /// The window or GPU failed.
     #[error("the viewer window failed: {0}")]
     Window(String),
+}
+
+impl glovemap_core::error::Blamed for ViewError {
+    fn blame(&self) -> glovemap_core::error::Blame {
+        use glovemap_core::error::Blame;
+        match self {
+            ViewError::Hand(e) => e.blame(),
+            ViewError::Glove(e) => e.blame(),
+            ViewError::Calibration(e) => e.blame(),
+            ViewError::Address(e) => e.blame(),
+            ViewError::Write(e) => e.blame(),
+            ViewError::NoDisplay | ViewError::NotLoopback(_) | ViewError::Socket { .. } => {
+                Blame::Input
+            }
+            ViewError::Encode(_) | ViewError::Window(_) => Blame::Internal,
+        }
+    }
 }
 
 /// Whether a window can be opened here.
@@ -54,7 +98,7 @@ pub fn run(startup: Startup, size: [f32; 2]) -> Result<(), ViewError> {
     if !display_available() {
         return Err(ViewError::NoDisplay);
     }
-    let app = ViewerApp::new(&startup).map_err(ViewError::Input)?;
+    let app = ViewerApp::new(&startup)?;
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
             .with_title("glovemap view")

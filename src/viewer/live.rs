@@ -9,6 +9,8 @@ use std::time::{Duration, Instant};
 
 use glovemap_core::stream::{FrameParser, GloveFrame, Parsed};
 
+use crate::ViewError;
+
 type Latest = Arc<Mutex<Option<(GloveFrame, Instant)>>>;
 
 /// A listening live input; dropping it stops the thread.
@@ -21,16 +23,18 @@ pub struct LiveInput {
 
 impl LiveInput {
     /// Binds `udp://127.0.0.1:PORT` (loopback only) and starts reading.
-    pub fn connect(addr: &str) -> Result<LiveInput, String> {
-        let a = glovemap_io::parse_udp("live input", addr).map_err(|e| e.to_string())?;
+    pub fn connect(addr: &str) -> Result<LiveInput, ViewError> {
+        let a = glovemap_io::parse_udp("live input", addr)?;
         if !a.ip().is_loopback() {
-            return Err(format!(
-                "live input {addr}: the viewer listens on loopback only (127.0.0.1)"
-            ));
+            return Err(ViewError::NotLoopback(addr.into()));
         }
-        let sock = UdpSocket::bind(a).map_err(|e| format!("live input {addr}: {e}"))?;
+        let socket = |source| ViewError::Socket {
+            addr: addr.into(),
+            source,
+        };
+        let sock = UdpSocket::bind(a).map_err(socket)?;
         sock.set_read_timeout(Some(Duration::from_millis(100)))
-            .map_err(|e| format!("live input {addr}: {e}"))?;
+            .map_err(socket)?;
         let latest: Latest = Arc::new(Mutex::new(None));
         let frames = Arc::new(AtomicU64::new(0));
         let dropped = Arc::new(AtomicU64::new(0));

@@ -117,7 +117,8 @@ fn sibling(golden: &Path, suffix: &str) -> PathBuf {
 pub fn check(image: &Canvas, golden: &Path, t: Tolerance) -> Result<Comparison, String> {
     let update = std::env::var("GLOVEMAP_UPDATE_SNAPSHOTS").ok();
     let write = |p: &Path, c: &Canvas| {
-        glovemap::files::write_atomic(p, &c.to_png()).map_err(|e| e.to_string())
+        let png = c.to_png().map_err(|e| e.to_string())?;
+        glovemap::files::write_atomic(p, &png).map_err(|e| e.to_string())
     };
     if update.as_deref().is_some_and(|v| v != "missing") || (update.is_some() && !golden.exists()) {
         write(golden, image)?;

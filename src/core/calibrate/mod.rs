@@ -181,7 +181,24 @@ pub struct Options {
     /// Among the maps as good as the optimum, take the one nearest the
     /// initial map (see [`SETTLE_TOLERANCE_MM`]); default on.
     pub settle: bool,
+    /// Which solver takes the exact trust region's conic subproblems.
+    pub subproblem: Subproblem,
 }
+
+/// The solver of the exact trust region's conic subproblems.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Subproblem {
+    /// glovemap's own dense interior-point solver ([`crate::conic`]), with
+    /// Clarabel taking any subproblem it fails on (counted, see
+    /// [`subproblem_counts`]).
+    #[default]
+    Own,
+    /// Clarabel for every subproblem (slower; for comparison and to exercise
+    /// the fallback).
+    Clarabel,
+}
+
+pub use trust::{subproblem_counts, SubproblemCounts};
 
 /// A quadratic pull toward a map, added to the metric's merit (mm for
 /// minimax, mm² for least squares): `weight · Σ ((x − x₀)/scale)²` over the 17
@@ -248,6 +265,7 @@ impl Default for Options {
             keep_thj1: Some(KeepThj1::default()),
             prior: None,
             settle: true,
+            subproblem: Subproblem::Own,
         }
     }
 }

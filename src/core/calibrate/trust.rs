@@ -1,13 +1,15 @@
 //! The exact solvers: trust-region SQP with QP (least squares) or SOCP
 //! (minimax) subproblems.
 
+use std::sync::atomic::{AtomicUsize, Ordering};
+
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 
 use super::problem::{Clamp, Eval, Piece, Problem};
-use super::{Metric, Options};
+use super::{Metric, Options, Subproblem};
 use crate::mapping::{ThumbMap, N_PARAMS};
 
 /// Parameter scales: A entries in 0.01 rad/count, b entries in 10 counts. The
@@ -378,15 +380,26 @@ fn solve_rows(
             cones.push(SupportedConeT::SecondOrderConeT(4));
         }
     }
-    let (z, duals) = match dense_solve(
-        &p_dense,
-        &q,
-        &rows,
-        &rhs,
-        n_nonneg,
-        minimax.then_some(evals.len()),
-        n,
-    ) {
+    let own = match o.subproblem {
+        Subproblem::Own => {
+            let r = dense_solve(
+                &p_dense,
+                &q,
+                &rows,
+                &rhs,
+                n_nonneg,
+                minimax.then_some(evals.len()),
+                n,
+            );
+            COUNTS.own.fetch_add(1, Ordering::Relaxed);
+            if r.is_none() {
+                COUNTS.own_failed.fetch_add(1, Ordering::Relaxed);
+            }
+            r
+        }
+        Subproblem::Clarabel => None,
+    };
+    let (z, duals) = match own {
         Some(zz) => zz,
         None => {
             // P: upper triangle in CSC.
@@ -398,7 +411,13 @@ fn solve_rows(
                     }
                 }
             }
-            clarabel_solve(&pcols, &q, &rows, &rhs, &cones, n)?
+            COUNTS.clarabel.fetch_add(1, Ordering::Relaxed);
+            let r = clarabel_solve(&pcols, &q, &rows, &rhs, &cones, n);
+            if r.is_none() {
+                // The trust region shrinks and tries again.
+                COUNTS.clarabel_failed.fetch_add(1, Ordering::Relaxed);
+            }
+            r?
         }
     };
     let s: Vec<f64> = z[..ns].to_vec();
@@ -494,6 +513,58 @@ fn clip_psd(p: &mut [Vec<f64>]) {
         for b in 0..n {
             p[a][b] = r[(a, b)];
         }
+    }
+}
+
+struct Counts {
+    own: AtomicUsize,
+    own_failed: AtomicUsize,
+    clarabel: AtomicUsize,
+    clarabel_failed: AtomicUsize,
+}
+
+static COUNTS: Counts = Counts {
+    own: AtomicUsize::new(0),
+    own_failed: AtomicUsize::new(0),
+    clarabel: AtomicUsize::new(0),
+    clarabel_failed: AtomicUsize::new(0),
+};
+
+/// How the exact trust region's conic subproblems went in this process.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+pub struct SubproblemCounts {
+    /// Subproblems given to glovemap's own solver.
+    pub own: usize,
+    /// Of those, how many it failed on (each then went to Clarabel).
+    pub own_failed: usize,
+    /// Subproblems given to Clarabel (the fallback, or all of them under
+    /// [`Subproblem::Clarabel`]).
+    pub clarabel: usize,
+    /// Of those, how many Clarabel failed on too (the trust region then
+    /// shrinks and tries again).
+    pub clarabel_failed: usize,
+}
+
+impl SubproblemCounts {
+    /// What happened between `earlier` and `self`.
+    pub fn since(&self, earlier: &SubproblemCounts) -> SubproblemCounts {
+        SubproblemCounts {
+            own: self.own - earlier.own,
+            own_failed: self.own_failed - earlier.own_failed,
+            clarabel: self.clarabel - earlier.clarabel,
+            clarabel_failed: self.clarabel_failed - earlier.clarabel_failed,
+        }
+    }
+}
+
+/// The subproblem counts of this process so far (all calibrations, all
+/// threads): the own solver's failures are a degradation to watch, not hide.
+pub fn subproblem_counts() -> SubproblemCounts {
+    SubproblemCounts {
+        own: COUNTS.own.load(Ordering::Relaxed),
+        own_failed: COUNTS.own_failed.load(Ordering::Relaxed),
+        clarabel: COUNTS.clarabel.load(Ordering::Relaxed),
+        clarabel_failed: COUNTS.clarabel_failed.load(Ordering::Relaxed),
     }
 }
 

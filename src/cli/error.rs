@@ -1,0 +1,151 @@
+//! The command line's error: a message chain (anyhow, for context) and whose
+//! fault it is ([`Blame`], from the library error's own [`Blamed`]), which
+//! gives the exit code: 0 ok, 2 bad input, 1 internal.
+//!
+//! Every library error reaches here through `From`, one impl per error type
+//! of the library, all in the list below: a new library error type used with
+//! `?` does not compile until it is listed, so none can slip through as an
+//! unclassified exit 1.
+
+use std::fmt;
+
+use glovemap::error::{Blame, Blamed};
+
+/// Marks an error as the user's input (exit code 2).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct BadInput(pub String);
+
+/// A bad-input error with this message.
+pub fn bad(msg: impl Into<String>) -> CliError {
+    BadInput(msg.into()).into()
+}
+
+/// An error of the command line: what went wrong (with context) and whose
+/// fault it is.
+pub struct CliError {
+    blame: Blame,
+    error: anyhow::Error,
+}
+
+/// The command line's result.
+pub type Result<T, E = CliError> = std::result::Result<T, E>;
+
+impl CliError {
+    /// An error of the program itself (exit 1).
+    pub fn internal(e: impl Into<anyhow::Error>) -> CliError {
+        CliError {
+            blame: Blame::Internal,
+            error: e.into(),
+        }
+    }
+
+    /// The process exit code.
+    pub fn exit_code(&self) -> u8 {
+        self.blame.exit_code()
+    }
+
+    fn context(self, c: impl fmt::Display + Send + Sync + 'static) -> CliError {
+        CliError {
+            blame: self.blame,
+            error: self.error.context(c),
+        }
+    }
+}
+
+impl fmt::Display for CliError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{:#}", self.error)
+    }
+}
+
+impl fmt::Debug for CliError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{:?} ({:?})", self.error, self.blame)
+    }
+}
+
+fn blamed<E: Blamed + Send + Sync + 'static>(e: E) -> CliError {
+    CliError {
+        blame: e.blame(),
+        error: anyhow::Error::new(e),
+    }
+}
+
+macro_rules! from_blamed {
+    ($($t:ty),* $(,)?) => {
+        $(impl From<$t> for CliError {
+            fn from(e: $t) -> CliError {
+                blamed(e)
+            }
+        })*
+    };
+}
+
+from_blamed!(
+    glovemap::hand::HandError,
+    glovemap::glove::GloveError,
+    glovemap::calibrate::CalibError,
+    glovemap::sim::SimError,
+    glovemap::study::StudyError,
+    glovemap::scene::figures::SceneError,
+    glovemap::render::RenderError,
+    glovemap::render::GpuError,
+    glovemap::io::StreamError,
+    glovemap::viewer::ViewError,
+    glovemap::files::WriteError,
+    glovemap::report::ReportError,
+);
+
+impl Blamed for BadInput {
+    fn blame(&self) -> Blame {
+        Blame::Input
+    }
+}
+from_blamed!(BadInput);
+
+/// Serialising our own values to JSON cannot fail on valid data: if it does,
+/// it is ours.
+impl From<serde_json::Error> for CliError {
+    fn from(e: serde_json::Error) -> CliError {
+        CliError::internal(e)
+    }
+}
+
+/// PNG encoding of our own canvas.
+impl From<png::EncodingError> for CliError {
+    fn from(e: png::EncodingError) -> CliError {
+        CliError::internal(e)
+    }
+}
+
+/// Standard output and error: a closed pipe or a full disk.
+impl From<std::io::Error> for CliError {
+    fn from(e: std::io::Error) -> CliError {
+        CliError::internal(e)
+    }
+}
+
+/// `.context(..)` and `.with_context(..)` that keep the blame.
+pub trait Context<T> {
+    /// Adds context to the error.
+    fn context(self, c: impl fmt::Display + Send + Sync + 'static) -> Result<T>;
+    /// Adds lazily built context to the error.
+    fn with_context<C: fmt::Display + Send + Sync + 'static>(
+        self,
+        f: impl FnOnce() -> C,
+    ) -> Result<T>;
+}
+
+impl<T, E: Into<CliError>> Context<T> for std::result::Result<T, E> {
+    fn context(self, c: impl fmt::Display + Send + Sync + 'static) -> Result<T> {
+        self.map_err(|e| e.into().context(c))
+    }
+
+    fn with_context<C: fmt::Display + Send + Sync + 'static>(
+        self,
+        f: impl FnOnce() -> C,
+    ) -> Result<T> {
+        self.map_err(|e| e.into().context(f()))
+    }
+}

@@ -1,0 +1,240 @@
+//! The study's report (`glovemap reproduce`): the charts of Table 3 and of the
+//! calibration errors (raster, always), the paper's Figs. 5 and 7 (rendered
+//! headless on the GPU when there is one), and `report.md` around them. It
+//! sits in the application because it joins the layers: the study (core), the
+//! charts (scene) and the renderer.
+
+use glovemap_core::evaluate::{ObjectSummary, PAPER_TABLE3};
+use glovemap_core::study::{Study, METHODS};
+use glovemap_render::{Gpu, RenderError, Renderer};
+use glovemap_scene::figures::{self, SceneError, ShadowLimits};
+use glovemap_scene::raster::{bar_chart, line_chart, Series};
+
+/// One figure of the report.
+#[derive(Debug, Clone)]
+pub struct Figure {
+    /// File name in the report's directory.
+    pub file: &'static str,
+    /// Caption.
+    pub caption: String,
+    /// PNG bytes.
+    pub png: Vec<u8>,
+}
+
+/// A report figure that could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// A chart would not encode.
+    #[error("encoding {file}: {source}")]
+    Encode {
+        /// The figure.
+        file: &'static str,
+        /// The encoder's error.
+        #[source]
+        source: png::EncodingError,
+    },
+    /// A figure's scene could not be built.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// The renderer failed (for example, no graphics adapter).
+    #[error(transparent)]
+    Render(#[from] RenderError),
+    /// No graphics adapter or device.
+    #[error(transparent)]
+    Gpu(#[from] glovemap_render::GpuError),
+}
+
+impl glovemap_core::error::Blamed for ReportError {
+    fn blame(&self) -> glovemap_core::error::Blame {
+        use glovemap_core::error::Blame;
+        match self {
+            ReportError::Encode { .. } => Blame::Internal,
+            ReportError::Scene(e) => e.blame(),
+            ReportError::Render(e) => e.blame(),
+            ReportError::Gpu(e) => e.blame(),
+        }
+    }
+}
+
+fn png(file: &'static str, c: &glovemap_scene::raster::Canvas) -> Result<Vec<u8>, ReportError> {
+    c.to_png()
+        .map_err(|source| ReportError::Encode { file, source })
+}
+
+/// The three charts: robot fingertip distance and pad-normal angle per test
+/// object against the paper's Table 3, and the error per calibration grasp.
+pub fn study_charts(study: &Study) -> Result<Vec<Figure>, ReportError> {
+    let paper = PAPER_TABLE3;
+    let groups: Vec<String> = paper.iter().map(|p| format!("{:.0} MM", p.0)).collect();
+    let mut dist = vec![Series {
+        name: "PAPER".into(),
+        values: paper.iter().map(|p| (p.1.mean, p.1.std)).collect(),
+    }];
+    let mut ang = vec![Series {
+        name: "PAPER".into(),
+        values: paper.iter().map(|p| (p.2.mean, p.2.std)).collect(),
+    }];
+    for m in METHODS {
+        let t = study.table3(m);
+        let pick = |l: f64, f: &dyn Fn(&ObjectSummary) -> (f64, f64)| {
+            t.iter()
+                .find(|r| r.object_mm == l)
+                .map_or((f64::NAN, 0.0), f)
+        };
+        dist.push(Series {
+            name: m.name().to_uppercase(),
+            values: paper
+                .iter()
+                .map(|p| pick(p.0, &|r| (r.distance_mm.mean, r.distance_mm.std)))
+                .collect(),
+        });
+        ang.push(Series {
+            name: m.name().to_uppercase(),
+            values: paper
+                .iter()
+                .map(|p| pick(p.0, &|r| (r.angle_deg.mean, r.angle_deg.std)))
+                .collect(),
+        });
+    }
+    let lengths: Vec<f64> = paper.iter().map(|p| p.0).collect();
+    let c1 = bar_chart(
+        "ROBOT FINGERTIP DISTANCE (DASHES: OBJECT LENGTH)",
+        "OBJECT",
+        "DISTANCE (MM)",
+        &groups,
+        &dist,
+        Some(&lengths),
+        &[],
+        true,
+    );
+    let c2 = bar_chart(
+        "ANGLE BETWEEN PAD NORMALS (DASHES: 150 AND 120 DEG)",
+        "OBJECT",
+        "ANGLE (DEG)",
+        &groups,
+        &ang,
+        None,
+        &[150.0, 120.0],
+        false,
+    );
+    let xs: Vec<f64> = glovemap_core::sim::CALIBRATION_OBJECTS.to_vec();
+    let cal_series: Vec<Series> = METHODS
+        .iter()
+        .map(|m| Series {
+            name: m.name().to_uppercase(),
+            values: study
+                .calibration_grasp_errors(*m)
+                .iter()
+                .map(|(_, e)| (e.mean, e.std))
+                .collect(),
+        })
+        .collect();
+    let c3 = line_chart(
+        "ERROR PER CALIBRATION GRASP (MEAN ± STD OVER SUBJECTS)",
+        "OBJECT (MM)",
+        "ERROR (MM)",
+        &xs,
+        &cal_series,
+    );
+    Ok(vec![
+        Figure {
+            file: "table3-distance.png",
+            caption: "Robot fingertip distance per test object, mean ± std over subjects and trials; dashes mark the object length.".into(),
+            png: png("table3-distance.png", &c1)?,
+        },
+        Figure {
+            file: "table3-angle.png",
+            caption: "Angle between the robot's pad normals per test object; dashes mark 150° and the 120° cone limit.".into(),
+            png: png("table3-angle.png", &c2)?,
+        },
+        Figure {
+            file: "calibration-errors.png",
+            caption: "Distance error Δd of each calibration grasp, mean ± std over subjects.".into(),
+            png: png("calibration-errors.png", &c3)?,
+        },
+    ])
+}
+
+/// The names of the rendered figures, for a report that has to say they are
+/// missing.
+pub const WORKSPACE_FIGURES: &str = "Figs. 5 and 7 (the workspaces, rendered on the GPU)";
+
+/// Fig. 5 and Fig. 7 (hardware limits), rendered headless at 1280×720 from
+/// `samples` random poses each; captions name the adapter.
+pub fn workspace_figures(samples: usize) -> Result<Vec<Figure>, ReportError> {
+    let gpu = Gpu::headless()?;
+    let adapter = gpu.describe();
+    let mut r = Renderer::new(&gpu);
+    let figs = [
+        (
+            "fig5-human-workspace.png",
+            format!("Fig. 5: the human-thumb model's tip workspace ({samples} random poses of Table 1's ranges), coloured by height."),
+            figures::human_workspace(samples, 1)?,
+        ),
+        (
+            "fig7-shadow-workspace.png",
+            format!("Fig. 7: the Shadow thumb's tip workspace ({samples} random poses within the hardware limits), coloured by height."),
+            figures::shadow_workspace(ShadowLimits::Hardware, samples, 1)?,
+        ),
+    ];
+    let mut out = Vec::new();
+    for (file, caption, frame) in figs {
+        let img = r.render_image(&gpu, &frame, 1280, 720, true)?;
+        out.push(Figure {
+            file,
+            caption: format!("{caption} Rendered on {adapter}."),
+            png: png(file, &img)?,
+        });
+    }
+    Ok(out)
+}
+
+/// Whether the report renders Figs. 5 and 7.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Renders {
+    /// Render them from this many samples each; without an adapter the report
+    /// says they are missing and why.
+    Samples(usize),
+    /// Leave them out (the report says so).
+    Skip,
+}
+
+/// The whole report: `report.md` and its figures.
+#[derive(Debug, Clone)]
+pub struct Report {
+    /// `report.md`.
+    pub markdown: String,
+    /// The figures, in the order the report shows them.
+    pub figures: Vec<Figure>,
+    /// Why Figs. 5 and 7 are missing, when they are.
+    pub not_rendered: Option<String>,
+}
+
+/// The report of a study.
+pub fn study_report(study: &Study, renders: Renders) -> Result<Report, ReportError> {
+    let mut figures = study_charts(study)?;
+    let not_rendered = match renders {
+        Renders::Skip => Some("They were not asked for (`--no-render`).".to_string()),
+        Renders::Samples(n) => match workspace_figures(n) {
+            Ok(f) => {
+                figures.extend(f);
+                None
+            }
+            Err(e) => Some(format!("They could not be rendered: {e}")),
+        },
+    };
+    let refs: Vec<(&str, &str)> = figures
+        .iter()
+        .map(|f| (f.file, f.caption.as_str()))
+        .collect();
+    let missing: Vec<(&str, &str)> = not_rendered
+        .as_deref()
+        .map(|why| (WORKSPACE_FIGURES, why))
+        .into_iter()
+        .collect();
+    Ok(Report {
+        markdown: study.report_markdown(&refs, &missing),
+        figures,
+        not_rendered,
+    })
+}
