@@ -6,6 +6,8 @@
 //! Snapshots: tests/snapshots/viewer-*.png; update with
 //! `UPDATE_SNAPSHOTS=1 cargo test --release --test viewer`.
 
+#[path = "common/needs.rs"]
+mod needs;
 #[path = "common/snapshot.rs"]
 #[allow(dead_code)]
 mod snapshot;
@@ -24,7 +26,9 @@ fn render_state() -> egui_wgpu::RenderState {
     )
 }
 
-fn harness(app: ViewerApp) -> Harness<'static, ViewerApp> {
+/// The harness on kittest's wgpu device, or None (skipped) without an adapter.
+fn harness(app: ViewerApp) -> Option<Harness<'static, ViewerApp>> {
+    needs::adapter()?;
     let rs = render_state();
     let rs2 = rs.clone();
     Harness::builder()
@@ -32,6 +36,7 @@ fn harness(app: ViewerApp) -> Harness<'static, ViewerApp> {
         .with_max_steps(20)
         .renderer(egui_kittest::wgpu::WgpuTestRenderer::from_render_state(rs))
         .build_ui_state(move |ui, app: &mut ViewerApp| app.ui(ui, Some(&rs2)), app)
+        .into()
 }
 
 fn snapshot_options() -> SnapshotOptions {
@@ -52,7 +57,7 @@ fn app() -> ViewerApp {
 
 #[test]
 fn a_slider_moves_the_shadow_thumb() {
-    let mut h = harness(app());
+    let Some(mut h) = harness(app()) else { return };
     h.run();
     let before = h.state().robot.as_ref().unwrap().pose.thumb_tip;
     let before_theta = h.state().robot.as_ref().unwrap().pose.thumb;
@@ -80,7 +85,7 @@ fn a_slider_moves_the_shadow_thumb() {
 /// (it used to be a frame behind).
 #[test]
 fn the_contact_panel_is_current_in_the_same_frame() {
-    let mut h = harness(app());
+    let Some(mut h) = harness(app()) else { return };
     h.run();
     h.get_by_role_and_label(egui::accesskit::Role::Slider, "thumb_rotation")
         .set_value_accesskit(60.0);
@@ -105,7 +110,7 @@ fn a_session_without_a_calibration_says_why() {
         ..Startup::default()
     })
     .unwrap();
-    let mut h = harness(app);
+    let Some(mut h) = harness(app) else { return };
     h.run();
     let why = h.state().session_errors.clone().unwrap_err();
     assert!(why.contains("distinct objects"), "{why}");
@@ -115,7 +120,7 @@ fn a_session_without_a_calibration_says_why() {
 
 #[test]
 fn running_the_calibration_lowers_the_shown_worst_error() {
-    let mut h = harness(app());
+    let Some(mut h) = harness(app()) else { return };
     h.run();
     let before = h.state().session_errors.as_ref().unwrap().worst;
     assert!(h
@@ -157,7 +162,7 @@ fn running_the_calibration_lowers_the_shown_worst_error() {
 
 #[test]
 fn playback_steps_through_the_session_grasps() {
-    let mut h = harness(app());
+    let Some(mut h) = harness(app()) else { return };
     h.run();
     h.get_by_label("session playback").click();
     h.run();
@@ -179,6 +184,9 @@ fn xvfb_run() -> Option<PathBuf> {
 
 #[test]
 fn the_real_window_under_xvfb_saves_a_screenshot_of_the_hands() {
+    if needs::adapter().is_none() {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("window.png");
     let bin = env!("CARGO_BIN_EXE_glovemap");
@@ -199,17 +207,15 @@ fn the_real_window_under_xvfb_saves_a_screenshot_of_the_hands() {
             .arg(&out)
             .output()
             .unwrap(),
-        None => {
-            assert!(
-                std::env::var_os("DISPLAY").is_some(),
-                "this test needs xvfb-run (apt-get install xvfb xauth) or a display"
-            );
-            std::process::Command::new(bin)
-                .args(args)
-                .arg(&out)
-                .output()
-                .unwrap()
+        None if std::env::var_os("DISPLAY").is_none() => {
+            needs::skip::<()>("no display and no xvfb-run");
+            return;
         }
+        None => std::process::Command::new(bin)
+            .args(args)
+            .arg(&out)
+            .output()
+            .unwrap(),
     };
     assert!(
         status.status.success(),
@@ -257,7 +263,7 @@ fn without_a_display_view_names_render() {
 #[test]
 fn the_help_panel_and_workspace_layers_draw_with_every_glyph() {
     // kittest panics on a glyph the fonts lack: every label must render as text.
-    let mut h = harness(app());
+    let Some(mut h) = harness(app()) else { return };
     h.run();
     h.key_press(egui::Key::H);
     h.key_press(egui::Key::W);
@@ -292,7 +298,7 @@ fn the_viewer_attaches_to_a_stream_tee_and_shows_the_live_hands() {
         .unwrap()
         .port();
     let addr = format!("udp://127.0.0.1:{port}");
-    let mut h = harness(
+    let Some(mut h) = harness(
         ViewerApp::new(&Startup {
             live: Some(addr.clone()),
             workspace_samples: 20_000,
@@ -300,7 +306,9 @@ fn the_viewer_attaches_to_a_stream_tee_and_shows_the_live_hands() {
             ..Startup::default()
         })
         .unwrap(),
-    );
+    ) else {
+        return;
+    };
     // Live input repaints continuously: step, never run to a settled state.
     h.run_steps(2);
     let session =
@@ -360,7 +368,7 @@ fn two_calibrations_compare_side_by_side() {
         .unwrap()
         .success());
     assert!(std::env::current_dir().unwrap().join(&b).exists());
-    let mut h = harness(app());
+    let Some(mut h) = harness(app()) else { return };
     h.run();
     let field = h.get_by_role_and_label(egui::accesskit::Role::TextInput, "compare with (B)");
     field.focus();

@@ -1,0 +1,166 @@
+#![allow(clippy::unwrap_used)]
+//! The layers, as the build sees them: each crate of the workspace may depend
+//! only on the layers below it, and the core on nothing that draws, opens a
+//! window or parses a command line (see ARCHITECTURE.md). Read from
+//! `cargo metadata`, so a new dependency that breaks a layer fails here.
+
+use std::collections::{BTreeMap, BTreeSet};
+
+/// The workspace crates, bottom up, with the workspace crates each may use.
+const LAYERS: [(&str, &[&str]); 6] = [
+    ("glovemap-core", &[]),
+    ("glovemap-scene", &["glovemap-core"]),
+    ("glovemap-render", &["glovemap-core", "glovemap-scene"]),
+    ("glovemap-io", &["glovemap-core"]),
+    (
+        "glovemap-viewer",
+        &[
+            "glovemap-core",
+            "glovemap-scene",
+            "glovemap-render",
+            "glovemap-io",
+        ],
+    ),
+    (
+        "glovemap",
+        &[
+            "glovemap-core",
+            "glovemap-scene",
+            "glovemap-render",
+            "glovemap-io",
+            "glovemap-viewer",
+        ],
+    ),
+];
+
+/// Packages the core must not pull in, even indirectly.
+const NOT_IN_CORE: [&str; 10] = [
+    "wgpu",
+    "naga",
+    "egui",
+    "eframe",
+    "egui-wgpu",
+    "winit",
+    "clap",
+    "anyhow",
+    "indicatif",
+    "png",
+];
+
+struct Graph {
+    /// Package id → name.
+    names: BTreeMap<String, String>,
+    /// Package id → ids of its normal (not dev, not build) dependencies.
+    deps: BTreeMap<String, Vec<String>>,
+}
+
+fn graph() -> Graph {
+    let out = std::process::Command::new(env!("CARGO"))
+        .args(["metadata", "--format-version", "1", "--offline"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let names = v["packages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| {
+            (
+                p["id"].as_str().unwrap().to_string(),
+                p["name"].as_str().unwrap().to_string(),
+            )
+        })
+        .collect();
+    let deps = v["resolve"]["nodes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|n| {
+            let id = n["id"].as_str().unwrap().to_string();
+            let normal = n["deps"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .filter(|d| {
+                    d["dep_kinds"]
+                        .as_array()
+                        .unwrap()
+                        .iter()
+                        .any(|k| k["kind"].is_null())
+                })
+                .map(|d| d["pkg"].as_str().unwrap().to_string())
+                .collect();
+            (id, normal)
+        })
+        .collect();
+    Graph { names, deps }
+}
+
+impl Graph {
+    fn id(&self, name: &str) -> String {
+        self.names
+            .iter()
+            .find(|(_, n)| *n == name)
+            .map(|(id, _)| id.clone())
+            .unwrap_or_else(|| panic!("no package {name}"))
+    }
+
+    fn direct(&self, name: &str) -> BTreeSet<String> {
+        self.deps[&self.id(name)]
+            .iter()
+            .map(|d| self.names[d].clone())
+            .collect()
+    }
+
+    fn transitive(&self, name: &str) -> BTreeSet<String> {
+        let mut seen = BTreeSet::new();
+        let mut todo = vec![self.id(name)];
+        while let Some(id) = todo.pop() {
+            for d in &self.deps[&id] {
+                if seen.insert(self.names[d].clone()) {
+                    todo.push(d.clone());
+                }
+            }
+        }
+        seen
+    }
+}
+
+#[test]
+fn every_layer_depends_only_on_the_layers_below() {
+    let g = graph();
+    let workspace: BTreeSet<&str> = LAYERS.iter().map(|(n, _)| *n).collect();
+    for (name, allowed) in LAYERS {
+        let direct = g.direct(name);
+        for d in direct.iter().filter(|d| workspace.contains(d.as_str())) {
+            assert!(
+                allowed.contains(&d.as_str()),
+                "{name} depends on {d}: an arrow up the layers"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_core_draws_nothing_and_parses_no_command_line() {
+    let g = graph();
+    let core = g.transitive("glovemap-core");
+    for bad in NOT_IN_CORE {
+        assert!(
+            !core.contains(bad),
+            "glovemap-core pulls in {bad}; the core must stay pure"
+        );
+    }
+    // And it is not a small graph by accident: the core's own libraries are there.
+    for needed in ["glam", "nalgebra", "parry3d-f64", "clarabel"] {
+        assert!(core.contains(needed), "{needed}");
+    }
+    // The renderer does draw (the test sees real edges).
+    assert!(g.transitive("glovemap-render").contains("wgpu"));
+}
