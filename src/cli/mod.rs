@@ -417,7 +417,7 @@ fn reproduce(a: ReproduceArgs) -> Result<()> {
         trials,
     } = a.operators;
     check_min_angle(a.min_normal_angle)?;
-    let hand = Hand::load("shadow-e-2013")?;
+    let hand = Hand::load(glovemap::hand::SHADOW_E_2013)?;
     let options = StudyOptions {
         subjects,
         seed,

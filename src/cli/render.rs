@@ -138,7 +138,7 @@ pub fn build_frame(a: &RenderArgs) -> Result<Frame> {
         SceneArg::HumanWorkspace => figures::human_workspace(a.samples, a.seed)?,
         SceneArg::ShadowWorkspace => figures::shadow_workspace(a.limits.into(), a.samples, a.seed)?,
         SceneArg::Workspaces => {
-            let hand = Hand::load("shadow-e-2013")?;
+            let hand = Hand::load(glovemap::hand::SHADOW_E_2013)?;
             let cal = calibration_or_default(&a.calibration, &hand, &profile)?;
             let (f, o) = figures::workspaces(&cal.map, &profile, a.samples, a.seed)?;
             eprintln!(
@@ -152,7 +152,7 @@ pub fn build_frame(a: &RenderArgs) -> Result<Frame> {
             f
         }
         SceneArg::Pose => {
-            let hand = Hand::load("shadow-e-2013")?;
+            let hand = Hand::load(glovemap::hand::SHADOW_E_2013)?;
             let cal = calibration_or_default(&a.calibration, &hand, &profile)?;
             let readings: [f64; 8] = match &a.readings {
                 Some(t) => {
@@ -187,7 +187,7 @@ pub fn build_frame(a: &RenderArgs) -> Result<Frame> {
             )?
         }
         SceneArg::Calibration => {
-            let hand = Hand::load("shadow-e-2013")?;
+            let hand = Hand::load(glovemap::hand::SHADOW_E_2013)?;
             let (session, _) =
                 crate::cli::calib::session_or(&a.session, assets::CALIBRATION_SESSION)?;
             let cal = match &a.calibration {

@@ -20,7 +20,7 @@ pub struct StreamArgs {
     #[arg(long)]
     pub glove: Option<PathBuf>,
     /// Robot hand model (limits, speeds, couplings).
-    #[arg(long, default_value = "shadow-e-2013")]
+    #[arg(long, default_value = glovemap::hand::SHADOW_E_2013)]
     pub hand: String,
     /// `-` (stdin), `udp://127.0.0.1:PORT`, or a session file replayed in real time.
     /// Frames: CSV lines under a header of the session's sensor names, or JSON
@@ -93,9 +93,10 @@ pub fn stream(a: StreamArgs) -> Result<()> {
     } else if a.input.starts_with("udp://") {
         let addr = io::parse_udp("--input", &a.input).map_err(|e| bad(e.to_string()))?;
         if !addr.ip().is_loopback() && !a.allow_remote {
-            return Err(bad(
-                io::StreamError::NotLoopback(a.input.clone()).to_string()
-            ));
+            return Err(bad(format!(
+                "--input: {} (pass --allow-remote)",
+                io::StreamError::NotLoopback(a.input.clone())
+            )));
         }
         Source::Udp(addr)
     } else {

@@ -16,18 +16,25 @@ use crate::kinematics::{dh_after, dh_transform, urdf_origin, Chain, Joint};
 /// The format tag every hand file carries.
 pub const HAND_FORMAT: &str = "glovemap-hand/1";
 
+/// The bundled real hand (the 2013 Shadow Dexterous Hand E).
+pub const SHADOW_E_2013: &str = "shadow-e-2013";
+/// The bundled Shadow thumb with the paper's Table 2 printed ranges.
+pub const SHADOW_THUMB_PAPER: &str = "shadow-thumb-paper";
+/// The bundled human thumb of the paper's Table 1.
+pub const HUMAN_THUMB: &str = "human-thumb";
+
 /// The hands shipped with glovemap, by name, with their file text.
 pub const BUNDLED: &[(&str, &str)] = &[
     (
-        "human-thumb",
+        HUMAN_THUMB,
         include_str!("../../assets/hands/human-thumb.toml"),
     ),
     (
-        "shadow-thumb-paper",
+        SHADOW_THUMB_PAPER,
         include_str!("../../assets/hands/shadow-thumb-paper.toml"),
     ),
     (
-        "shadow-e-2013",
+        SHADOW_E_2013,
         include_str!("../../assets/hands/shadow-e-2013.toml"),
     ),
 ];
@@ -92,8 +99,13 @@ enum RawAngle {
     Text(String),
 }
 
+/// Text that is not an angle.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("`{0}` is not an angle (a number, or k*pi/m such as \"3pi/4\")")]
+pub struct AngleError(pub String);
+
 impl RawAngle {
-    fn value(&self) -> Result<f64, String> {
+    fn value(&self) -> Result<f64, AngleError> {
         match self {
             RawAngle::Num(v) => Ok(*v),
             RawAngle::Text(s) => parse_angle(s),
@@ -102,9 +114,9 @@ impl RawAngle {
 }
 
 /// Parses `"pi/2"`, `"-3pi/4"`, `"3*pi/2"`, `"0.5 pi"`, `"1.2"` into radians.
-pub fn parse_angle(text: &str) -> Result<f64, String> {
+pub fn parse_angle(text: &str) -> Result<f64, AngleError> {
     let s: String = text.chars().filter(|c| !c.is_whitespace()).collect();
-    let bad = || format!("`{text}` is not an angle (a number, or k*pi/m such as \"3pi/4\")");
+    let bad = || AngleError(text.to_string());
     if let Ok(v) = s.parse::<f64>() {
         return Ok(v);
     }
@@ -370,9 +382,6 @@ impl HandChain {
     }
 }
 
-/// The bundled real hand (the 2013 Shadow Dexterous Hand E).
-pub const SHADOW_E_2013: &str = "shadow-e-2013";
-
 /// A hand model: named chains in the paper's frame T0.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Hand {
@@ -455,7 +464,8 @@ fn invalid(file: &str, location: &str, field: &str, message: impl Into<String>) 
 }
 
 fn angle(v: &RawAngle, file: &str, loc: &str, field: &str) -> Result<f64, HandError> {
-    v.value().map_err(|m| invalid(file, loc, field, m))
+    v.value()
+        .map_err(|e| invalid(file, loc, field, e.to_string()))
 }
 
 fn limits(v: &[RawAngle; 2], file: &str, loc: &str, field: &str) -> Result<(f64, f64), HandError> {

@@ -179,7 +179,7 @@ fn human_thumb_chain() -> Chain {
     static CHAIN: std::sync::OnceLock<Chain> = std::sync::OnceLock::new();
     CHAIN
         .get_or_init(|| {
-            Hand::load("human-thumb")
+            Hand::load(crate::hand::HUMAN_THUMB)
                 .and_then(|h| h.chain("thumb").map(|c| c.chain.clone()))
                 .expect("the bundled human thumb parses (tests/simulation.rs)")
         })

@@ -30,7 +30,7 @@ pub enum StreamError {
         why: String,
     },
     /// A non-loopback bind without permission.
-    #[error("--input {0}: binds a non-loopback address; pass --allow-remote to accept frames from the network")]
+    #[error("input {0}: binds a non-loopback address, so anyone on the network could drive the robot; remote input must be allowed explicitly")]
     NotLoopback(String),
     /// A socket or pipe failed.
     #[error("{what}")]
@@ -222,7 +222,7 @@ fn udp_sender(to: SocketAddr) -> Result<UdpSocket, StreamError> {
     }
     .parse()
     .map_err(|_| StreamError::BadAddress {
-        what: "--output".into(),
+        what: "output".into(),
         text: to.to_string(),
         why: "no local address".into(),
     })?;

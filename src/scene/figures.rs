@@ -112,7 +112,7 @@ fn size_for(samples: usize) -> f64 {
 fn check_samples(samples: usize) -> Result<(), SceneError> {
     if samples == 0 || samples > 20_000_000 {
         return Err(SceneError::Invalid(format!(
-            "--samples must be 1 to 20,000,000, not {samples}"
+            "workspace samples must be 1 to 20,000,000, not {samples}"
         )));
     }
     Ok(())
@@ -173,7 +173,7 @@ fn workspace_figure(
 /// thumb at mid-range.
 pub fn human_workspace(samples: usize, seed: u64) -> Result<Frame, SceneError> {
     workspace_figure(
-        "human-thumb",
+        glovemap_core::hand::HUMAN_THUMB,
         Role::Human,
         &[8.0, 8.0, 7.0, 6.0],
         "Fig. 5: human-thumb tip workspace",
@@ -190,8 +190,8 @@ pub fn shadow_workspace(
     seed: u64,
 ) -> Result<Frame, SceneError> {
     let (name, what) = match limits {
-        ShadowLimits::Printed => ("shadow-thumb-paper", "printed ranges"),
-        ShadowLimits::Hardware => ("shadow-e-2013", "hardware limits"),
+        ShadowLimits::Printed => (glovemap_core::hand::SHADOW_THUMB_PAPER, "printed ranges"),
+        ShadowLimits::Hardware => (glovemap_core::hand::SHADOW_E_2013, "hardware limits"),
     };
     workspace_figure(
         name,
@@ -215,9 +215,9 @@ pub fn mapped_human_workspace(
     seed: u64,
 ) -> Result<Vec<DVec3>, SceneError> {
     check_samples(samples)?;
-    let human = Hand::load("human-thumb")?;
+    let human = Hand::load(glovemap_core::hand::HUMAN_THUMB)?;
     let human = thumb_of(&human)?;
-    let shadow = Hand::load("shadow-e-2013")?;
+    let shadow = Hand::load(glovemap_core::hand::SHADOW_E_2013)?;
     let shadow = thumb_of(&shadow)?;
     let q = Workspace::sample(human, Sampling::Random { samples, seed });
     let cal = THUMB_SENSORS.map(|s| profile.cal(s));
@@ -279,7 +279,7 @@ pub fn workspaces(
     seed: u64,
 ) -> Result<(Frame, Overlap), SceneError> {
     check_samples(samples)?;
-    let hand = Hand::load("shadow-e-2013")?;
+    let hand = Hand::load(glovemap_core::hand::SHADOW_E_2013)?;
     let thumb = thumb_of(&hand)?;
     let ws = Workspace::sample(thumb, Sampling::Random { samples, seed });
     let mapped = mapped_human_workspace(map, profile, samples, seed.wrapping_add(1))?;

@@ -134,8 +134,9 @@ pub struct ViewerApp {
     job: Option<(Job, Instant)>,
     save_path: String,
     status: String,
-    /// The applied map's errors on the loaded session, or why there are none
-    /// (a session that cannot be calibrated: too few objects, bad values).
+    /// The applied map's errors on the loaded session, or the message of why
+    /// there are none (a session that cannot be calibrated: too few objects,
+    /// bad values), as the panel shows it.
     pub session_errors: Result<SessionErrors, String>,
     /// Viewport layout.
     pub layout: Layout,
@@ -186,8 +187,8 @@ fn session_errors(
     profile: &Profile,
     session: &Session,
     map: &ThumbMap,
-) -> Result<SessionErrors, String> {
-    let p = Problem::from_session(hand, profile, session, "session").map_err(|e| e.to_string())?;
+) -> Result<SessionErrors, calibrate::CalibError> {
+    let p = Problem::from_session(hand, profile, session, "session")?;
     let c = calibrate::calibrate_from(&p, Metric::Initial, *map, &Options::default());
     Ok(SessionErrors {
         worst: c.worst_error_mm,
@@ -199,7 +200,7 @@ fn session_errors(
 impl ViewerApp {
     /// The viewer with its defaults and the startup files; errors name the file.
     pub fn new(s: &Startup) -> Result<ViewerApp, ViewError> {
-        let hand = Hand::load("shadow-e-2013")?;
+        let hand = Hand::load(glovemap_core::hand::SHADOW_E_2013)?;
         let shadow = RobotHand::new(&hand)?;
         let profile = Profile::load(s.glove.as_deref())?;
         let (session, session_name) = match &s.session {
@@ -227,7 +228,7 @@ impl ViewerApp {
         let grasps = session.grasps();
         let sliders = grasps.first().map(Grasp::readings).unwrap_or([128.0; 8]);
         let object_mm = grasps.first().map(|g| g.object_mm).unwrap_or(50.0);
-        let errors = session_errors(&hand, &profile, &session, &map);
+        let errors = session_errors(&hand, &profile, &session, &map).map_err(|e| e.to_string());
         let mut app = ViewerApp {
             hand,
             shadow,
@@ -403,7 +404,8 @@ impl ViewerApp {
     /// Recomputes the errors of the applied map and of calibration B on the
     /// session: after the map, the session or the profile changed (not every frame).
     fn refresh_errors(&mut self) {
-        self.session_errors = session_errors(&self.hand, &self.profile, &self.session, &self.map);
+        self.session_errors = session_errors(&self.hand, &self.profile, &self.session, &self.map)
+            .map_err(|e| e.to_string());
         if let Some((_, b, errors)) = &mut self.compare {
             *errors = session_errors(&self.hand, &self.profile, &self.session, &b.map)
                 .map(|e| e.per_grasp)

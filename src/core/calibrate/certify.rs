@@ -177,7 +177,7 @@ mod tests {
     use crate::hand::Hand;
 
     fn problem() -> Problem {
-        let hand = Hand::load("shadow-e-2013").expect("hand");
+        let hand = Hand::load(crate::hand::SHADOW_E_2013).expect("hand");
         let profile = Profile::bundled().expect("profile");
         let (file, text) = crate::assets::CALIBRATION_SESSION;
         let session = Session::parse(text, file).expect("session");

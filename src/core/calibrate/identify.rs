@@ -233,7 +233,7 @@ mod tests {
     /// undetermined.
     #[test]
     fn a_joint_held_at_a_limit_everywhere_is_undetermined() {
-        let hand = crate::hand::Hand::load("shadow-e-2013").expect("hand");
+        let hand = crate::hand::Hand::load(crate::hand::SHADOW_E_2013).expect("hand");
         let profile = crate::glove::Profile::bundled().expect("profile");
         let (file, text) = crate::assets::CALIBRATION_SESSION;
         let session = crate::glove::Session::parse(text, file).expect("session");
@@ -258,7 +258,7 @@ mod tests {
     /// tips by at least δ's share (re-fitting can only lower the change).
     #[test]
     fn change_per_mm_bounds_the_fixed_others_move() {
-        let hand = crate::hand::Hand::load("shadow-e-2013").expect("hand");
+        let hand = crate::hand::Hand::load(crate::hand::SHADOW_E_2013).expect("hand");
         let profile = crate::glove::Profile::bundled().expect("profile");
         let (file, text) = crate::assets::CALIBRATION_SESSION;
         let session = crate::glove::Session::parse(text, file).expect("session");

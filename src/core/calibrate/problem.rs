@@ -664,7 +664,7 @@ mod tests {
     use crate::glove::Session;
 
     fn problem() -> Problem {
-        let hand = Hand::load("shadow-e-2013").expect("bundled hand");
+        let hand = Hand::load(crate::hand::SHADOW_E_2013).expect("bundled hand");
         let profile = Profile::bundled().expect("bundled profile");
         let (file, text) = crate::assets::CALIBRATION_SESSION;
         let session = Session::parse(text, file).expect("bundled session");
