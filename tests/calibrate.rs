@@ -156,7 +156,7 @@ fn independent(
                         .angle(g.index[k])
                 })
                 .collect();
-            // MODEL.md §3–4: the index readings through the profile, clamped.
+            // docs/MODEL.md §3–4: the index readings through the profile, clamped.
             let q = ff.chain.clamp(&q);
             let (f, zf) = ff.chain.tip_and_normal(&q);
             let (t, zt) = th.tip_and_normal(&theta);

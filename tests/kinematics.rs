@@ -1,7 +1,7 @@
-//! Reference values of MODEL.md §1–2, Jacobians against finite differences, and
+//! Reference values of docs/MODEL.md §1–2, Jacobians against finite differences, and
 //! the URDF-style Shadow thumb against the Table 2 chain.
 #![allow(clippy::unwrap_used)]
-// The reference values are MODEL.md's printed decimals, on purpose.
+// The reference values are docs/MODEL.md's printed decimals, on purpose.
 #![allow(clippy::approx_constant)]
 
 use glam::DVec3;

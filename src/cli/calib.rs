@@ -40,7 +40,7 @@ pub struct CalibrateArgs {
     #[arg(long, default_value_t = Options::default().min_normal_angle_deg)]
     pub min_normal_angle: f64,
     /// Where the first finger is in a calibration grasp: `readings` (the index
-    /// readings through the profile, clamped: MODEL.md §4) or `robot` (the
+    /// readings through the profile, clamped: docs/MODEL.md §4) or `robot` (the
     /// pose the hand takes for them, couplings such as FFJ1 ≤ FFJ2 applied).
     #[arg(long, value_enum, default_value_t = FfPose::Readings)]
     pub ff_pose: FfPose,
@@ -237,7 +237,7 @@ pub fn calibrate(a: CalibrateArgs) -> Result<()> {
     let conflicts = problem.coupling_conflicts();
     if !conflicts.is_empty() {
         eprintln!(
-            "glovemap: note: {} of {} grasps ask the first finger for a pose the hand cannot take ({}); the targets follow the readings (MODEL.md §4), --ff-pose robot aims at the pose the robot takes instead",
+            "glovemap: note: {} of {} grasps ask the first finger for a pose the hand cannot take ({}); the targets follow the readings (docs/MODEL.md §4), --ff-pose robot aims at the pose the robot takes instead",
             conflicts.len(),
             problem.targets.len(),
             conflicts

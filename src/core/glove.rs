@@ -1,5 +1,5 @@
 //! The CyberGlove II: sensor names, session recordings (CSV) and glove profiles
-//! (TOML), read and written as FORMATS.md says. Every bad input is answered by an
+//! (TOML), read and written as docs/FORMATS.md says. Every bad input is answered by an
 //! error that names the file, the line and the column.
 
 use std::collections::BTreeMap;
@@ -442,7 +442,7 @@ impl Session {
             .collect()
     }
 
-    /// The session as CSV text (FORMATS.md), comments first.
+    /// The session as CSV text (docs/FORMATS.md), comments first.
     pub fn to_csv(&self) -> String {
         let mut s = String::new();
         if self.comments.first().map(String::as_str) != Some(&SESSION_MAGIC[2..]) {

@@ -15,7 +15,7 @@ use crate::mapping::ThumbMap;
 use crate::pose::RobotHand;
 
 /// Joints of a command: the thumb's THJ1..THJ5, then the index's FFJ1..FFJ4
-/// (robot names, FORMATS.md order).
+/// (robot names, docs/FORMATS.md order).
 pub const N_JOINTS: usize = 9;
 
 /// Why a frame was dropped.
@@ -458,7 +458,7 @@ pub struct Command {
 }
 
 impl Command {
-    /// The FORMATS.md JSON line (without the newline). Numbers are written in
+    /// The docs/FORMATS.md JSON line (without the newline). Numbers are written in
     /// Rust's shortest round-trip form, so a receiver reads back exactly the
     /// values sent.
     pub fn write_json(&self, names: &[String; N_JOINTS], out: &mut String) {

@@ -1,4 +1,4 @@
-//! The calibration file (FORMATS.md).
+//! The calibration file (docs/FORMATS.md).
 
 use super::identify::{Identifiability, JointMotion};
 use super::{CalibError, Calibration, GraspCheck, GraspReport, Metric, Search};
@@ -82,7 +82,7 @@ struct SearchJson {
 }
 
 impl Calibration {
-    /// The calibration file of FORMATS.md, as pretty JSON.
+    /// The calibration file of docs/FORMATS.md, as pretty JSON.
     pub fn to_json(&self) -> Result<String, CalibError> {
         let j = CalibrationJson {
             format: CALIBRATION_FORMAT.into(),

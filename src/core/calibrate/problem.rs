@@ -609,7 +609,7 @@ pub struct CouplingConflict {
 /// Where the first finger is taken to be in a calibration grasp.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum FingerPose {
-    /// The index readings through the profile, clamped to the limits (MODEL.md
+    /// The index readings through the profile, clamped to the limits (docs/MODEL.md
     /// §3–4): the pose the operator's finger asks for.
     #[default]
     Readings,
