@@ -744,6 +744,7 @@ fn tidy_rows(g: &[Vec<(usize, f64)>]) -> Vec<Vec<(usize, f64)>> {
 }
 
 /// Solves the cone program; returns x.
+#[cfg(test)]
 pub fn solve(prog: &Program, tolerance: f64) -> Result<Vec<f64>, ConicFailure> {
     solve_with_duals(prog, tolerance).map(|(x, _)| x)
 }

@@ -9,7 +9,7 @@
 
 pub mod assets;
 pub mod calibrate;
-pub mod conic;
+mod conic;
 pub mod contact;
 pub mod error;
 pub mod evaluate;
