@@ -12,7 +12,7 @@ use glovemap::calibrate::{self, Calibration, GraspCheck, Metric, Options, Proble
 use glovemap::contact::ContactOptions;
 use glovemap::evaluate::{robot_grasps, summarize};
 use glovemap::glove::Grasp;
-use glovemap::glove::{self, Profile, Session};
+use glovemap::glove::{self, Profile};
 use glovemap::hand::Hand;
 use glovemap::pose::RobotHand;
 
@@ -196,21 +196,13 @@ pub struct EvaluateArgs {
     pub json: bool,
 }
 
-/// A session from a path, or a bundled one.
-pub fn session_or(path: &Option<PathBuf>, bundled: (&str, &str)) -> Result<(Session, String)> {
-    match path {
-        Some(p) => Ok((Session::from_file(p)?, p.display().to_string())),
-        None => Ok((Session::parse(bundled.1, bundled.0)?, bundled.0.to_string())),
-    }
-}
-
 pub fn calibrate(a: CalibrateArgs) -> Result<()> {
     let metric = Metric::from(a.metric);
     let hand = Hand::load(&a.hand)?;
     let profile = Profile::load(a.glove.as_deref())?;
-    let (session, file) = session_or(&a.session, assets::CALIBRATION_SESSION)?;
+    let (session, file) = crate::cli::args::session_or(&a.session, assets::CALIBRATION_SESSION)?;
     let problem = Problem::new_with(&hand, &profile, &session.grasps(), &file, a.ff_pose.into())?;
-    crate::cli::check_min_angle(a.min_normal_angle)?;
+    crate::cli::args::check_min_angle(a.min_normal_angle)?;
     if let Some(share) = a.ij_gain_share {
         if !(share.is_finite() && (0.0..=1.0).contains(&share)) {
             return Err(BadInput(format!(
@@ -443,7 +435,7 @@ pub fn evaluate(a: EvaluateArgs) -> Result<()> {
     let cal = Calibration::from_file(&a.calibration)?;
     let hand = Hand::load(&a.hand)?;
     let profile = Profile::load(a.glove.as_deref())?;
-    let (session, file) = session_or(&a.session, assets::TEST_SESSION)?;
+    let (session, file) = crate::cli::args::session_or(&a.session, assets::TEST_SESSION)?;
     let grasps = robot_grasps(&hand, &profile, &cal.map, &session.grasps())?;
     let table = summarize(&grasps);
     if a.json {
@@ -520,12 +512,7 @@ pub fn grasp(a: GraspArgs) -> Result<()> {
     }
     let (grasp, source) = match &a.readings {
         Some(text) => {
-            let v = crate::cli::parse_list(text, "--readings")?;
-            if v.len() != 8 || v.iter().any(|x| !(0.0..=255.0).contains(x)) {
-                return Err(
-                    BadInput("--readings: give eight raw readings of 0–255 counts".into()).into(),
-                );
-            }
+            let v = crate::cli::args::parse_readings(text, "--readings")?;
             let g = Grasp {
                 object_mm: a.object_mm,
                 trial: 0,
@@ -537,7 +524,7 @@ pub fn grasp(a: GraspArgs) -> Result<()> {
             (g, "--readings".to_string())
         }
         None => {
-            let (session, file) = session_or(&a.session, assets::TEST_SESSION)?;
+            let (session, file) = crate::cli::args::session_or(&a.session, assets::TEST_SESSION)?;
             let g = session
                 .grasps()
                 .into_iter()

@@ -1,12 +1,13 @@
 //! Subcommands, argument parsing and exit codes (0 ok, 2 bad input, 1 internal).
 
+pub mod args;
 pub mod calib;
 pub mod error;
 pub mod render;
 pub mod stream;
 pub mod view;
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use crate::cli::error::{bad, Context, Result};
 use clap::{Parser, Subcommand};
@@ -174,22 +175,6 @@ pub fn run() -> Result<()> {
     }
 }
 
-/// Parses `"a,b,c"` into numbers, naming the bad one.
-pub fn parse_list(text: &str, what: &str) -> Result<Vec<f64>> {
-    text.split(',')
-        .map(|s| {
-            let s = s.trim();
-            let v: f64 = s
-                .parse()
-                .map_err(|_| bad(format!("{what}: `{s}` is not a number")))?;
-            if !v.is_finite() {
-                return Err(bad(format!("{what}: `{s}` is not finite")));
-            }
-            Ok(v)
-        })
-        .collect()
-}
-
 /// The named chain of a hand, or its first.
 fn pick_chain<'h>(hand: &'h Hand, chain: Option<&str>) -> Result<&'h glovemap::hand::HandChain> {
     match chain {
@@ -221,7 +206,7 @@ fn frame_json(name: &str, t: &DAffine3) -> serde_json::Value {
 fn fk(a: FkArgs) -> Result<()> {
     let hand = Hand::load(&a.hand)?;
     let hc = pick_chain(&hand, a.chain.as_deref())?;
-    let values = parse_list(&a.joints, "--joints")?;
+    let values = args::parse_list(&a.joints, "--joints")?;
     let dof = hc.chain.dof();
     if values.len() != dof {
         let names = if a.dh {
@@ -319,7 +304,7 @@ fn workspace(a: WorkspaceArgs) -> Result<()> {
 }
 
 fn check_session(a: CheckSessionArgs) -> Result<()> {
-    let s = load_session(&a.file)?;
+    let s = Session::from_file(&a.file)?;
     let grasps = s.grasps();
     println!(
         "{}: {} samples, {} grasps, sensors: {}",
@@ -351,11 +336,6 @@ fn check_session(a: CheckSessionArgs) -> Result<()> {
         );
     }
     Ok(())
-}
-
-/// Reads a session, as an input error when it is bad.
-pub fn load_session(path: &Path) -> Result<Session> {
-    Ok(Session::from_file(path)?)
 }
 
 fn simulate(a: SimulateArgs) -> Result<()> {
@@ -416,7 +396,7 @@ fn reproduce(a: ReproduceArgs) -> Result<()> {
         seed,
         trials,
     } = a.operators;
-    check_min_angle(a.min_normal_angle)?;
+    args::check_min_angle(a.min_normal_angle)?;
     let hand = Hand::load(glovemap::hand::SHADOW_E_2013)?;
     let options = StudyOptions {
         subjects,
@@ -501,15 +481,5 @@ fn reproduce(a: ReproduceArgs) -> Result<()> {
         a.out.display(),
         files.len() - 1
     );
-    Ok(())
-}
-
-/// `--min-normal-angle` must leave the cone non-empty and not looser than opposing.
-pub fn check_min_angle(deg: f64) -> Result<()> {
-    if !(deg.is_finite() && (90.0..180.0).contains(&deg)) {
-        return Err(bad(format!(
-            "--min-normal-angle {deg}: give degrees from 90 to below 180 (the paper: 120)"
-        )));
-    }
     Ok(())
 }

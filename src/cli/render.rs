@@ -121,7 +121,7 @@ pub fn calibration_or_default(
 
 /// Parses `az,el[,dist]`.
 pub fn parse_camera(text: &str) -> Result<(f64, f64, Option<f64>)> {
-    let v = crate::cli::parse_list(text, "--camera")?;
+    let v = crate::cli::args::parse_list(text, "--camera")?;
     match v.as_slice() {
         [a, e] => Ok((*a, *e, None)),
         [a, e, d] if *d > 0.0 => Ok((*a, *e, Some(*d))),
@@ -155,16 +155,10 @@ pub fn build_frame(a: &RenderArgs) -> Result<Frame> {
             let hand = Hand::load(glovemap::hand::SHADOW_E_2013)?;
             let cal = calibration_or_default(&a.calibration, &hand, &profile)?;
             let readings: [f64; 8] = match &a.readings {
-                Some(t) => {
-                    let v = crate::cli::parse_list(t, "--readings")?;
-                    if v.len() != 8 || v.iter().any(|x| !(0.0..=255.0).contains(x)) {
-                        return Err(bad("--readings: give eight raw readings of 0-255 counts"));
-                    }
-                    std::array::from_fn(|k| v[k])
-                }
+                Some(t) => crate::cli::args::parse_readings(t, "--readings")?,
                 None => {
                     let (session, file) =
-                        crate::cli::calib::session_or(&a.session, assets::TEST_SESSION)?;
+                        crate::cli::args::session_or(&a.session, assets::TEST_SESSION)?;
                     let g = session
                         .grasps()
                         .into_iter()
@@ -189,7 +183,7 @@ pub fn build_frame(a: &RenderArgs) -> Result<Frame> {
         SceneArg::Calibration => {
             let hand = Hand::load(glovemap::hand::SHADOW_E_2013)?;
             let (session, _) =
-                crate::cli::calib::session_or(&a.session, assets::CALIBRATION_SESSION)?;
+                crate::cli::args::session_or(&a.session, assets::CALIBRATION_SESSION)?;
             let cal = match &a.calibration {
                 Some(p) => Calibration::from_file(p)?,
                 None => {

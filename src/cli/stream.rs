@@ -194,8 +194,7 @@ pub struct FeedArgs {
 }
 
 pub fn feed(a: FeedArgs) -> Result<()> {
-    let (session, file) =
-        crate::cli::calib::session_or(&a.session, glovemap::assets::TEST_SESSION)?;
+    let (session, file) = crate::cli::args::session_or(&a.session, glovemap::assets::TEST_SESSION)?;
     let to = io::parse_udp("--to", &a.to).map_err(|e| bad(e.to_string()))?;
     let rate = positive(a.rate, "--rate")?;
     let count = a.count.unwrap_or(session.rows.len());

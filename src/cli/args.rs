@@ -1,0 +1,54 @@
+//! Argument helpers every subcommand shares: number lists, raw readings, the
+//! cone angle, a session or a bundled one. The subcommand modules use these;
+//! none uses another subcommand's module.
+
+use std::path::PathBuf;
+
+use glovemap::glove::Session;
+
+use crate::cli::error::{bad, Result};
+
+/// Parses `"a,b,c"` into numbers, naming the bad one.
+pub fn parse_list(text: &str, what: &str) -> Result<Vec<f64>> {
+    text.split(',')
+        .map(|s| {
+            let s = s.trim();
+            let v: f64 = s
+                .parse()
+                .map_err(|_| bad(format!("{what}: `{s}` is not a number")))?;
+            if !v.is_finite() {
+                return Err(bad(format!("{what}: `{s}` is not finite")));
+            }
+            Ok(v)
+        })
+        .collect()
+}
+
+/// Eight raw readings of 0–255 counts (SENSORS order), from `"r1,…,r8"`.
+pub fn parse_readings(text: &str, what: &str) -> Result<[f64; 8]> {
+    let v = parse_list(text, what)?;
+    if v.len() != 8 || v.iter().any(|x| !(0.0..=255.0).contains(x)) {
+        return Err(bad(format!(
+            "{what}: give eight raw readings of 0–255 counts"
+        )));
+    }
+    Ok(std::array::from_fn(|k| v[k]))
+}
+
+/// `--min-normal-angle` must leave the cone non-empty and not looser than opposing.
+pub fn check_min_angle(deg: f64) -> Result<()> {
+    if !(deg.is_finite() && (90.0..180.0).contains(&deg)) {
+        return Err(bad(format!(
+            "--min-normal-angle {deg}: give degrees from 90 to below 180 (the paper: 120)"
+        )));
+    }
+    Ok(())
+}
+
+/// A session from a path, or a bundled one.
+pub fn session_or(path: &Option<PathBuf>, bundled: (&str, &str)) -> Result<(Session, String)> {
+    match path {
+        Some(p) => Ok((Session::from_file(p)?, p.display().to_string())),
+        None => Ok((Session::parse(bundled.1, bundled.0)?, bundled.0.to_string())),
+    }
+}
