@@ -16,7 +16,7 @@ fn pipeline() -> Pipeline {
     let profile = Profile::bundled().expect("bundled profile");
     let map = glovemap::calibrate::Problem::initial_map(&profile);
     let o = Pipeline::default_options(&chains);
-    Pipeline::new(chains, map, profile, o)
+    Pipeline::new(chains, map, profile, o).expect("a drivable map")
 }
 
 fn per_frame(c: &mut Criterion) {
@@ -35,8 +35,9 @@ fn per_frame(c: &mut Criterion) {
             b.iter(|| {
                 k += 1;
                 if let Parsed::Frame(f) = parser.parse(lines[(k & 1) as usize]) {
-                    let cmd = p.step(&f, k as f64 * 1e-3);
-                    cmd.write_json(&names, &mut out);
+                    if let Ok(cmd) = p.step(&f, k as f64 * 1e-3) {
+                        cmd.write_json(&names, &mut out);
+                    }
                 }
                 out.len()
             })
@@ -49,8 +50,9 @@ fn per_frame(c: &mut Criterion) {
             b.iter(|| {
                 k += 1;
                 if let Parsed::Frame(f) = parser.parse(json) {
-                    let cmd = p.step(&f, k as f64 * 1e-3);
-                    cmd.write_json(&names, &mut out);
+                    if let Ok(cmd) = p.step(&f, k as f64 * 1e-3) {
+                        cmd.write_json(&names, &mut out);
+                    }
                 }
                 out.len()
             })
@@ -75,6 +77,7 @@ fn udp_latency(c: &mut Criterion) {
             hold_rate: 1.0,
             tee: None,
             verbose: false,
+            max_age: Duration::from_millis(100),
         };
         io::run(
             pipeline(),
@@ -117,5 +120,106 @@ fn udp_latency(c: &mut Criterion) {
     let _ = handle.join();
 }
 
-criterion_group!(benches, per_frame, udp_latency);
+/// The stream under a loopback UDP flood: `rate_hz` frames per second (0: as
+/// fast as one sender can) for `seconds`, the watchdog at 250 ms. Prints the
+/// receipt-to-emit latency percentiles, the frames dropped as stale and the
+/// watchdog's holds (there must be none while frames arrive).
+fn soak_run(rate_hz: f64, seconds: f64) {
+    let sink = UdpSocket::bind("127.0.0.1:0").expect("bind");
+    sink.set_read_timeout(Some(Duration::from_millis(50)))
+        .expect("timeout");
+    let out_addr = sink.local_addr().expect("addr");
+    let in_addr = UdpSocket::bind("127.0.0.1:0")
+        .expect("bind")
+        .local_addr()
+        .expect("addr");
+    let signals = Signals::default();
+    let stop = signals.stop.clone();
+    let run = std::thread::spawn(move || {
+        let opts = LoopOptions {
+            timeout: Duration::from_millis(250),
+            hold_rate: 100.0,
+            tee: None,
+            verbose: false,
+            max_age: Duration::from_millis(100),
+        };
+        io::run(
+            pipeline(),
+            Source::Udp(in_addr),
+            Sink::Udp(out_addr),
+            &opts,
+            &signals,
+        )
+    });
+    let drain_stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let ds = drain_stop.clone();
+    let drain = std::thread::spawn(move || {
+        let mut buf = [0u8; 4096];
+        let mut n = 0u64;
+        while !ds.load(std::sync::atomic::Ordering::Relaxed) {
+            if sink.recv(&mut buf).is_ok() {
+                n += 1;
+            }
+        }
+        n
+    });
+    std::thread::sleep(Duration::from_millis(100));
+    let tx = UdpSocket::bind("127.0.0.1:0").expect("bind");
+    tx.connect(in_addr).expect("connect");
+    let t0 = Instant::now();
+    let mut sent = 0u64;
+    while t0.elapsed().as_secs_f64() < seconds {
+        let line = format!(
+            "{{\"seq\":{sent},\"thumb_rotation\":{},\"thumb_abduction\":97,\"thumb_mpj\":88,\"thumb_ij\":102,\"index_abduction\":120,\"index_mpj\":141,\"index_pij\":133,\"index_dij\":127}}",
+            100 + sent % 50
+        );
+        let _ = tx.send(line.as_bytes());
+        sent += 1;
+        if rate_hz > 0.0 {
+            let due = t0 + Duration::from_secs_f64(sent as f64 / rate_hz);
+            while Instant::now() < due {
+                std::hint::spin_loop();
+            }
+        }
+    }
+    std::thread::sleep(Duration::from_millis(50));
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    let summary = run.join().expect("the stream thread").expect("the stream");
+    drain_stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    let received = drain.join().expect("the drain");
+    let c = &summary.counters;
+    let stale = c.dropped[glovemap::stream::DropReason::ALL
+        .iter()
+        .position(|r| *r == glovemap::stream::DropReason::Stale)
+        .expect("a stale reason")];
+    let us = |p: f64| summary.latency.percentile(p).map_or(f64::NAN, |s| s * 1e6);
+    eprintln!(
+        "soak {}: {sent} frames sent in {seconds} s, {} read, {} commands ({received} received), \
+         stale {stale}, held {}, stalls {}; receipt->emit p50 {:.0} us, p99 {:.0} us, max {:.0} us",
+        if rate_hz > 0.0 {
+            format!("{rate_hz} Hz")
+        } else {
+            "flood".into()
+        },
+        c.frames_in,
+        c.frames_out,
+        c.held,
+        c.stalls,
+        us(50.0),
+        us(99.0),
+        us(100.0)
+    );
+}
+
+fn soak(c: &mut Criterion) {
+    soak_run(1000.0, 5.0);
+    soak_run(0.0, 3.0);
+    // Criterion wants a measurement: the parse of one frame, for the record.
+    let mut parser = FrameParser::new();
+    c.bench_function("stream soak (see the lines above)", |b| {
+        b.iter(|| parser.parse("{\"thumb_rotation\":131,\"thumb_abduction\":97,\"thumb_mpj\":88,\"thumb_ij\":102,\"index_abduction\":120,\"index_mpj\":141,\"index_pij\":133,\"index_dij\":127}"))
+    });
+}
+
+criterion_group!(benches, per_frame, udp_latency, soak);
 criterion_main!(benches);

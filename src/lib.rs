@@ -68,9 +68,9 @@
 //! let map = Problem::initial_map(&profile); // or a calibration's map
 //! let options = Pipeline::default_options(&chains);
 //! let limits = chains.limits();
-//! let mut pipeline = Pipeline::new(chains, map, profile, options);
+//! let mut pipeline = Pipeline::new(chains, map, profile, options)?; // refuses an unsafe map
 //! let frame = GloveFrame { readings: [120.0; 8], t_s: None, seq: Some(1) };
-//! let command = pipeline.step(&frame, 0.0);
+//! let command = pipeline.step(&frame, 0.0)?; // or a refusal: nothing sent
 //! for (q, (lo, hi)) in command.joints.iter().zip(limits) {
 //!     assert!(q.is_finite() && (lo..=hi).contains(q));
 //! }

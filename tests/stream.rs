@@ -118,16 +118,16 @@ fn velocity_limit_bounds_every_step_and_converges() {
     let cal_map = glovemap::calibrate::Problem::initial_map(&Profile::bundled().unwrap());
     let opts = Pipeline::default_options(&c);
     let vmax = opts.max_velocity;
-    let mut p = Pipeline::new(c.clone(), cal_map, Profile::bundled().unwrap(), opts);
+    let mut p = Pipeline::new(c.clone(), cal_map, Profile::bundled().unwrap(), opts).unwrap();
     let a = frame(40.0);
     let b = frame(220.0);
-    let first = p.step(&a, 0.0).joints;
+    let first = p.step(&a, 0.0).unwrap().joints;
     let target = c.target(&cal_map, &Profile::bundled().unwrap(), &b.readings);
     let mut prev = first;
     let dt = 0.001;
     let mut moved_at_limit = false;
     for k in 1..=3000 {
-        let cmd = p.step(&b, k as f64 * dt).joints;
+        let cmd = p.step(&b, k as f64 * dt).unwrap().joints;
         assert_safe(&c, &cmd);
         for j in 0..N_JOINTS {
             let step = (cmd[j] - prev[j]).abs();
@@ -160,12 +160,12 @@ fn lowpass_smooths_a_step() {
         lowpass_hz: Some(5.0),
         max_dt: 0.05,
     };
-    let mut p = Pipeline::new(c.clone(), map, profile.clone(), opts);
+    let mut p = Pipeline::new(c.clone(), map, profile.clone(), opts).unwrap();
     let a = frame(100.0);
     let b = frame(140.0);
-    let ja = p.step(&a, 0.0).joints;
+    let ja = p.step(&a, 0.0).unwrap().joints;
     let jb = c.target(&map, &profile, &b.readings);
-    let j1 = p.step(&b, 0.01).joints;
+    let j1 = p.step(&b, 0.01).unwrap().joints;
     // One 10 ms step of a 5 Hz first-order filter moves 1 - exp(-2π·5·0.01) = 27 %.
     let alpha = 1.0 - (-2.0 * std::f64::consts::PI * 5.0 * 0.01f64).exp();
     let mut checked = 0;

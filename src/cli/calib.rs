@@ -198,6 +198,9 @@ pub struct EvaluateArgs {
 
 pub fn calibrate(a: CalibrateArgs) -> Result<()> {
     let metric = Metric::from(a.metric);
+    if a.restarts > 100 {
+        return Err(BadInput(format!("--restarts {}: give 0 to 100", a.restarts)).into());
+    }
     let hand = Hand::load(&a.hand)?;
     let profile = Profile::load(a.glove.as_deref())?;
     let (session, file) = crate::cli::args::session_or(&a.session, assets::CALIBRATION_SESSION)?;
@@ -487,15 +490,16 @@ pub fn evaluate(a: EvaluateArgs) -> Result<()> {
 }
 
 pub fn grasp(a: GraspArgs) -> Result<()> {
-    if !(a.object_mm.is_finite() && a.object_mm > 0.0) {
+    let max = glovemap::glove::MAX_OBJECT_MM;
+    if !(a.object_mm.is_finite() && a.object_mm > 0.0 && a.object_mm <= max) {
         return Err(BadInput(format!(
-            "--object-mm {}: must be a positive length",
+            "--object-mm {}: give a length above 0 and at most {max} mm",
             a.object_mm
         ))
         .into());
     }
-    if !(a.friction.is_finite() && a.friction > 0.0) {
-        return Err(BadInput(format!("--friction {}: must be positive", a.friction)).into());
+    if !(a.friction.is_finite() && a.friction > 0.0 && a.friction <= 10.0) {
+        return Err(BadInput(format!("--friction {}: give 0 to 10", a.friction)).into());
     }
     let cal = Calibration::from_file(&a.calibration)?;
     let hand = Hand::load(&a.hand)?;

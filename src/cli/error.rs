@@ -54,8 +54,22 @@ impl CliError {
 }
 
 impl fmt::Display for CliError {
+    /// The chain of causes, each once: a cause whose text the message before
+    /// it already shows (library errors often print their source) is left
+    /// out.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{:#}", self.error)
+        let mut shown = String::new();
+        for cause in self.error.chain() {
+            let text = cause.to_string();
+            if shown.contains(&text) {
+                continue;
+            }
+            if !shown.is_empty() {
+                shown.push_str(": ");
+            }
+            shown.push_str(&text);
+        }
+        f.write_str(&shown)
     }
 }
 
@@ -92,6 +106,7 @@ from_blamed!(
     glovemap::render::RenderError,
     glovemap::render::GpuError,
     glovemap::io::StreamError,
+    glovemap::stream::StreamSetupError,
     glovemap::viewer::ViewError,
     glovemap::files::WriteError,
     glovemap::report::ReportError,

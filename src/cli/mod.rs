@@ -76,8 +76,8 @@ impl Operators {
         if self.subjects == 0 || self.subjects > 1000 {
             return Err(bad("--subjects must be 1 to 1000"));
         }
-        if self.trials == 0 {
-            return Err(bad("--trials must be at least 1"));
+        if self.trials == 0 || self.trials > 1000 {
+            return Err(bad(format!("--trials {}: give 1 to 1000", self.trials)));
         }
         Ok(())
     }
@@ -261,7 +261,9 @@ fn workspace(a: WorkspaceArgs) -> Result<()> {
             }
             Sampling::Grid { per_joint: n }
         }
-        None if a.samples == 0 => return Err(bad("--samples must be > 0")),
+        None if a.samples == 0 || a.samples > 50_000_000 => {
+            return Err(bad(format!("--samples {}: give 1 to 5e7", a.samples)))
+        }
         None => Sampling::Random {
             samples: a.samples,
             seed: a.seed,

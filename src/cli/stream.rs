@@ -62,13 +62,19 @@ pub struct StreamArgs {
     /// No notes on stderr but the final statistics.
     #[arg(long)]
     pub quiet: bool,
+    /// A UDP frame older than this when the stream gets to it is dropped as
+    /// stale (counted), ms.
+    #[arg(long, default_value_t = 100.0)]
+    pub max_age_ms: f64,
 }
 
-fn positive(v: f64, what: &str) -> Result<f64> {
-    if v.is_finite() && v > 0.0 {
+/// `v` in `[lo, hi]`: bounded, so that no option can overflow a duration,
+/// spin a busy loop or outlast the machine.
+fn within(v: f64, what: &str, lo: f64, hi: f64, unit: &str) -> Result<f64> {
+    if v.is_finite() && (lo..=hi).contains(&v) {
         Ok(v)
     } else {
-        Err(bad(format!("{what} must be a positive number, not {v}")))
+        Err(bad(format!("{what} {v}: give {lo} to {hi} {unit}")))
     }
 }
 
@@ -76,18 +82,25 @@ pub fn stream(a: StreamArgs) -> Result<()> {
     let cal = Calibration::from_file(&a.calibration)?;
     let hand = Hand::load(&a.hand)?;
     let profile = Profile::load(a.glove.as_deref())?;
-    let chains = RobotChains::of_hand(&hand).map_err(|e| bad(e.to_string()))?;
+    let chains = RobotChains::of_hand(&hand)?;
     let mut options = Pipeline::default_options(&chains);
     if a.no_velocity_limit {
         options.max_velocity = [f64::INFINITY; N_JOINTS];
     } else if let Some(v) = a.max_velocity {
-        options.max_velocity = [positive(v, "--max-velocity")?; N_JOINTS];
+        options.max_velocity = [within(v, "--max-velocity", 1e-3, 100.0, "rad/s")?; N_JOINTS];
     }
     if let Some(hz) = a.lowpass_hz {
-        options.lowpass_hz = Some(positive(hz, "--lowpass-hz")?);
+        options.lowpass_hz = Some(within(hz, "--lowpass-hz", 0.01, 10_000.0, "Hz")?);
     }
-    let rate = positive(a.rate, "--rate")?;
-    let timeout = positive(a.timeout_ms, "--timeout-ms")?;
+    let rate = within(a.rate, "--rate", 0.1, 10_000.0, "Hz")?;
+    let timeout = within(a.timeout_ms, "--timeout-ms", 1.0, 60_000.0, "ms")?;
+    let max_age = within(
+        a.max_age_ms,
+        "--max-age-ms",
+        1.0,
+        timeout,
+        "ms (at most --timeout-ms)",
+    )?;
     let source = if a.input == "-" {
         Source::Stdin
     } else if a.input.starts_with("udp://") {
@@ -101,6 +114,8 @@ pub fn stream(a: StreamArgs) -> Result<()> {
         Source::Udp(addr)
     } else {
         let session = Session::from_file(std::path::Path::new(&a.input))?;
+        // Checked here so that a bad time stamp names the file.
+        io::replay_times(&session, rate).with_context(|| format!("--input {}", a.input))?;
         Source::Session {
             session: Box::new(session),
             rate,
@@ -136,12 +151,14 @@ pub fn stream(a: StreamArgs) -> Result<()> {
             timeout
         );
     }
-    let pipeline = Pipeline::new(chains, cal.map, profile, options);
+    let pipeline = Pipeline::new(chains, cal.map, profile, options)
+        .with_context(|| a.calibration.display().to_string())?;
     let loop_options = LoopOptions {
         timeout: std::time::Duration::from_secs_f64(timeout / 1e3),
         hold_rate: rate,
         tee,
         verbose: !a.quiet,
+        max_age: std::time::Duration::from_secs_f64(max_age / 1e3),
     };
     let summary = io::run(pipeline, source, sink, &loop_options, &signals)?;
     eprint!("{}", stats_text(&summary.counters, &summary.latency));
@@ -196,8 +213,11 @@ pub struct FeedArgs {
 pub fn feed(a: FeedArgs) -> Result<()> {
     let (session, file) = crate::cli::args::session_or(&a.session, glovemap::assets::TEST_SESSION)?;
     let to = io::parse_udp("--to", &a.to).map_err(|e| bad(e.to_string()))?;
-    let rate = positive(a.rate, "--rate")?;
+    let rate = within(a.rate, "--rate", 0.1, 100_000.0, "Hz")?;
     let count = a.count.unwrap_or(session.rows.len());
+    if count > 1_000_000_000 {
+        return Err(bad(format!("--count {count}: give at most 1e9")));
+    }
     let bar = indicatif::ProgressBar::new(count as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template("glove-feed {bar:30} {pos}/{len} frames {per_sec}")

@@ -48,8 +48,15 @@ pub fn view(a: ViewArgs) -> Result<()> {
         ))
         .into());
     }
-    if a.frames == 0 {
-        return Err(BadInput("--frames must be at least 1".into()).into());
+    if a.frames == 0 || a.frames > 1_000_000 {
+        return Err(BadInput(format!("--frames {}: give 1 to 1e6", a.frames)).into());
+    }
+    if a.workspace_samples == 0 || a.workspace_samples > 20_000_000 {
+        return Err(BadInput(format!(
+            "--workspace-samples {}: give 1 to 2e7",
+            a.workspace_samples
+        ))
+        .into());
     }
     if a.live.is_some() && a.calibration.is_none() {
         eprintln!(

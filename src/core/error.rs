@@ -49,6 +49,7 @@ impl Blamed for crate::calibrate::CalibError {
             E::TooFewGrasps { .. } | E::Hand { .. } | E::File { .. } | E::NotFinite { .. } => {
                 Blame::Input
             }
+            E::Unwritable { .. } => Blame::Internal,
         }
     }
 }
@@ -73,6 +74,13 @@ impl Blamed for crate::study::StudyError {
 impl Blamed for crate::files::WriteError {
     /// An output path that cannot be written (no such directory, no
     /// permission, a full disk) is the user's to fix.
+    fn blame(&self) -> Blame {
+        Blame::Input
+    }
+}
+
+impl Blamed for crate::stream::StreamSetupError {
+    /// A hand or calibration a stream cannot drive safely.
     fn blame(&self) -> Blame {
         Blame::Input
     }

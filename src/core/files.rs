@@ -19,11 +19,42 @@ pub fn toml_position(text: &str, e: &toml::de::Error) -> (usize, usize, String) 
 }
 
 /// Reads a whole text file; returns the path as text (for error messages) too.
+/// A byte-order mark is dropped; bytes that are not UTF-8 are an error that
+/// names their line and column.
 pub fn read_text(path: &Path) -> Result<(String, String), (String, std::io::Error)> {
     let file = path.display().to_string();
-    match std::fs::read_to_string(path) {
-        Ok(text) => Ok((text, file)),
-        Err(e) => Err((file, e)),
+    let bytes = match std::fs::read(path) {
+        Ok(b) => b,
+        Err(e) => return Err((file, e)),
+    };
+    match String::from_utf8(bytes) {
+        Ok(mut text) => {
+            if text.starts_with('\u{feff}') {
+                text.drain(..'\u{feff}'.len_utf8());
+            }
+            Ok((text, file))
+        }
+        Err(e) => {
+            let good = e.utf8_error().valid_up_to();
+            let before = &e.as_bytes()[..good];
+            let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
+            let column = good
+                - before
+                    .iter()
+                    .rposition(|&b| b == b'\n')
+                    .map_or(0, |p| p + 1)
+                + 1;
+            Err((
+                file,
+                std::io::Error::new(
+                    std::io::ErrorKind::InvalidData,
+                    format!(
+                        "line {line}, column {column}: not UTF-8 text (byte 0x{:02x})",
+                        e.as_bytes()[good]
+                    ),
+                ),
+            ))
+        }
     }
 }
 
@@ -75,13 +106,28 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), WriteError> {
             )));
         }
     }
-    let name = path
+    // A symlink is followed (the file it names is replaced, the link kept);
+    // anything that exists and is not a regular file (a directory, a device
+    // node, a pipe) is refused rather than renamed over.
+    let target = match std::fs::symlink_metadata(path) {
+        Ok(m) if m.file_type().is_symlink() => std::fs::canonicalize(path).map_err(io)?,
+        _ => path.to_path_buf(),
+    };
+    if let Ok(m) = std::fs::metadata(&target) {
+        if !m.is_file() {
+            return Err(io(std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                "exists and is not a regular file; give a file path",
+            )));
+        }
+    }
+    let name = target
         .file_name()
         .map(|n| n.to_string_lossy().to_string())
         .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.tmp{}", std::process::id()));
+    let tmp = target.with_file_name(format!(".{name}.tmp{}", std::process::id()));
     std::fs::write(&tmp, contents).map_err(io)?;
-    std::fs::rename(&tmp, path).map_err(|e| {
+    std::fs::rename(&tmp, &target).map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
         io(e)
     })

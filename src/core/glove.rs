@@ -173,6 +173,8 @@ impl Session {
 
     /// Parses the text of a session; `file` names it in errors.
     pub fn parse(text: &str, file: &str) -> Result<Session, GloveError> {
+        // A byte-order mark (spreadsheets write one) is not part of the header.
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let line_err = |line: usize, message: String| GloveError::Line {
             file: file.to_string(),
             line,
@@ -310,10 +312,12 @@ impl Session {
                 message: m,
             };
             let object_mm = num(c_object)?;
-            if object_mm <= 0.0 {
+            if object_mm <= 0.0 || object_mm > MAX_OBJECT_MM {
                 return Err(cell_err(
                     c_object,
-                    format!("object length {object_mm} mm must be > 0"),
+                    format!(
+                        "object length {object_mm} mm must be > 0 and at most {MAX_OBJECT_MM} mm (a pinch)"
+                    ),
                 ));
             }
             let trial = match c_trial {
@@ -400,13 +404,21 @@ impl Session {
         f
     }
 
-    /// The grasps, in order of first appearance, each the mean of its samples.
+    /// The grasps, in order of first appearance, each the mean of its samples
+    /// (linear in the rows: grasps are found by key, not by search).
     pub fn grasps(&self) -> Vec<Grasp> {
         let mut out: Vec<(Grasp, [f64; 8])> = Vec::new();
+        let mut index: std::collections::HashMap<(u64, u32), usize> =
+            std::collections::HashMap::new();
         for row in &self.rows {
             let f = self.readings_of(row);
-            let key = (row.object_mm, row.trial);
-            let pos = out.iter().position(|(g, _)| (g.object_mm, g.trial) == key);
+            // object_mm is finite and positive (the parser checks), so its
+            // bits are a faithful key.
+            let key = (row.object_mm.to_bits(), row.trial);
+            let pos = index.get(&key).copied();
+            if pos.is_none() {
+                index.insert(key, out.len());
+            }
             let (g, sum) = match pos {
                 Some(p) => &mut out[p],
                 None => {
@@ -489,6 +501,16 @@ pub fn fmt_num(v: f64) -> String {
         format!("{v}")
     }
 }
+
+/// The smallest gain a profile may give, rad/count (a quarter turn over 1.5
+/// million counts: far below any glove, far above what divides to infinity).
+pub const MIN_GAIN: f64 = 1e-6;
+/// The largest gain a profile may give, rad/count.
+pub const MAX_GAIN: f64 = 1.0;
+/// The largest offset a profile may give, counts.
+pub const MAX_OFFSET: f64 = 10_000.0;
+/// The longest object a session may pinch, mm.
+pub const MAX_OBJECT_MM: f64 = 500.0;
 
 /// Linear calibration of one sensor: `angle = gain · (raw − offset)`.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, Deserialize)]
@@ -579,14 +601,23 @@ impl Profile {
                     "missing: the profile must calibrate all eight sensors".into(),
                 ));
             };
-            if !c.gain.is_finite() || c.gain == 0.0 {
+            if !(c.gain.is_finite() && (MIN_GAIN..=MAX_GAIN).contains(&c.gain.abs())) {
                 return Err(field(
                     format!("sensor.{s}.gain"),
-                    format!("{} must be finite and non-zero", c.gain),
+                    format!(
+                        "{} rad/count: a gain must be between {MIN_GAIN} and {MAX_GAIN} in size (a CyberGlove's is about 0.01)",
+                        c.gain
+                    ),
                 ));
             }
-            if !c.offset.is_finite() {
-                return Err(field(format!("sensor.{s}.offset"), "must be finite".into()));
+            if !(c.offset.is_finite() && c.offset.abs() <= MAX_OFFSET) {
+                return Err(field(
+                    format!("sensor.{s}.offset"),
+                    format!(
+                        "{} counts: must be finite and at most {MAX_OFFSET} in size",
+                        c.offset
+                    ),
+                ));
             }
         }
         Ok(Profile {

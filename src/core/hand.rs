@@ -78,7 +78,21 @@ pub enum HandError {
     /// No bundled hand of that name and no such file.
     #[error("unknown hand `{0}` (bundled: human-thumb, shadow-thumb-paper, shadow-e-2013; or give a path to a .toml file)")]
     Unknown(String),
-    /// The hand has no chain of that name.
+    /// A chain with the wrong number of joints for its role.
+    #[error(
+        "hand `{hand}`: chain `{chain}` has {joints} joints; a robot hand's {chain} needs {needed}"
+    )]
+    Shape {
+        /// The hand.
+        hand: String,
+        /// The chain.
+        chain: String,
+        /// How many joints it has.
+        joints: usize,
+        /// How many it needs.
+        needed: usize,
+    },
+    /// The hand has no chain of this name.
     #[error("hand `{hand}` has no chain `{chain}` (it has: {available})")]
     NoChain {
         /// The hand.
@@ -375,7 +389,16 @@ impl HandChain {
         let mut out = self.chain.clamp(q);
         for c in &self.couplings {
             if out[c.joint] > out[c.at_most] {
-                out[c.joint] = out[c.at_most].max(self.chain.joints[c.joint].lower);
+                // Lower `joint` to `at_most`; where that is below `joint`'s own
+                // limit, raise `at_most` to it instead (the hand file checks
+                // that `joint`'s lower limit is within `at_most`'s range).
+                let lo = self.chain.joints[c.joint].lower;
+                if out[c.at_most] >= lo {
+                    out[c.joint] = out[c.at_most];
+                } else {
+                    out[c.joint] = lo;
+                    out[c.at_most] = lo;
+                }
             }
         }
         out
@@ -463,9 +486,58 @@ fn invalid(file: &str, location: &str, field: &str, message: impl Into<String>) 
     }
 }
 
+/// The largest angle a hand file may give (limits, offsets, DH angles), rad.
+pub const MAX_ANGLE: f64 = 4.0 * std::f64::consts::PI;
+/// The largest length a hand file may give (DH d and a, origins, tips, the
+/// palm box), mm: a hand is not a metre long.
+pub const MAX_LENGTH_MM: f64 = 1000.0;
+/// The fastest joint speed a hand file may give, rad/s.
+pub const MAX_VELOCITY: f64 = 100.0;
+
 fn angle(v: &RawAngle, file: &str, loc: &str, field: &str) -> Result<f64, HandError> {
-    v.value()
-        .map_err(|e| invalid(file, loc, field, e.to_string()))
+    let a = v
+        .value()
+        .map_err(|e| invalid(file, loc, field, e.to_string()))?;
+    if !(a.is_finite() && a.abs() <= MAX_ANGLE) {
+        return Err(invalid(
+            file,
+            loc,
+            field,
+            format!("{a} rad: an angle must be finite and at most 4π in size"),
+        ));
+    }
+    Ok(a)
+}
+
+fn length(v: f64, file: &str, loc: &str, field: &str) -> Result<f64, HandError> {
+    if !(v.is_finite() && v.abs() <= MAX_LENGTH_MM) {
+        return Err(invalid(
+            file,
+            loc,
+            field,
+            format!("{v} mm: a length must be finite and at most {MAX_LENGTH_MM} mm in size"),
+        ));
+    }
+    Ok(v)
+}
+
+fn lengths(v: [f64; 3], file: &str, loc: &str, field: &str) -> Result<DVec3, HandError> {
+    for x in v {
+        length(x, file, loc, field)?;
+    }
+    Ok(DVec3::from_array(v))
+}
+
+fn velocity(v: Option<f64>, file: &str, loc: &str, field: &str) -> Result<Option<f64>, HandError> {
+    match v {
+        Some(x) if !(x.is_finite() && x > 0.0 && x <= MAX_VELOCITY) => Err(invalid(
+            file,
+            loc,
+            field,
+            format!("{x} rad/s: a joint speed must be positive and at most {MAX_VELOCITY} rad/s"),
+        )),
+        v => Ok(v),
+    }
 }
 
 fn limits(v: &[RawAngle; 2], file: &str, loc: &str, field: &str) -> Result<(f64, f64), HandError> {
@@ -509,10 +581,7 @@ fn urdf_pose(
     file: &str,
     loc: &str,
 ) -> Result<DAffine3, HandError> {
-    let xyz = DVec3::from_array(xyz.unwrap_or([0.0; 3]));
-    if !xyz.is_finite() {
-        return Err(invalid(file, loc, "xyz", "must be finite"));
-    }
+    let xyz = lengths(xyz.unwrap_or([0.0; 3]), file, loc, "xyz")?;
     let rpy = match rpy {
         Some(r) => DVec3::new(
             angle(&r[0], file, loc, "rpy")?,
@@ -566,9 +635,9 @@ fn build_hand(raw: RawHand, file: &str) -> Result<Hand, HandError> {
     let palm_box = match &raw.palm_box {
         None => None,
         Some(b) => {
-            let c = DVec3::from_array(b.xyz);
-            let h = DVec3::from_array(b.half_extents);
-            if !c.is_finite() || !h.is_finite() || h.min_element() <= 0.0 {
+            let c = lengths(b.xyz, file, "[palm_box]", "xyz")?;
+            let h = lengths(b.half_extents, file, "[palm_box]", "half_extents")?;
+            if h.min_element() <= 0.0 {
                 return Err(invalid(
                     file,
                     "[palm_box]",
@@ -610,9 +679,8 @@ fn build_dh(
     let mut hardware: Vec<Option<HardwareJoint>> = Vec::new();
     for (i, row) in rc.row.iter().enumerate() {
         let rloc = format!("{loc}, row {}", i + 1);
-        if !(row.d.is_finite() && row.a.is_finite()) {
-            return Err(invalid(file, &rloc, "d/a", "must be finite"));
-        }
+        length(row.d, file, &rloc, "d")?;
+        length(row.a, file, &rloc, "a")?;
         let delta = angle(&row.delta, file, &rloc, "delta")?;
         let hw = match &row.hardware {
             Some(h) => {
@@ -630,7 +698,7 @@ fn build_dh(
                     offset,
                     lower,
                     upper,
-                    velocity: h.velocity,
+                    velocity: velocity(h.velocity, file, &rloc, "hardware.velocity")?,
                 })
             }
             None => None,
@@ -751,10 +819,31 @@ fn finish_chain(
     };
     let mut couplings = Vec::new();
     for c in &rc.coupling {
-        couplings.push(Coupling {
+        let coupling = Coupling {
             joint: index(&c.joint, "coupling.joint")?,
             at_most: index(&c.at_most, "coupling.at_most")?,
-        });
+        };
+        let (j, m) = (&joints[coupling.joint], &joints[coupling.at_most]);
+        if coupling.joint == coupling.at_most {
+            return Err(invalid(
+                file,
+                loc,
+                "coupling",
+                "a joint cannot be coupled to itself",
+            ));
+        }
+        if j.lower > m.upper {
+            return Err(invalid(
+                file,
+                loc,
+                "coupling",
+                format!(
+                    "{} ≤ {} cannot hold: {}'s lower limit {:.4} is above {}'s upper limit {:.4}",
+                    j.name, m.name, j.name, j.lower, m.name, m.upper
+                ),
+            ));
+        }
+        couplings.push(coupling);
     }
     let geometry = match &rc.geometry {
         None => None,
@@ -774,13 +863,13 @@ fn finish_chain(
             if g.link_radius
                 .iter()
                 .chain([&g.pad_radius])
-                .any(|r| !r.is_finite() || *r <= 0.0)
+                .any(|r| !r.is_finite() || *r <= 0.0 || *r > 100.0)
             {
                 return Err(invalid(
                     file,
                     loc,
                     "geometry",
-                    "radii must be finite and positive",
+                    "radii must be positive and at most 100 mm",
                 ));
             }
             Some(ChainGeometry {
@@ -867,26 +956,21 @@ fn build_urdf(
         ));
     };
     if let Some(tip) = rc.tip {
-        let tip = DVec3::from_array(tip);
-        if !tip.is_finite() {
-            return Err(invalid(file, loc, "tip", "must be finite"));
-        }
+        let tip = lengths(tip, file, loc, "tip")?;
         last.after *= DAffine3::from_translation(tip);
     }
-    let hardware = rc
-        .joint
-        .iter()
-        .map(|j| {
-            Some(HardwareJoint {
-                name: j.name.clone(),
-                sign: 1.0,
-                offset: 0.0,
-                lower: 0.0,
-                upper: 0.0,
-                velocity: j.velocity,
-            })
-        })
-        .collect::<Vec<_>>();
+    let mut hardware = Vec::new();
+    for (i, j) in rc.joint.iter().enumerate() {
+        let jloc = format!("{loc}, joint {} ({})", i + 1, j.name);
+        hardware.push(Some(HardwareJoint {
+            name: j.name.clone(),
+            sign: 1.0,
+            offset: 0.0,
+            lower: 0.0,
+            upper: 0.0,
+            velocity: velocity(j.velocity, file, &jloc, "velocity")?,
+        }));
+    }
     let mut hc = finish_chain(rc, base, joints, hardware, pad_normal, "urdf", file, loc)?;
     // URDF joints are the robot's own: the hardware limits are the joint limits.
     if let Some(hw) = hc.hardware.as_mut() {

@@ -33,7 +33,15 @@ pub struct Joint {
 impl Joint {
     /// Clamps `q` into the joint's limits.
     pub fn clamp(&self, q: f64) -> f64 {
-        q.clamp(self.lower, self.upper)
+        // Comparisons rather than `f64::clamp`: no panic whatever the limits,
+        // and NaN stays NaN so that the stream's last stage refuses it.
+        if q < self.lower {
+            self.lower
+        } else if q > self.upper {
+            self.upper
+        } else {
+            q
+        }
     }
 
     /// The middle of the joint's range.

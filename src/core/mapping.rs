@@ -7,6 +7,12 @@ use crate::hand::HandChain;
 /// Number of free parameters of [`ThumbMap`].
 pub const N_PARAMS: usize = 17;
 
+/// The largest gain a map may have, rad/count: a quarter turn in 1.6 counts,
+/// a hundred times any glove's (about 0.01 rad/count).
+pub const MAX_GAIN: f64 = 1.0;
+/// The largest offset a map may have, counts (readings are 0–255).
+pub const MAX_OFFSET: f64 = 10_000.0;
+
 /// θ = A (β − b): paper Eq. 9. θ are Table 2's J1..J5 (radians), β the four thumb
 /// readings (counts) in the order of [`THUMB_SENSORS`].
 ///
@@ -70,6 +76,38 @@ impl ThumbMap {
             t[r] = row[0] * d[0] + row[1] * d[1] + row[2] * d[2] + row[3] * d[3];
         }
         t
+    }
+
+    /// Why this map cannot drive a robot, if it cannot: an entry that is not
+    /// finite, a gain beyond [`MAX_GAIN`] rad/count, an offset beyond
+    /// [`MAX_OFFSET`] counts, or an output that is not finite somewhere in the
+    /// 0–255 reading box (checked at its 16 corners, where a linear map takes
+    /// its extremes). The message names the entry.
+    pub fn check_drivable(&self) -> Result<(), String> {
+        for (r, row) in self.a.iter().enumerate() {
+            for (c, v) in row.iter().enumerate() {
+                if !(v.is_finite() && v.abs() <= MAX_GAIN) {
+                    return Err(format!(
+                        "A[{r}][{c}] = {v}: a gain must be finite and at most {MAX_GAIN} rad/count in size"
+                    ));
+                }
+            }
+        }
+        for (k, v) in self.b.iter().enumerate() {
+            if !(v.is_finite() && v.abs() <= MAX_OFFSET) {
+                return Err(format!(
+                    "b[{k}] = {v}: an offset must be finite and at most {MAX_OFFSET} counts in size"
+                ));
+            }
+        }
+        for corner in 0..16u32 {
+            let beta: [f64; 4] =
+                std::array::from_fn(|k| if corner & (1 << k) != 0 { 255.0 } else { 0.0 });
+            if let Some(j) = self.apply(&beta).iter().position(|t| !t.is_finite()) {
+                return Err(format!("J{} is not finite for readings {beta:?}", j + 1));
+            }
+        }
+        Ok(())
     }
 
     /// Every value finite.

@@ -49,10 +49,21 @@ pub struct RobotHand {
 }
 
 impl RobotHand {
-    /// The thumb (`thumb`) and first finger (`ff`) of a hand.
+    /// The thumb (`thumb`, five joints: the map's J1..J5) and first finger
+    /// (`ff`, four joints: FFJ4..FFJ1) of a hand.
     pub fn new(hand: &Hand) -> Result<RobotHand, HandError> {
         let thumb = hand.chain("thumb")?.clone();
         let ff = hand.chain("ff")?.clone();
+        for (c, needed) in [(&thumb, 5), (&ff, 4)] {
+            if c.chain.dof() != needed {
+                return Err(HandError::Shape {
+                    hand: hand.name.clone(),
+                    chain: c.chain.name.clone(),
+                    joints: c.chain.dof(),
+                    needed,
+                });
+            }
+        }
         Ok(RobotHand {
             name: hand.name.clone(),
             thumb_names: thumb.hardware_names(),

@@ -32,16 +32,25 @@ pub enum DropReason {
     NotFinite,
     /// A reading outside 0–255 counts.
     OutOfRange,
+    /// Superseded by a newer frame that arrived with it, or older than the
+    /// stream's longest age when its turn came: a teleoperation stream sends
+    /// the newest pose, not a backlog.
+    Stale,
+    /// Its pose was not finite and inside the limits (see
+    /// [`Refusal::UnsafePose`]).
+    UnsafePose,
 }
 
 impl DropReason {
     /// Every reason, for tables.
-    pub const ALL: [DropReason; 5] = [
+    pub const ALL: [DropReason; 7] = [
         DropReason::Malformed,
         DropReason::NoHeader,
         DropReason::MissingSensor,
         DropReason::NotFinite,
         DropReason::OutOfRange,
+        DropReason::Stale,
+        DropReason::UnsafePose,
     ];
 
     /// Short name (`out-of-range`).
@@ -52,6 +61,8 @@ impl DropReason {
             DropReason::MissingSensor => "missing-sensor",
             DropReason::NotFinite => "not-finite",
             DropReason::OutOfRange => "out-of-range",
+            DropReason::Stale => "stale",
+            DropReason::UnsafePose => "unsafe-pose",
         }
     }
 
@@ -434,8 +445,14 @@ impl RobotChains {
         let ff = self.robot.ff.make_safe(&ff);
         let mut out = self.to_command(&th, &ff);
         // Belt and braces against rounding in the model↔hardware conversion.
+        // (Comparisons, not `f64::clamp`: no panic on any limits, and a NaN
+        // stays NaN for the pipeline's last stage to refuse.)
         for (v, (lo, hi)) in out.iter_mut().zip(self.limits()) {
-            *v = v.clamp(lo, hi);
+            if *v < lo {
+                *v = lo;
+            } else if *v > hi {
+                *v = hi;
+            }
         }
         out
     }
@@ -444,9 +461,12 @@ impl RobotChains {
 /// One robot command.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Command {
-    /// Time of the command, s (the input's clock: the sender's `t_s` where it gives
-    /// one, else the stream's own).
+    /// Time of the command, s, on the stream's clock (from its start; a
+    /// replayed session's own time under `--fast`); never decreasing, and the
+    /// speed limit holds on it.
     pub t_s: f64,
+    /// The input frame's `t_s` (the sender's clock), if it had one.
+    pub in_t_s: Option<f64>,
     /// Output sequence number, from 0.
     pub seq: u64,
     /// The input frame's `seq`, if it had one.
@@ -467,6 +487,9 @@ impl Command {
         let _ = write!(out, "{{\"t_s\": {t}, \"seq\": {}", self.seq);
         if let Some(s) = self.in_seq {
             let _ = write!(out, ", \"in_seq\": {s}");
+        }
+        if let Some(t) = self.in_t_s.filter(|t| t.is_finite()) {
+            let _ = write!(out, ", \"in_t_s\": {t}");
         }
         for (n, v) in names.iter().zip(&self.joints) {
             let _ = write!(out, ", \"{n}\": {v}");
@@ -489,18 +512,78 @@ pub struct Pipeline {
     last: Option<(f64, [f64; N_JOINTS])>,
     filtered: Option<[f64; N_JOINTS]>,
     seq: u64,
+    refused: u64,
+}
+
+/// Why a frame produced no command.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum Refusal {
+    /// The mapped pose, or the command after filtering and limiting, was not
+    /// finite and inside the limits: nothing is sent, the robot stays where
+    /// the last command put it.
+    #[error("the mapped pose is not a finite pose inside the limits")]
+    UnsafePose,
+}
+
+/// `v` inside `[lo, hi]`, or None when `v` is NaN (which `f64::clamp` would
+/// pass through).
+fn clamp_finite(v: f64, lo: f64, hi: f64) -> Option<f64> {
+    if v.is_nan() {
+        None
+    } else {
+        Some(v.max(lo).min(hi))
+    }
 }
 
 impl Pipeline {
     /// A pipeline for a calibration's thumb map and a profile's index map.
+    /// Refuses what it could not vouch for: a map that is not finite over the
+    /// whole reading box, limits that are not finite and ordered, a speed
+    /// limit that is not positive, a filter or step that is not finite and
+    /// positive.
     pub fn new(
         chains: RobotChains,
         map: ThumbMap,
         profile: Profile,
         options: PipelineOptions,
-    ) -> Pipeline {
+    ) -> Result<Pipeline, StreamSetupError> {
+        let err = |m: String| StreamSetupError {
+            hand: chains.robot.name.clone(),
+            message: m,
+        };
+        map.check_drivable()
+            .map_err(|m| err(format!("the thumb map cannot drive the robot: {m}")))?;
         let limits = chains.limits();
-        Pipeline {
+        for (k, (lo, hi)) in limits.iter().enumerate() {
+            if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+                return Err(err(format!(
+                    "{}: limits [{lo}, {hi}] are not finite and ordered",
+                    chains.names[k]
+                )));
+            }
+        }
+        for (k, v) in options.max_velocity.iter().enumerate() {
+            if v.is_nan() || *v <= 0.0 {
+                return Err(err(format!(
+                    "{}: speed limit {v} rad/s must be positive (or infinite for none)",
+                    chains.names[k]
+                )));
+            }
+        }
+        if let Some(hz) = options.lowpass_hz {
+            if !(hz.is_finite() && hz > 0.0) {
+                return Err(err(format!(
+                    "low-pass cut-off {hz} Hz must be finite and positive"
+                )));
+            }
+        }
+        if !(options.max_dt.is_finite() && options.max_dt > 0.0) {
+            return Err(err(format!(
+                "longest step {} s must be finite and positive",
+                options.max_dt
+            )));
+        }
+        Ok(Pipeline {
             chains,
             map,
             profile,
@@ -509,7 +592,14 @@ impl Pipeline {
             last: None,
             filtered: None,
             seq: 0,
-        }
+            refused: 0,
+        })
+    }
+
+    /// Frames refused because their target was not a finite pose (none can be
+    /// with a map [`Pipeline::new`] accepted; counted all the same).
+    pub fn refused(&self) -> u64 {
+        self.refused
     }
 
     /// The default options for these chains: the hand's speed limits, no filter,
@@ -537,11 +627,25 @@ impl Pipeline {
         self.seq
     }
 
-    /// Maps one valid frame at time `t` (s, monotonic) to a command.
-    pub fn step(&mut self, frame: &GloveFrame, t: f64) -> Command {
+    /// Maps one valid frame at time `t` (s, the stream's clock) to a
+    /// command stamped `t`. The clock never runs backwards: a `t` before the
+    /// last command's is taken as the last command's, so the speed limit holds
+    /// on the commands' own `t_s`. The last stage is a NaN-aware clamp to the
+    /// limits with the couplings; a frame whose pose is not finite is refused
+    /// (counted, nothing sent).
+    pub fn step(&mut self, frame: &GloveFrame, t: f64) -> Result<Command, Refusal> {
+        let t = match self.last {
+            Some((t0, _)) if t.is_nan() || t < t0 => t0,
+            _ if !t.is_finite() => 0.0,
+            _ => t,
+        };
         let target = self
             .chains
             .target(&self.map, &self.profile, &frame.readings);
+        if !target.iter().all(|v| v.is_finite()) {
+            self.refused += 1;
+            return Err(Refusal::UnsafePose);
+        }
         let dt = match self.last {
             Some((t0, _)) => (t - t0).clamp(0.0, self.options.max_dt),
             None => 0.0,
@@ -560,32 +664,43 @@ impl Pipeline {
                 cmd[k] = cmd[k].clamp(prev[k] - step, prev[k] + step);
             }
         }
-        // Safety last: limits and couplings win over the speed limit.
-        let cmd = self.chains.make_safe(&cmd);
-        debug_assert!(cmd
-            .iter()
-            .zip(&self.limits)
-            .all(|(v, (lo, hi))| v >= lo && v <= hi));
-        self.last = Some((t, cmd));
-        let out = Command {
-            t_s: frame.t_s.unwrap_or(t),
+        // Safety last: limits and couplings win over the speed limit, and
+        // nothing that is not a finite value inside the limits leaves.
+        let safe = self.chains.make_safe(&cmd);
+        let mut out = [0.0; N_JOINTS];
+        for k in 0..N_JOINTS {
+            let (lo, hi) = self.limits[k];
+            match clamp_finite(safe[k], lo, hi) {
+                Some(v) => out[k] = v,
+                None => {
+                    self.refused += 1;
+                    return Err(Refusal::UnsafePose);
+                }
+            }
+        }
+        self.last = Some((t, out));
+        let c = Command {
+            t_s: t,
+            in_t_s: frame.t_s,
             seq: self.seq,
             in_seq: frame.seq,
-            joints: cmd,
+            joints: out,
             hold: false,
         };
         self.seq += 1;
-        out
+        Ok(c)
     }
 
     /// The held last safe pose at time `t`, as a command (None before the first
     /// frame: there is nothing safe to hold). Holding resets the filter's and the
     /// speed limit's clock so that the next frame moves from the held pose.
     pub fn hold(&mut self, t: f64) -> Option<Command> {
-        let (_, cmd) = self.last?;
+        let (t0, cmd) = self.last?;
+        let t = if t >= t0 { t } else { t0 };
         self.last = Some((t, cmd));
         let out = Command {
             t_s: t,
+            in_t_s: None,
             seq: self.seq,
             in_seq: None,
             joints: cmd,
@@ -608,7 +723,7 @@ pub struct Counters {
     /// Times the watchdog fired.
     pub stalls: u64,
     /// Dropped frames by reason, indexed like [`DropReason::ALL`].
-    pub dropped: [u64; 5],
+    pub dropped: [u64; 7],
 }
 
 impl Counters {
@@ -622,6 +737,11 @@ impl Counters {
             }
             Parsed::Control => {}
         }
+    }
+
+    /// Counts a valid frame dropped after parsing (stale, unsafe pose).
+    pub fn drop_valid(&mut self, r: DropReason) {
+        self.dropped[r.index()] += 1;
     }
 
     /// All dropped frames.

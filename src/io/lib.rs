@@ -4,6 +4,7 @@
 //! clocks and sockets only (no GPU, no UI).
 #![warn(missing_docs)]
 
+use std::collections::VecDeque;
 use std::io::{BufRead, Write};
 use std::net::{SocketAddr, ToSocketAddrs, UdpSocket};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -13,8 +14,20 @@ use std::time::{Duration, Instant};
 
 use glovemap_core::glove::{Session, SENSORS};
 use glovemap_core::stream::{
-    Command, Counters, FrameParser, GloveFrame, Latencies, Parsed, Pipeline,
+    Command, Counters, DropReason, FrameParser, GloveFrame, Latencies, Parsed, Pipeline,
 };
+
+/// The longest input line read, bytes: a longer one is a malformed frame
+/// (read past, not held in memory).
+pub const MAX_LINE: usize = 64 * 1024;
+
+/// Lines queued between a source's thread and the loop. With [`MAX_LINE`]
+/// this bounds the queue's memory (16 MiB); a UDP backlog is drained to the
+/// newest frame each turn anyway.
+const QUEUE: usize = 256;
+
+/// Frames a live UDP input may be behind before only the newest is kept.
+const BACKLOG: usize = 8;
 
 /// Errors of the stream's setup and sockets.
 #[derive(Debug, thiserror::Error)]
@@ -32,6 +45,16 @@ pub enum StreamError {
     /// A non-loopback bind without permission.
     #[error("input {0}: binds a non-loopback address, so anyone on the network could drive the robot; remote input must be allowed explicitly")]
     NotLoopback(String),
+    /// A replayed session's time stamps cannot be replayed.
+    #[error("line {line}: t_s {t_s}: {why}")]
+    BadReplay {
+        /// The session's line.
+        line: usize,
+        /// The time stamp.
+        t_s: f64,
+        /// What is wrong.
+        why: String,
+    },
     /// A socket or pipe failed.
     #[error("{what}")]
     Io {
@@ -103,6 +126,9 @@ pub struct LoopOptions {
     pub tee: Option<SocketAddr>,
     /// Print notes (watchdog, resume) on stderr.
     pub verbose: bool,
+    /// A UDP frame older than this when its turn comes is dropped as stale
+    /// (counted): commands are never built from old data.
+    pub max_age: Duration,
 }
 
 enum Msg {
@@ -117,13 +143,19 @@ fn spawn_source(src: Source, start: Instant, tx: SyncSender<Msg>) -> Result<(), 
         Source::Stdin => {
             std::thread::spawn(move || {
                 let stdin = std::io::stdin();
-                for line in stdin.lock().lines() {
-                    let msg = match line {
-                        Ok(l) => Msg::Line(l, Instant::now()),
-                        // Invalid UTF-8 is a malformed frame, not the end.
-                        Err(e) if e.kind() == std::io::ErrorKind::InvalidData => {
-                            Msg::Line("\u{1}".into(), Instant::now())
-                        }
+                let mut r = stdin.lock();
+                let mut buf = Vec::with_capacity(1024);
+                loop {
+                    let msg = match read_line_bounded(&mut r, &mut buf) {
+                        Ok(None) => break,
+                        // Invalid UTF-8 or a line past MAX_LINE is a malformed
+                        // frame, not the end.
+                        Ok(Some(bytes)) => match std::str::from_utf8(bytes) {
+                            Ok(l) => {
+                                Msg::Line(l.trim_end_matches('\r').to_string(), Instant::now())
+                            }
+                            Err(_) => Msg::Line("\u{1}".into(), Instant::now()),
+                        },
                         Err(e) => Msg::Failed(io_err("reading stdin")(e)),
                     };
                     if tx.send(msg).is_err() {
@@ -161,11 +193,16 @@ fn spawn_source(src: Source, start: Instant, tx: SyncSender<Msg>) -> Result<(), 
             rate,
             fast,
         } => {
+            let times = replay_times(&session, rate)?;
             std::thread::spawn(move || {
-                let times = replay_times(&session, rate);
                 for (row, t) in session.rows.iter().zip(times) {
                     if !fast {
-                        let due = start + Duration::from_secs_f64(t.max(0.0));
+                        // Times are checked finite and at most a day apart,
+                        // so the sum cannot overflow an Instant.
+                        let due = Duration::try_from_secs_f64(t.max(0.0))
+                            .ok()
+                            .and_then(|d| start.checked_add(d))
+                            .unwrap_or(start);
                         let now = Instant::now();
                         if due > now {
                             std::thread::sleep(due - now);
@@ -187,15 +224,96 @@ fn spawn_source(src: Source, start: Instant, tx: SyncSender<Msg>) -> Result<(), 
     Ok(())
 }
 
+/// The longest gap between two replayed samples, s.
+pub const MAX_REPLAY_GAP_S: f64 = 3600.0;
+
 /// The replay time of every row of a session, s from its start: its `t_s`
 /// where the session has them (relative to the first), else row k at k / rate.
-pub fn replay_times(session: &Session, rate: f64) -> Vec<f64> {
+/// Time stamps must be finite, never decrease, and be at most
+/// [`MAX_REPLAY_GAP_S`] apart; `rate` finite and positive.
+pub fn replay_times(session: &Session, rate: f64) -> Result<Vec<f64>, StreamError> {
+    let bad = |line: usize, t_s: f64, why: &str| StreamError::BadReplay {
+        line,
+        t_s,
+        why: why.into(),
+    };
     if session.time_in_seconds {
         let t0 = session.rows.first().map(|r| r.sample).unwrap_or(0.0);
-        session.rows.iter().map(|r| r.sample - t0).collect()
+        let mut prev = t0;
+        for r in &session.rows {
+            if !r.sample.is_finite() {
+                return Err(bad(r.line, r.sample, "not finite"));
+            }
+            if r.sample < prev {
+                return Err(bad(r.line, r.sample, "goes back in time"));
+            }
+            if r.sample - prev > MAX_REPLAY_GAP_S {
+                return Err(bad(
+                    r.line,
+                    r.sample,
+                    &format!(
+                        "{:.0} s after the previous sample (at most {MAX_REPLAY_GAP_S} s)",
+                        r.sample - prev
+                    ),
+                ));
+            }
+            prev = r.sample;
+        }
+        Ok(session.rows.iter().map(|r| r.sample - t0).collect())
     } else {
-        (0..session.rows.len()).map(|k| k as f64 / rate).collect()
+        if !(rate.is_finite() && rate > 0.0) {
+            return Err(bad(0, rate, "the replay rate must be finite and positive"));
+        }
+        Ok((0..session.rows.len()).map(|k| k as f64 / rate).collect())
     }
+}
+
+/// Reads one line of at most [`MAX_LINE`] bytes (without the newline) into
+/// `buf`; a longer line is read past and returned as invalid UTF-8 (a
+/// malformed frame). `None` at the end of input.
+fn read_line_bounded<'b>(
+    r: &mut impl BufRead,
+    buf: &'b mut Vec<u8>,
+) -> std::io::Result<Option<&'b [u8]>> {
+    buf.clear();
+    let mut too_long = false;
+    let mut any = false;
+    loop {
+        let chunk = match r.fill_buf() {
+            Ok(c) => c,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(e),
+        };
+        if chunk.is_empty() {
+            break;
+        }
+        any = true;
+        let (part, done) = match chunk.iter().position(|&b| b == b'\n') {
+            Some(i) => (&chunk[..i], Some(i + 1)),
+            None => (chunk, None),
+        };
+        if !too_long {
+            if buf.len() + part.len() > MAX_LINE {
+                too_long = true;
+                buf.clear();
+            } else {
+                buf.extend_from_slice(part);
+            }
+        }
+        let used = done.unwrap_or(chunk.len());
+        r.consume(used);
+        if done.is_some() {
+            break;
+        }
+    }
+    if !any {
+        return Ok(None);
+    }
+    if too_long {
+        buf.clear();
+        buf.push(0xff); // not UTF-8: counted as malformed
+    }
+    Ok(Some(buf.as_slice()))
 }
 
 struct Output {
@@ -338,7 +456,8 @@ pub fn run(
     signals: &Signals,
 ) -> Result<Summary, StreamError> {
     let start = Instant::now();
-    let (tx, rx): (SyncSender<Msg>, Receiver<Msg>) = mpsc::sync_channel(65536);
+    let (tx, rx): (SyncSender<Msg>, Receiver<Msg>) = mpsc::sync_channel(QUEUE);
+    let live_udp = matches!(source, Source::Udp(_));
     let sock = match &sink {
         Sink::Udp(a) => Some(udp_sender(*a)?),
         Sink::Stdout => None,
@@ -357,8 +476,11 @@ pub fn run(
     let mut summary = Summary::default();
     let mut last_valid = Instant::now();
     let mut stalled = false;
-    let hold_period = Duration::from_secs_f64(1.0 / options.hold_rate.max(0.1));
+    let hold_period = Duration::try_from_secs_f64(1.0 / options.hold_rate.max(0.1))
+        .unwrap_or(Duration::from_secs(10));
     let mut next_hold = Instant::now();
+    let mut pending: VecDeque<(GloveFrame, f64, Instant)> = VecDeque::new();
+    let mut ended = false;
     let poll = hold_period
         .min(options.timeout)
         .min(Duration::from_millis(50));
@@ -377,29 +499,75 @@ pub fn run(
                 glovemap_core::stream::stats_text(&summary.counters, &summary.latency)
             );
         }
-        let msg = match rx.recv_timeout(poll) {
-            Ok(m) => Some(m),
-            Err(RecvTimeoutError::Timeout) => None,
-            Err(RecvTimeoutError::Disconnected) => Some(Msg::End),
-        };
-        let (frame, t, at) = match msg {
-            Some(Msg::End) => {
+        if pending.is_empty() {
+            let msg = match rx.recv_timeout(poll) {
+                Ok(m) => Some(m),
+                Err(RecvTimeoutError::Timeout) => None,
+                Err(RecvTimeoutError::Disconnected) => Some(Msg::End),
+            };
+            let mut end = false;
+            let mut take = |m: Msg,
+                            pending: &mut VecDeque<(GloveFrame, f64, Instant)>|
+             -> Result<bool, StreamError> {
+                match m {
+                    Msg::End => return Ok(true),
+                    Msg::Failed(e) => return Err(e),
+                    Msg::Frame(f, t, at) => {
+                        summary.counters.count(&Parsed::Frame(f));
+                        pending.push_back((f, t, at));
+                    }
+                    Msg::Line(l, at) => {
+                        let p = parser.parse(&l);
+                        summary.counters.count(&p);
+                        if let Parsed::Frame(f) = p {
+                            pending.push_back((f, (at - start).as_secs_f64(), at));
+                        }
+                    }
+                }
+                Ok(false)
+            };
+            if let Some(m) = msg {
+                end = take(m, &mut pending)?;
+            }
+            // A live UDP input wants the newest frame, not a backlog: take
+            // what is already queued; past a few frames behind, keep only the
+            // newest and count the ones it supersedes as stale.
+            if live_udp && !end {
+                while let Ok(m) = rx.try_recv() {
+                    if take(m, &mut pending)? {
+                        end = true;
+                        break;
+                    }
+                }
+                if pending.len() > BACKLOG {
+                    let superseded = pending.len() - 1;
+                    pending.drain(..superseded);
+                    for _ in 0..superseded {
+                        summary.counters.drop_valid(DropReason::Stale);
+                    }
+                }
+            }
+            if end && pending.is_empty() {
                 summary.ended_by = EndedBy::EndOfInput;
                 break;
             }
-            Some(Msg::Failed(e)) => return Err(e),
-            Some(Msg::Frame(f, t, at)) => {
-                summary.counters.count(&Parsed::Frame(f));
-                (Some(f), t, at)
+            if end {
+                ended = true;
             }
-            Some(Msg::Line(l, at)) => {
-                let p = parser.parse(&l);
-                summary.counters.count(&p);
-                match p {
-                    Parsed::Frame(f) => (Some(f), (at - start).as_secs_f64(), at),
-                    _ => (None, 0.0, at),
-                }
+        }
+        let mut frame = pending.pop_front();
+        if let Some((_, _, at)) = &frame {
+            if live_udp && at.elapsed() > options.max_age {
+                summary.counters.drop_valid(DropReason::Stale);
+                frame = None;
             }
+        }
+        if frame.is_none() && ended && pending.is_empty() {
+            summary.ended_by = EndedBy::EndOfInput;
+            break;
+        }
+        let (frame, t, at) = match frame {
+            Some((f, t, at)) => (Some(f), t, at),
             None => (None, 0.0, Instant::now()),
         };
         if let Some(f) = frame {
@@ -411,7 +579,14 @@ pub fn run(
             }
             stalled = false;
             last_valid = at;
-            let c = pipeline.step(&f, t);
+            let c = match pipeline.step(&f, t) {
+                Ok(c) => c,
+                Err(_) => {
+                    // Nothing is sent: the robot stays at the last command.
+                    summary.counters.drop_valid(DropReason::UnsafePose);
+                    continue;
+                }
+            };
             out.emit(&c)?;
             summary.counters.frames_out += 1;
             summary.latency.push(at.elapsed().as_secs_f64());
@@ -477,7 +652,12 @@ pub fn feed(
     let start = Instant::now();
     let period = 1.0 / rate;
     for k in 0..count {
-        let due = start + Duration::from_secs_f64(k as f64 * period);
+        // (No panic for any rate or count: a due time past what an Instant
+        // holds means "now".)
+        let due = Duration::try_from_secs_f64(k as f64 * period)
+            .ok()
+            .and_then(|d| start.checked_add(d))
+            .unwrap_or_else(Instant::now);
         // Sleep most of the way, then spin: thread::sleep overshoots by ~0.1 ms.
         loop {
             let now = Instant::now();

@@ -526,9 +526,10 @@ pub fn pose(
     readings: &Readings,
     object_mm: f64,
 ) -> Result<Frame, SceneError> {
-    if !(object_mm.is_finite() && object_mm > 0.0) {
+    let max = glovemap_core::glove::MAX_OBJECT_MM;
+    if !(object_mm.is_finite() && object_mm > 0.0 && object_mm <= max) {
         return Err(SceneError::Invalid(format!(
-            "object length must be > 0 mm, not {object_mm}"
+            "object length must be above 0 and at most {max} mm, not {object_mm}"
         )));
     }
     if let Some(k) = readings.iter().position(|v| !v.is_finite()) {

@@ -119,13 +119,17 @@ impl Calibration {
             }),
             thj1_floor: self.thj1.clone(),
         };
-        serde_json::to_string_pretty(&j)
+        let text = serde_json::to_string_pretty(&j)
             .map(|s| s + "\n")
-            .map_err(|e| CalibError::File {
-                file: "(calibration)".into(),
-                field: "(json)".into(),
+            .map_err(|e| CalibError::Unwritable {
                 message: format!("cannot be written as JSON: {e}"),
-            })
+            })?;
+        // Never write a file that would not be read back (a NaN becomes
+        // `null` in JSON; a map that cannot drive the robot is refused).
+        Calibration::from_json(&text, "(calibration)").map_err(|e| CalibError::Unwritable {
+            message: format!("would not read back: {e}"),
+        })?;
+        Ok(text)
     }
 
     /// Reads a calibration file's text; `file` names it in errors.
@@ -160,6 +164,7 @@ impl Calibration {
         if !map.has_structure() {
             return Err(ferr("A", "must have the structure of paper Eq. 9 (zeros in column 4 of rows 1–4 and columns 1–3 of row 5)".into()));
         }
+        map.check_drivable().map_err(|m| ferr("A/b", m))?;
         Ok(Calibration {
             metric,
             hand: j.hand,

@@ -86,6 +86,13 @@ pub enum CalibError {
         /// What was not finite.
         what: String,
     },
+    /// A calibration that cannot be written as a file glovemap reads back
+    /// (a fault of the calibrator: it came from valid input).
+    #[error("the calibration {message}")]
+    Unwritable {
+        /// What is wrong.
+        message: String,
+    },
     /// A calibration file is malformed.
     #[error("{file}: field `{field}`: {message}")]
     File {
