@@ -402,13 +402,34 @@ fn udp_loopback_10k_frames_at_1khz_none_lost_order_kept() {
         .unwrap();
     let mut buf = [0u8; 2048];
     let mut seqs = Vec::with_capacity(10_000);
+    let mut timeline: Vec<(f64, [f64; N_JOINTS])> = Vec::with_capacity(10_000);
     let c = chains();
     while seqs.len() < 10_000 {
         let Ok(n) = rx.recv(&mut buf) else { break };
         let v = parse_command(std::str::from_utf8(&buf[..n]).unwrap());
-        assert_safe(&c, &joints_of(&v, &c.names));
+        let j = joints_of(&v, &c.names);
+        assert_safe(&c, &j);
+        timeline.push((v["t_s"].as_f64().unwrap(), j));
         if let Some(s) = v["in_seq"].as_u64() {
             seqs.push(s);
+            // The sender's clock is passed through, not used.
+            assert!(v["in_t_s"].as_f64().is_some(), "{v}");
+        }
+    }
+    // One clock: the commands' own t_s never go back, and by them no joint
+    // moves faster than its limit (2 rad/s on the Shadow).
+    let speed = c.velocities();
+    for w in timeline.windows(2) {
+        let ((t0, q0), (t1, q1)) = (w[0], w[1]);
+        assert!(t1 >= t0, "t_s went back: {t0} -> {t1}");
+        for k in 0..N_JOINTS {
+            assert!(
+                (q1[k] - q0[k]).abs() <= speed[k] * (t1 - t0) + 1e-9,
+                "{} moved {} rad in {} s",
+                c.names[k],
+                (q1[k] - q0[k]).abs(),
+                t1 - t0
+            );
         }
     }
     let sent = sender.wait_with_output().unwrap();

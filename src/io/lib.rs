@@ -133,6 +133,8 @@ pub struct LoopOptions {
 
 enum Msg {
     Line(String, Instant),
+    /// A line that is not text or is longer than [`MAX_LINE`]: malformed.
+    Bad,
     Frame(GloveFrame, f64, Instant),
     End,
     Failed(StreamError),
@@ -154,7 +156,7 @@ fn spawn_source(src: Source, start: Instant, tx: SyncSender<Msg>) -> Result<(), 
                             Ok(l) => {
                                 Msg::Line(l.trim_end_matches('\r').to_string(), Instant::now())
                             }
-                            Err(_) => Msg::Line("\u{1}".into(), Instant::now()),
+                            Err(_) => Msg::Bad,
                         },
                         Err(e) => Msg::Failed(io_err("reading stdin")(e)),
                     };
@@ -512,6 +514,9 @@ pub fn run(
                 match m {
                     Msg::End => return Ok(true),
                     Msg::Failed(e) => return Err(e),
+                    Msg::Bad => summary
+                        .counters
+                        .count(&Parsed::Dropped(DropReason::Malformed)),
                     Msg::Frame(f, t, at) => {
                         summary.counters.count(&Parsed::Frame(f));
                         pending.push_back((f, t, at));

@@ -1,0 +1,131 @@
+//! What every fuzz input must satisfy, shared by the property tests
+//! (`tests/fuzz.rs`, stable, in CI) and the cargo-fuzz targets (`fuzz/`,
+//! nightly, libFuzzer): no panic on any bytes; every accepted file reads back
+//! as accepted; and every command the stream pipeline emits is finite, inside
+//! the limits, FFJ1 ≤ FFJ2, and within the speed limit by its own `t_s`.
+
+use glovemap::calibrate::Calibration;
+use glovemap::glove::{Profile, Session};
+use glovemap::hand::Hand;
+use glovemap::mapping::{ThumbMap, MAX_GAIN, MAX_OFFSET, N_PARAMS};
+use glovemap::stream::{FrameParser, Parsed, Pipeline, RobotChains, N_JOINTS};
+
+/// A session: parsing never panics; an accepted session's CSV parses back
+/// to the same grasps.
+pub fn session(bytes: &[u8]) {
+    let text = String::from_utf8_lossy(bytes);
+    if let Ok(s) = Session::parse(&text, "fuzz.csv") {
+        let again =
+            Session::parse(&s.to_csv(), "again.csv").expect("an accepted session round-trips");
+        assert_eq!(again.grasps().len(), s.grasps().len());
+        for r in &s.rows {
+            assert!(r.object_mm > 0.0 && r.object_mm <= glovemap::glove::MAX_OBJECT_MM);
+            assert!(r.readings.iter().all(|v| (0.0..=255.0).contains(v)));
+        }
+    }
+}
+
+/// A glove profile: never panics; an accepted one round-trips.
+pub fn profile(bytes: &[u8]) {
+    let text = String::from_utf8_lossy(bytes);
+    if let Ok(p) = Profile::parse(&text, "fuzz.toml") {
+        let again = Profile::parse(&p.to_toml(), "again.toml").expect("round trip");
+        assert_eq!(p, again);
+    }
+}
+
+/// A hand file: never panics; an accepted one's chains have finite forward
+/// kinematics at the middle of their ranges.
+pub fn hand(bytes: &[u8]) {
+    let text = String::from_utf8_lossy(bytes);
+    if let Ok(h) = Hand::parse(&text, "fuzz-hand.toml") {
+        for c in &h.chains {
+            let mid: Vec<f64> = c.chain.joints.iter().map(|j| j.mid()).collect();
+            let (tip, normal) = c.chain.tip_and_normal(&mid);
+            assert!(tip.is_finite() && normal.is_finite(), "{}", c.chain.name);
+        }
+    }
+}
+
+/// A calibration file: never panics; an accepted one can drive a robot.
+pub fn calibration(bytes: &[u8]) {
+    let text = String::from_utf8_lossy(bytes);
+    if let Ok(c) = Calibration::from_json(&text, "fuzz.json") {
+        assert!(c.map.check_drivable().is_ok());
+    }
+}
+
+fn f64_at(bytes: &[u8], k: usize) -> f64 {
+    let mut b = [0u8; 8];
+    for (i, x) in b.iter_mut().enumerate() {
+        *x = bytes.get(k * 8 + i).copied().unwrap_or(0);
+    }
+    f64::from_le_bytes(b)
+}
+
+/// The stream pipeline: the first 17 × 8 bytes pick a map (bounded into what
+/// `Pipeline::new` accepts, or left as they are to be refused), the next
+/// bytes times, the rest frame lines. Every command must be safe.
+pub fn stream(bytes: &[u8]) {
+    let hand = Hand::load(glovemap::hand::SHADOW_E_2013).expect("bundled hand");
+    let chains = RobotChains::of_hand(&hand).expect("chains");
+    let profile = Profile::bundled().expect("bundled profile");
+    let raw: [f64; N_PARAMS] = std::array::from_fn(|k| f64_at(bytes, k));
+    let bounded: [f64; N_PARAMS] = std::array::from_fn(|k| {
+        let v = if raw[k].is_finite() { raw[k] } else { 0.0 };
+        let m = if k < 13 { MAX_GAIN } else { MAX_OFFSET };
+        (v % (2.0 * m)).clamp(-m, m)
+    });
+    let use_raw = bytes.first().is_some_and(|b| b & 1 == 1);
+    let map = ThumbMap::from_params(if use_raw { &raw } else { &bounded });
+    let options = Pipeline::default_options(&chains);
+    let limits = chains.limits();
+    let speed = options.max_velocity;
+    let names = chains.names.clone();
+    let Ok(mut p) = Pipeline::new(chains, map, profile, options) else {
+        assert!(map.check_drivable().is_err(), "a drivable map was refused");
+        return;
+    };
+    let rest = bytes.get(N_PARAMS * 8..).unwrap_or(&[]);
+    let text = String::from_utf8_lossy(rest);
+    let mut parser = FrameParser::with_header(&glovemap::glove::SENSORS);
+    let mut last: Option<(f64, [f64; N_JOINTS])> = None;
+    let mut clock = 0.0f64;
+    for (k, line) in text.lines().enumerate() {
+        // Times from the line's bytes: forward, backward, NaN, huge.
+        let jitter = line.bytes().next().unwrap_or(0);
+        clock = match jitter % 7 {
+            0 => clock - 0.01,
+            1 => f64::NAN,
+            2 => clock + 1e9,
+            _ => clock + 0.001 * f64::from(jitter % 50),
+        };
+        let command = match parser.parse(line) {
+            Parsed::Frame(f) => p.step(&f, clock).ok(),
+            _ if k % 5 == 0 => p.hold(clock),
+            _ => None,
+        };
+        let Some(c) = command else { continue };
+        let mut json = String::new();
+        c.write_json(&names, &mut json);
+        assert!(!json.contains("NaN") && !json.contains("inf"), "{json}");
+        for (q, (lo, hi)) in c.joints.iter().zip(limits) {
+            assert!(q.is_finite() && *q >= lo && *q <= hi, "{json}");
+        }
+        assert!(c.joints[5] <= c.joints[6] + 1e-12, "FFJ1 > FFJ2: {json}");
+        assert!(c.t_s.is_finite());
+        if let Some((t0, q0)) = last {
+            assert!(c.t_s >= t0, "time went back: {json}");
+            let dt = c.t_s - t0;
+            for k in 0..N_JOINTS {
+                assert!(
+                    (c.joints[k] - q0[k]).abs() <= speed[k] * dt + 1e-9,
+                    "{} moved {} rad in {dt} s",
+                    names[k],
+                    (c.joints[k] - q0[k]).abs()
+                );
+            }
+        }
+        last = Some((c.t_s, c.joints));
+    }
+}

@@ -1,0 +1,115 @@
+#![allow(clippy::unwrap_used)]
+//! The fuzz targets' checks (`tests/common/fuzz_checks.rs`) on random and on
+//! mutated valid inputs, in every `cargo test`. The same checks run under
+//! libFuzzer in `fuzz/` (nightly; see the README). `tests/data/calibration.json`
+//! is `glovemap calibrate` on the bundled session, its optional search fields
+//! left out.
+
+#[path = "common/fuzz_checks.rs"]
+mod fuzz_checks;
+
+use proptest::prelude::*;
+
+/// A valid file with some bytes replaced, inserted or removed.
+fn mutated(base: &'static str) -> impl Strategy<Value = Vec<u8>> {
+    let len = base.len();
+    proptest::collection::vec((0..len.max(1), any::<u8>(), 0u8..3), 0..12).prop_map(move |edits| {
+        let mut b = base.as_bytes().to_vec();
+        for (at, byte, op) in edits {
+            let at = at.min(b.len());
+            match op {
+                0 if at < b.len() => b[at] = byte,
+                1 => b.insert(at, byte),
+                _ if at < b.len() => {
+                    b.remove(at);
+                }
+                _ => {}
+            }
+        }
+        b
+    })
+}
+
+fn bundled_hand() -> &'static str {
+    glovemap::hand::BUNDLED
+        .iter()
+        .find(|(n, _)| *n == glovemap::hand::SHADOW_E_2013)
+        .unwrap()
+        .1
+}
+
+const PROFILE: &str = include_str!("../assets/gloves/cyberglove2-manual.toml");
+const CALIBRATION: &str = include_str!("data/calibration.json");
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(600))]
+
+    #[test]
+    fn sessions(bytes in mutated(glovemap::assets::CALIBRATION_SESSION.1)) {
+        fuzz_checks::session(&bytes);
+    }
+
+    #[test]
+    fn profiles(bytes in mutated(PROFILE)) {
+        fuzz_checks::profile(&bytes);
+    }
+
+    #[test]
+    fn hands(bytes in mutated(bundled_hand())) {
+        fuzz_checks::hand(&bytes);
+    }
+
+    #[test]
+    fn calibrations(bytes in mutated(CALIBRATION)) {
+        fuzz_checks::calibration(&bytes);
+    }
+
+    #[test]
+    fn arbitrary_bytes(bytes in proptest::collection::vec(any::<u8>(), 0..600)) {
+        fuzz_checks::session(&bytes);
+        fuzz_checks::profile(&bytes);
+        fuzz_checks::hand(&bytes);
+        fuzz_checks::calibration(&bytes);
+    }
+
+    #[test]
+    fn stream_pipeline(
+        map in proptest::collection::vec(any::<u8>(), 17 * 8),
+        lines in proptest::collection::vec(
+            "([0-9]{1,3}(\\.[0-9])?|-1|300|NaN|x|)(,([0-9]{1,3}|NaN|-5|256|)){7}|\\{\"thumb_rotation\": [0-9]{1,3}\\}",
+            1..60,
+        ),
+    ) {
+        let mut bytes = map;
+        bytes.extend(lines.join("\n").into_bytes());
+        fuzz_checks::stream(&bytes);
+    }
+}
+
+/// The stream check with real readings and real maps: the bundled
+/// calibration, frames sweeping the reading box.
+#[test]
+fn stream_pipeline_on_a_sweep() {
+    let mut bytes = vec![0u8; 17 * 8];
+    // A drivable map: all zeros but a few gains.
+    for (k, v) in [(0usize, 0.01f64), (4, -0.02), (8, 0.015), (12, 0.01)] {
+        bytes[k * 8..k * 8 + 8].copy_from_slice(&v.to_le_bytes());
+    }
+    let mut text = String::new();
+    for k in 0..2000u32 {
+        let r = |s: u32| (k * s) % 256;
+        text.push_str(&format!(
+            "{},{},{},{},{},{},{},{}\n",
+            r(7),
+            r(13),
+            r(29),
+            r(31),
+            r(37),
+            r(41),
+            r(43),
+            r(47)
+        ));
+    }
+    bytes.extend(text.into_bytes());
+    fuzz_checks::stream(&bytes);
+}

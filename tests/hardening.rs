@@ -1,0 +1,429 @@
+#![allow(clippy::unwrap_used)]
+//! Every input surface, fed what an adversarial user would feed it: malformed
+//! and extreme calibrations, hand files, profiles, sessions, options and
+//! output paths. Each is refused with exit 2 and a message naming the file and
+//! the field or line, or (for the stream) never reaches the robot.
+
+use std::path::Path;
+use std::process::Command;
+
+use glovemap::calibrate::Calibration;
+use glovemap::hand::{Hand, HandError, SHADOW_E_2013};
+use glovemap::RobotHand;
+
+fn glovemap(args: &[&str], dir: &Path) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_glovemap"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn shadow_text() -> &'static str {
+    glovemap::hand::BUNDLED
+        .iter()
+        .find(|(n, _)| *n == SHADOW_E_2013)
+        .unwrap()
+        .1
+}
+
+/// A calibrated map written by glovemap, as JSON text.
+fn calibration_json(dir: &Path) -> String {
+    let (code, _, err) = glovemap(&["calibrate", "--out", "cal.json"], dir);
+    assert_eq!(code, 0, "{err}");
+    std::fs::read_to_string(dir.join("cal.json")).unwrap()
+}
+
+#[test]
+fn finite_but_huge_calibrations_are_refused_before_they_reach_a_robot() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = calibration_json(dir.path());
+    let mut v: serde_json::Value = serde_json::from_str(&good).unwrap();
+    for (field, value) in [
+        (
+            "A",
+            serde_json::json!([
+                [1e308, 1e308, 0, 0],
+                [0, 0, 0, 0],
+                [0, 0, 0, 0],
+                [0, 0, 0, 0],
+                [0, 0, 0, 0.01]
+            ]),
+        ),
+        ("b", serde_json::json!([1e308, -1e308, 0, 0])),
+    ] {
+        let mut bad = v.clone();
+        bad[field] = value;
+        let text = serde_json::to_string(&bad).unwrap();
+        let e = Calibration::from_json(&text, "huge.json")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("huge.json") && e.contains("A/b"), "{e}");
+        std::fs::write(dir.path().join("huge.json"), &text).unwrap();
+        for args in [
+            vec!["stream", "--calibration", "huge.json", "--input", "-"],
+            vec!["evaluate", "--calibration", "huge.json"],
+            vec!["grasp", "--calibration", "huge.json", "--object-mm", "50"],
+        ] {
+            let (code, out, err) = glovemap(&args, dir.path());
+            assert_eq!(code, 2, "{args:?}: {err}");
+            assert!(!out.contains("NaN") && !out.contains("null"), "{out}");
+            assert!(err.contains("huge.json"), "{err}");
+        }
+    }
+    v["A"][0][0] = serde_json::json!(0.0);
+    assert!(Calibration::from_json(&v.to_string(), "ok.json").is_ok());
+}
+
+fn hand_error(text: &str) -> String {
+    Hand::parse(text, "bad-hand.toml").unwrap_err().to_string()
+}
+
+#[test]
+fn hand_files_are_validated_to_physical_ranges() {
+    let t = shadow_text();
+    let cases: [(&str, &str, &str); 9] = [
+        ("velocity = 2.0 }", "velocity = -1 }", "hardware.velocity"),
+        ("velocity = 2.0 }", "velocity = nan }", "hardware.velocity"),
+        ("velocity = 2.0 }", "velocity = -inf }", "hardware.velocity"),
+        ("offset = \"-pi/2\"", "offset = \"nan\"", "hardware.offset"),
+        ("offset = \"-pi/2\"", "offset = inf", "hardware.offset"),
+        ("delta = \"3pi/2\"", "delta = nan", "delta"),
+        ("d = 29", "d = 1e300", "d"),
+        (
+            "half_extents = [42, 11, 47.5]",
+            "half_extents = [42, 1e300, 47.5]",
+            "half_extents",
+        ),
+        ("rpy = [0, 0, \"pi\"]", "rpy = [0, 0, inf]", "rpy"),
+    ];
+    for (from, to, field) in cases {
+        assert!(t.contains(from), "{from}");
+        let e = hand_error(&t.replacen(from, to, 1));
+        assert!(
+            e.starts_with("bad-hand.toml") && e.contains(field),
+            "{to}: {e}"
+        );
+    }
+    // A coupling no pose can satisfy: FFJ1 ≥ 1.0 and FFJ2 ≤ 0.5 under FFJ1 ≤ FFJ2.
+    let infeasible = t
+        .replacen(
+            "name = \"FFJ2\"\nxyz = [0, 0, 45]\naxis = [1, 0, 0]\nlimits = [0, \"pi/2\"]",
+            "name = \"FFJ2\"\nxyz = [0, 0, 45]\naxis = [1, 0, 0]\nlimits = [0, 0.5]",
+            1,
+        )
+        .replacen(
+            "name = \"FFJ1\"\nxyz = [0, 0, 25]\naxis = [1, 0, 0]\nlimits = [0, \"pi/2\"]",
+            "name = \"FFJ1\"\nxyz = [0, 0, 25]\naxis = [1, 0, 0]\nlimits = [1.0, 1.5]",
+            1,
+        );
+    assert_ne!(infeasible, t);
+    let e = hand_error(&infeasible);
+    assert!(e.contains("coupling") && e.contains("cannot hold"), "{e}");
+}
+
+#[test]
+fn a_robot_thumb_has_five_joints_and_a_first_finger_four() {
+    let t = shadow_text();
+    // Drop the thumb's last row (J5): a four-joint thumb.
+    let start = t.find("[[chain.row]]\njoint = \"J5\"").unwrap();
+    let end = start + t[start..].find("\n\n").unwrap();
+    let four = format!("{}{}", &t[..start], &t[end..]).replacen(
+        "link_radius = [10, 10, 9, 9, 8.5]",
+        "link_radius = [10, 10, 9, 9]",
+        1,
+    );
+    let hand = Hand::parse(&four, "four.toml").unwrap();
+    assert!(matches!(
+        RobotHand::new(&hand),
+        Err(HandError::Shape {
+            joints: 4,
+            needed: 5,
+            ..
+        })
+    ));
+    // And a six-joint one (J5 twice).
+    let six = format!("{}{}\n{}", &t[..end], &t[start..end], &t[end..]);
+    let hand = Hand::parse(
+        &six.replacen("joint = \"J5\"", "joint = \"J6\"", 1),
+        "six.toml",
+    );
+    if let Ok(hand) = hand {
+        assert!(matches!(
+            RobotHand::new(&hand),
+            Err(HandError::Shape { needed: 5, .. })
+        ));
+    }
+    let dir = tempfile::tempdir().unwrap();
+    calibration_json(dir.path());
+    std::fs::write(dir.path().join("four.toml"), &four).unwrap();
+    for args in [
+        vec!["stream", "--hand", "four.toml", "--calibration", "cal.json"],
+        vec![
+            "evaluate",
+            "--hand",
+            "four.toml",
+            "--calibration",
+            "cal.json",
+        ],
+        vec![
+            "grasp",
+            "--hand",
+            "four.toml",
+            "--calibration",
+            "cal.json",
+            "--object-mm",
+            "50",
+        ],
+    ] {
+        let (code, _, err) = glovemap(&args, dir.path());
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains("needs 5"), "{err}");
+    }
+}
+
+#[test]
+fn profiles_and_sessions_are_validated_to_physical_ranges() {
+    let profile = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/gloves/cyberglove2-manual.toml"),
+    )
+    .unwrap();
+    let tiny = profile.replacen("gain = 0.0110", "gain = 1e-320", 1);
+    assert_ne!(tiny, profile);
+    let e = glovemap::glove::Profile::parse(&tiny, "tiny.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("tiny.toml") && e.contains("sensor.thumb_rotation.gain"),
+        "{e}"
+    );
+    let (file, text) = glovemap::assets::CALIBRATION_SESSION;
+    let huge = text.replacen("\n10,", "\n1e300,", 1);
+    assert_ne!(huge, text);
+    let e = glovemap::Session::parse(&huge, file)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("object_mm") && e.contains("at most"), "{e}");
+    // A byte-order mark is not part of the header.
+    assert!(glovemap::Session::parse(&format!("\u{feff}{text}"), file).is_ok());
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("huge.csv"), &huge).unwrap();
+    let (code, _, err) = glovemap(&["calibrate", "huge.csv", "--out", "c.json"], dir.path());
+    assert_eq!(code, 2, "{err}");
+    assert!(!dir.path().join("c.json").exists());
+    std::fs::write(dir.path().join("tiny.toml"), &tiny).unwrap();
+    let (code, _, err) = glovemap(
+        &["calibrate", "--glove", "tiny.toml", "--out", "c.json"],
+        dir.path(),
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(!dir.path().join("c.json").exists());
+    // One byte that is not UTF-8: the line is named, the message said once.
+    let mut bytes = text.as_bytes().to_vec();
+    let at = text.find("\n20,").unwrap() + 1;
+    bytes[at] = 0xff;
+    std::fs::write(dir.path().join("latin.csv"), &bytes).unwrap();
+    let (code, _, err) = glovemap(&["check-session", "latin.csv"], dir.path());
+    assert_eq!(code, 2, "{err}");
+    let line = text[..at].matches('\n').count() + 1;
+    assert!(err.contains(&format!("line {line}, column 1")), "{err}");
+    assert_eq!(err.matches("not UTF-8").count(), 1, "{err}");
+}
+
+#[test]
+fn extreme_objects_and_options_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    calibration_json(dir.path());
+    for args in [
+        vec!["grasp", "--object-mm", "1e200"],
+        vec!["render", "pose", "--object-mm", "1e200", "--out", "p.png"],
+        vec![
+            "workspace",
+            "--hand",
+            "human-thumb",
+            "--samples",
+            "10000000000",
+        ],
+        vec![
+            "calibrate",
+            "--restarts",
+            "18446744073709551615",
+            "--out",
+            "x.json",
+        ],
+        vec!["simulate", "--trials", "4294967295", "--out", "sim"],
+        vec!["stream", "--rate", "1e300"],
+        vec!["stream", "--timeout-ms", "1e300"],
+        vec!["stream", "--timeout-ms", "1e-300"],
+        vec![
+            "glove-feed",
+            "--rate",
+            "1e-300",
+            "--to",
+            "udp://127.0.0.1:9",
+        ],
+    ] {
+        let (code, _, err) = glovemap(&args, dir.path());
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+    assert!(!dir.path().join("p.png").exists());
+    assert!(!dir.path().join("sim").exists());
+}
+
+#[test]
+fn a_replayed_session_that_jumps_in_time_is_refused_with_its_line() {
+    let dir = tempfile::tempdir().unwrap();
+    calibration_json(dir.path());
+    let (_, text) = glovemap::assets::TEST_SESSION;
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    let h = lines
+        .iter()
+        .position(|l| l.starts_with("object_mm"))
+        .unwrap();
+    lines[h] = lines[h].replacen("sample", "t_s", 1);
+    let col = lines[h].split(',').position(|c| c == "t_s").unwrap();
+    for (k, l) in lines.iter_mut().enumerate().skip(h + 1) {
+        let mut cells: Vec<String> = l.split(',').map(String::from).collect();
+        cells[col] = if k == h + 3 {
+            "1e30".into()
+        } else {
+            format!("{}", 0.01 * k as f64)
+        };
+        *l = cells.join(",");
+    }
+    std::fs::write(dir.path().join("jump.csv"), lines.join("\n") + "\n").unwrap();
+    let (code, out, err) = glovemap(
+        &["stream", "--calibration", "cal.json", "--input", "jump.csv"],
+        dir.path(),
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(out.is_empty(), "nothing is sent: {out}");
+    assert!(
+        err.contains("jump.csv") && err.contains(&format!("line {}", h + 4)),
+        "{err}"
+    );
+}
+
+#[test]
+fn outputs_are_regular_files_symlinks_are_followed() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("adir")).unwrap();
+    let (code, _, err) = glovemap(&["calibrate", "--out", "adir"], dir.path());
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("not a regular file"), "{err}");
+    assert!(dir.path().join("adir").is_dir());
+    // OS errors are said once.
+    assert!(err.matches("regular file").count() == 1, "{err}");
+    #[cfg(unix)]
+    {
+        std::fs::write(dir.path().join("real.json"), "old").unwrap();
+        std::os::unix::fs::symlink("real.json", dir.path().join("link.json")).unwrap();
+        let (code, _, err) = glovemap(&["calibrate", "--out", "link.json"], dir.path());
+        assert_eq!(code, 0, "{err}");
+        let link = std::fs::symlink_metadata(dir.path().join("link.json")).unwrap();
+        assert!(link.file_type().is_symlink(), "the link is kept");
+        let real = std::fs::read_to_string(dir.path().join("real.json")).unwrap();
+        assert!(real.contains("glovemap-calibration/1"));
+        // A device node is not replaced.
+        if Path::new("/dev/null").exists() {
+            std::os::unix::fs::symlink("/dev/null", dir.path().join("null.json")).unwrap();
+            let (code, _, err) = glovemap(&["calibrate", "--out", "null.json"], dir.path());
+            assert_eq!(code, 2, "{err}");
+            assert!(std::fs::metadata("/dev/null")
+                .unwrap()
+                .file_type()
+                .is_char_device_like());
+        }
+    }
+}
+
+/// `is_char_device` without importing the unix extension trait twice.
+trait CharDevice {
+    fn is_char_device_like(&self) -> bool;
+}
+
+impl CharDevice for std::fs::FileType {
+    fn is_char_device_like(&self) -> bool {
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::FileTypeExt;
+            self.is_char_device()
+        }
+        #[cfg(not(unix))]
+        {
+            true
+        }
+    }
+}
+
+#[test]
+fn grouping_samples_is_linear_in_the_rows() {
+    // 100k distinct grasps (was quadratic: 50 s); a correctness check, the
+    // speed is in the benchmark.
+    let mut s = String::from("object_mm,trial,sample,thumb_rotation,thumb_abduction,thumb_mpj,thumb_ij,index_abduction,index_mpj,index_pij,index_dij\n");
+    for k in 0..100_000u32 {
+        s.push_str(&format!(
+            "{},{},0,100,100,100,100,100,100,100,100\n",
+            10 + k % 80,
+            k
+        ));
+    }
+    let session = glovemap::Session::parse(&s, "many.csv").unwrap();
+    let g = session.grasps();
+    assert_eq!(g.len(), 100_000);
+    assert_eq!(g[12_345].trial, 12_345);
+    assert_eq!(g[12_345].first_line, 12_347);
+}
+
+/// A line of 20 MB on the stream's input is one malformed frame, read past in
+/// bounded memory; the frames around it go through.
+#[test]
+fn a_huge_input_line_is_one_malformed_frame() {
+    use std::io::Write;
+    let dir = tempfile::tempdir().unwrap();
+    calibration_json(dir.path());
+    let mut child = Command::new(env!("CARGO_BIN_EXE_glovemap"))
+        .args([
+            "stream",
+            "--quiet",
+            "--calibration",
+            "cal.json",
+            "--stats-json",
+            "s.json",
+        ])
+        .current_dir(dir.path())
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    let frame = "{\"thumb_rotation\":131,\"thumb_abduction\":97,\"thumb_mpj\":88,\"thumb_ij\":102,\"index_abduction\":120,\"index_mpj\":141,\"index_pij\":133,\"index_dij\":127}\n";
+    let writer = std::thread::spawn(move || {
+        stdin.write_all(frame.as_bytes()).unwrap();
+        let chunk = vec![b'7'; 1 << 20];
+        for _ in 0..20 {
+            stdin.write_all(&chunk).unwrap();
+        }
+        stdin.write_all(b"\n").unwrap();
+        stdin.write_all(frame.as_bytes()).unwrap();
+    });
+    let out = child.wait_with_output().unwrap();
+    writer.join().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(String::from_utf8_lossy(&out.stdout).lines().count(), 2);
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("s.json")).unwrap()).unwrap();
+    assert_eq!(s["dropped_by_reason"]["malformed"].as_u64(), Some(1), "{s}");
+    assert_eq!(s["frames_out"].as_u64(), Some(2), "{s}");
+}
