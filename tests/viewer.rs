@@ -359,6 +359,9 @@ fn two_calibrations_compare_side_by_side() {
     // A fixed relative path (tests run in the package root), so the snapshot's
     // text does not change from run to run.
     let b = PathBuf::from("target/viewer-test/ls.json");
+    // glovemap writes only into directories that exist.
+    std::fs::create_dir_all(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/viewer-test"))
+        .unwrap();
     assert!(std::process::Command::new(env!("CARGO_BIN_EXE_glovemap"))
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .args(["calibrate", "--metric", "least-squares", "--out"])
