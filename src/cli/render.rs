@@ -47,6 +47,10 @@ pub struct RenderArgs {
     /// `pose`: eight raw readings instead of a session grasp (SENSORS order).
     #[arg(long)]
     pub readings: Option<String>,
+    /// Robot hand model for `pose`, `calibration` and `workspaces`: a bundled
+    /// name (`shadow-e-2013`, `shadow-e3m5`) or a hand file, binding or URDF.
+    #[arg(long, default_value = glovemap::hand::SHADOW_E_2013)]
+    pub hand: String,
     /// `shadow-workspace`: the joint ranges.
     #[arg(long, value_enum, default_value_t = LimitsArg::Hardware)]
     pub limits: LimitsArg,
@@ -138,7 +142,7 @@ pub fn build_frame(a: &RenderArgs) -> Result<Frame> {
         SceneArg::HumanWorkspace => figures::human_workspace(a.samples, a.seed)?,
         SceneArg::ShadowWorkspace => figures::shadow_workspace(a.limits.into(), a.samples, a.seed)?,
         SceneArg::Workspaces => {
-            let hand = Hand::load(glovemap::hand::SHADOW_E_2013)?;
+            let hand = Hand::load(&a.hand)?;
             let cal = calibration_or_default(&a.calibration, &hand, &profile)?;
             let (f, o) = figures::workspaces(&cal.map, &profile, a.samples, a.seed)?;
             eprintln!(
@@ -152,7 +156,7 @@ pub fn build_frame(a: &RenderArgs) -> Result<Frame> {
             f
         }
         SceneArg::Pose => {
-            let hand = Hand::load(glovemap::hand::SHADOW_E_2013)?;
+            let hand = Hand::load(&a.hand)?;
             let cal = calibration_or_default(&a.calibration, &hand, &profile)?;
             let readings: [f64; 8] = match &a.readings {
                 Some(t) => crate::cli::args::parse_readings(t, "--readings")?,
@@ -181,7 +185,7 @@ pub fn build_frame(a: &RenderArgs) -> Result<Frame> {
             )?
         }
         SceneArg::Calibration => {
-            let hand = Hand::load(glovemap::hand::SHADOW_E_2013)?;
+            let hand = Hand::load(&a.hand)?;
             let (session, _) =
                 crate::cli::args::session_or(&a.session, assets::CALIBRATION_SESSION)?;
             let cal = match &a.calibration {

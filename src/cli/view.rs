@@ -35,6 +35,10 @@ pub struct ViewArgs {
     /// Points per workspace cloud.
     #[arg(long, default_value_t = 100_000)]
     pub workspace_samples: usize,
+    /// Robot hand model: a bundled name (`shadow-e-2013`, `shadow-e3m5`) or a
+    /// hand file, binding or URDF.
+    #[arg(long, default_value = glovemap::hand::SHADOW_E_2013)]
+    pub hand: String,
     /// Start with both workspace clouds (Figs. 5 and 7) shown.
     #[arg(long)]
     pub workspaces: bool,
@@ -78,6 +82,7 @@ pub fn view(a: ViewArgs) -> Result<()> {
         workspace_samples: a.workspace_samples,
         show_workspaces: a.workspaces,
         hide_timings: false,
+        hand: Some(a.hand),
     };
     viewer::run(startup, [a.width, a.height])?;
     Ok(())

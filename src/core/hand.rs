@@ -39,6 +39,37 @@ pub const BUNDLED: &[(&str, &str)] = &[
     ),
 ];
 
+/// A hand bundled as a robot's URDF and a binding (see [`crate::urdf`]).
+pub struct BundledUrdf {
+    /// The hand's name.
+    pub name: &'static str,
+    /// The binding file's text.
+    pub binding: &'static str,
+    /// The URDF's path under `assets/hands/`.
+    pub urdf_file: &'static str,
+    /// The URDF's text.
+    pub urdf: &'static str,
+}
+
+/// The current Shadow Hand (E3M5), from its URDF.
+pub const SHADOW_E3M5: &str = "shadow-e3m5";
+
+/// The hands bundled as URDF + binding.
+pub const BUNDLED_URDF: &[BundledUrdf] = &[
+    BundledUrdf {
+        name: SHADOW_E3M5,
+        binding: include_str!("../../assets/hands/shadow-e3m5.binding.toml"),
+        urdf_file: "urdf/dex-urdf-shadow_hand_right.urdf",
+        urdf: include_str!("../../assets/hands/urdf/dex-urdf-shadow_hand_right.urdf"),
+    },
+    BundledUrdf {
+        name: "shadow-e-2013-urdf",
+        binding: include_str!("../../assets/hands/shadow-e-2013.binding.toml"),
+        urdf_file: "urdf/sr_description-2013-shadowhand_motor.urdf",
+        urdf: include_str!("../../assets/hands/urdf/sr_description-2013-shadowhand_motor.urdf"),
+    },
+];
+
 /// What can go wrong loading a hand model.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -76,7 +107,7 @@ pub enum HandError {
         message: String,
     },
     /// No bundled hand of that name and no such file.
-    #[error("unknown hand `{0}` (bundled: human-thumb, shadow-thumb-paper, shadow-e-2013; or give a path to a .toml file)")]
+    #[error("unknown hand `{0}` (bundled: human-thumb, shadow-thumb-paper, shadow-e-2013, shadow-e3m5, shadow-e-2013-urdf; or give a path to a .toml hand file, a .binding.toml or a .urdf with its binding)")]
     Unknown(String),
     /// A chain with the wrong number of joints for its role.
     #[error(
@@ -271,6 +302,21 @@ struct RawUrdfJoint {
     limits: [RawAngle; 2],
     #[serde(default)]
     velocity: Option<f64>,
+    /// The model joint this robot joint is (`model = sign · robot + offset`):
+    /// the map's row convention when it is not the robot's own (the Shadow
+    /// thumb's J1..J5 of Table 2). `name` and `limits` stay the robot's.
+    #[serde(default)]
+    model: Option<RawModelJoint>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawModelJoint {
+    name: String,
+    #[serde(default = "one")]
+    sign: f64,
+    #[serde(default)]
+    offset: Option<RawAngle>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -425,6 +471,31 @@ impl Hand {
     pub fn load(name_or_path: &str) -> Result<Hand, HandError> {
         if let Some((_, text)) = BUNDLED.iter().find(|(n, _)| *n == name_or_path) {
             return Hand::parse(text, &format!("assets/hands/{name_or_path}.toml"));
+        }
+        if let Some(b) = BUNDLED_URDF.iter().find(|b| b.name == name_or_path) {
+            return crate::urdf::from_binding(
+                b.binding,
+                &format!("assets/hands/{}.binding.toml", b.name),
+                &|_| Ok((b.urdf.to_string(), format!("assets/hands/{}", b.urdf_file))),
+            );
+        }
+        if crate::urdf::is_binding(name_or_path) {
+            return crate::urdf::load(Path::new(name_or_path));
+        }
+        if let Some(stem) = name_or_path.strip_suffix(".urdf") {
+            let binding = format!("{stem}.binding.toml");
+            if Path::new(&binding).exists() {
+                return crate::urdf::load(Path::new(&binding));
+            }
+            return Err(HandError::Invalid {
+                file: name_or_path.to_string(),
+                location: "robot".into(),
+                field: "(binding)".into(),
+                message: format!(
+                    "a URDF needs a binding file beside it, {binding}, naming the thumb and \
+                     first-finger joints and tips (see assets/hands/shadow-e3m5.binding.toml)"
+                ),
+            });
         }
         let path = Path::new(name_or_path);
         if path.extension().is_some_and(|e| e == "toml") || path.exists() {
@@ -931,6 +1002,7 @@ fn build_urdf(
         }
     };
     let mut joints: Vec<Joint> = Vec::new();
+    let mut models: Vec<(f64, f64)> = Vec::new();
     for (i, j) in rc.joint.iter().enumerate() {
         let jloc = format!("{loc}, joint {} ({})", i + 1, j.name);
         let o = urdf_pose(j.xyz, &j.rpy, file, &jloc)?;
@@ -939,13 +1011,31 @@ fn build_urdf(
             None => base *= o,
         }
         let (lower, upper) = limits(&j.limits, file, &jloc, "limits")?;
+        let axis = unit(j.axis, file, &jloc, "axis")?;
+        // The robot turns R(axis, q); the model joint is J = s q + o, so
+        // R(axis, q) = R(s axis, J) · R(s axis, −o).
+        let (name, sign, offset) = match &j.model {
+            None => (j.name.clone(), 1.0, 0.0),
+            Some(m) => {
+                if m.sign != 1.0 && m.sign != -1.0 {
+                    return Err(invalid(file, &jloc, "model.sign", "must be 1 or -1"));
+                }
+                let offset = match &m.offset {
+                    Some(o) => angle(o, file, &jloc, "model.offset")?,
+                    None => 0.0,
+                };
+                (m.name.clone(), m.sign, offset)
+            }
+        };
+        let (a, b) = (sign * lower + offset, sign * upper + offset);
         joints.push(Joint {
-            name: j.name.clone(),
-            axis: unit(j.axis, file, &jloc, "axis")?,
-            lower,
-            upper,
-            after: DAffine3::IDENTITY,
+            name,
+            axis: sign * axis,
+            lower: a.min(b),
+            upper: a.max(b),
+            after: DAffine3::from_axis_angle(sign * axis, -offset),
         });
+        models.push((sign, offset));
     }
     let Some(last) = joints.last_mut() else {
         return Err(invalid(
@@ -960,26 +1050,21 @@ fn build_urdf(
         last.after *= DAffine3::from_translation(tip);
     }
     let mut hardware = Vec::new();
-    for (i, j) in rc.joint.iter().enumerate() {
+    for (i, (j, (sign, offset))) in rc.joint.iter().zip(&models).enumerate() {
         let jloc = format!("{loc}, joint {} ({})", i + 1, j.name);
+        let (lower, upper) = limits(&j.limits, file, &jloc, "limits")?;
         hardware.push(Some(HardwareJoint {
             name: j.name.clone(),
-            sign: 1.0,
-            offset: 0.0,
-            lower: 0.0,
-            upper: 0.0,
+            sign: *sign,
+            offset: *offset,
+            lower,
+            upper,
             velocity: velocity(j.velocity, file, &jloc, "velocity")?,
         }));
     }
-    let mut hc = finish_chain(rc, base, joints, hardware, pad_normal, "urdf", file, loc)?;
-    // URDF joints are the robot's own: the hardware limits are the joint limits.
-    if let Some(hw) = hc.hardware.as_mut() {
-        for (h, j) in hw.iter_mut().zip(&hc.chain.joints) {
-            h.lower = j.lower;
-            h.upper = j.upper;
-        }
-    }
-    Ok(hc)
+    // URDF joints are the robot's own: the hardware limits are the URDF's, the
+    // model's follow through the correspondence.
+    finish_chain(rc, base, joints, hardware, pad_normal, "urdf", file, loc)
 }
 
 #[cfg(test)]

@@ -23,4 +23,5 @@ pub mod pose;
 pub mod sim;
 pub mod stream;
 pub mod study;
+pub mod urdf;
 pub mod workspace;

@@ -93,6 +93,8 @@ pub struct Startup {
     /// Show "—" for frame and solve times: pictures that do not depend on
     /// the machine's load (golden-image tests).
     pub hide_timings: bool,
+    /// The robot hand (a bundled name or a path; `None`: `shadow-e-2013`).
+    pub hand: Option<String>,
 }
 
 type Job = Receiver<Result<(Calibration, Vec<f64>), String>>;
@@ -200,7 +202,11 @@ fn session_errors(
 impl ViewerApp {
     /// The viewer with its defaults and the startup files; errors name the file.
     pub fn new(s: &Startup) -> Result<ViewerApp, ViewError> {
-        let hand = Hand::load(glovemap_core::hand::SHADOW_E_2013)?;
+        let hand = Hand::load(
+            s.hand
+                .as_deref()
+                .unwrap_or(glovemap_core::hand::SHADOW_E_2013),
+        )?;
         let shadow = RobotHand::new(&hand)?;
         let profile = Profile::load(s.glove.as_deref())?;
         let (session, session_name) = match &s.session {

@@ -1,0 +1,184 @@
+#![allow(clippy::unwrap_used)]
+//! Hands from Shadow's own URDFs through a binding: the 2013 URDF gives the
+//! paper's Table 2 thumb exactly, the E3M5 URDF gives the current hand (its
+//! own limits, the thumb base 0.08 mm off), and bad URDFs or bindings are
+//! refused naming the element.
+
+use glam::DVec3;
+use glovemap::hand::{Hand, HandError, SHADOW_E3M5, SHADOW_E_2013};
+use rand::{Rng, SeedableRng};
+
+fn chain<'h>(h: &'h Hand, name: &str) -> &'h glovemap::hand::HandChain {
+    h.chain(name).unwrap()
+}
+
+fn random_pose(c: &glovemap::kinematics::Chain, rng: &mut impl Rng) -> Vec<f64> {
+    c.joints
+        .iter()
+        .map(|j| rng.random_range(j.lower..=j.upper))
+        .collect()
+}
+
+#[test]
+fn the_2013_urdf_thumb_is_table_2_under_the_correspondence() {
+    let dh = Hand::load(SHADOW_E_2013).unwrap();
+    let urdf = Hand::load("shadow-e-2013-urdf").unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    for name in ["thumb", "ff"] {
+        let (a, b) = (chain(&dh, name), chain(&urdf, name));
+        assert_eq!(a.hardware_names(), b.hardware_names(), "{name}");
+        for (ja, jb) in a.chain.joints.iter().zip(&b.chain.joints) {
+            assert!(
+                (ja.lower - jb.lower).abs() < 1e-3 && (ja.upper - jb.upper).abs() < 1e-3,
+                "{name} {}: [{}, {}] vs [{}, {}]",
+                ja.name,
+                ja.lower,
+                ja.upper,
+                jb.lower,
+                jb.upper
+            );
+        }
+        let (mut worst_mm, mut worst_deg) = (0.0f64, 0.0f64);
+        for _ in 0..2000 {
+            let q = random_pose(&a.chain, &mut rng);
+            let (pa, na) = a.chain.tip_and_normal(&q);
+            let (pb, nb) = b.chain.tip_and_normal(&q);
+            worst_mm = worst_mm.max((pa - pb).length());
+            worst_deg = worst_deg.max(na.dot(nb).clamp(-1.0, 1.0).acos().to_degrees());
+        }
+        assert!(worst_mm < 1e-6, "{name}: tips {worst_mm} mm apart");
+        assert!(worst_deg < 1e-4, "{name}: normals {worst_deg}° apart");
+    }
+    // The coupling came through, in model names.
+    assert_eq!(chain(&urdf, "ff").couplings.len(), 1);
+}
+
+#[test]
+fn the_e3m5_urdf_gives_the_current_hand() {
+    let e3 = Hand::load(SHADOW_E3M5).unwrap();
+    let th = chain(&e3, "thumb");
+    let hw = th.hardware.as_ref().unwrap();
+    let lim = |n: &str| {
+        let h = hw.iter().find(|h| h.name == n).unwrap();
+        (h.lower, h.upper)
+    };
+    assert!((lim("THJ4").1 - 1.2217).abs() < 1e-4);
+    assert!((lim("THJ3").1 - 0.2094).abs() < 1e-4 && (lim("THJ3").0 + 0.2094).abs() < 1e-4);
+    assert!((lim("THJ1").0 + 0.2618).abs() < 1e-4);
+    let ff = chain(&e3, "ff").hardware.as_ref().unwrap();
+    assert!((ff[1].lower + 0.2618).abs() < 1e-4, "FFJ3 from -0.2618");
+    // The same thumb as Table 2, moved by the base's 0.08 mm (y = -8.58 in the
+    // palm, +8.58 in T0), wherever the joints are.
+    let dh = Hand::load(SHADOW_E_2013).unwrap();
+    let a = &chain(&dh, "thumb").chain;
+    let shift = DVec3::new(0.0, 0.08, 0.0);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    for _ in 0..2000 {
+        let q = random_pose(&th.chain, &mut rng);
+        let (pa, na) = a.tip_and_normal(&q);
+        let (pb, nb) = th.chain.tip_and_normal(&q);
+        assert!((pb - pa - shift).length() < 1e-6, "{pa} vs {pb}");
+        assert!(na.dot(nb) > (1e-4f64).to_radians().cos());
+    }
+}
+
+#[test]
+fn the_e3m5_hand_calibrates_and_streams_inside_its_own_limits() {
+    use glovemap::stream::{GloveFrame, Pipeline, RobotChains};
+    let dir = tempfile::tempdir().unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_glovemap"))
+        .args(["calibrate", "--hand", SHADOW_E3M5, "--out", "e3.json"])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let cal = glovemap::Calibration::from_file(&dir.path().join("e3.json")).unwrap();
+    assert_eq!(cal.hand, SHADOW_E3M5);
+    assert!(cal.worst_error_mm < 10.0, "{}", cal.worst_error_mm);
+    let hand = Hand::load(SHADOW_E3M5).unwrap();
+    let chains = RobotChains::of_hand(&hand).unwrap();
+    let limits = chains.limits();
+    let thj4 = chains.names.iter().position(|n| n == "THJ4").unwrap();
+    assert!((limits[thj4].1 - 1.2217).abs() < 1e-4);
+    let opts = Pipeline::default_options(&chains);
+    let profile = glovemap::Profile::bundled().unwrap();
+    let mut p = Pipeline::new(chains, cal.map, profile, opts).unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
+    for k in 0..3000 {
+        let f = GloveFrame {
+            readings: std::array::from_fn(|_| rng.random_range(0.0..=255.0)),
+            t_s: None,
+            seq: None,
+        };
+        let c = p.step(&f, k as f64 * 0.01).unwrap();
+        for (q, (lo, hi)) in c.joints.iter().zip(limits) {
+            assert!(*q >= lo && *q <= hi);
+        }
+    }
+}
+
+fn binding_with(urdf: &str, edit: &dyn Fn(String) -> String) -> Result<Hand, HandError> {
+    let binding = include_str!("../assets/hands/shadow-e3m5.binding.toml");
+    let urdf = urdf.to_string();
+    glovemap::urdf::from_binding(&edit(binding.to_string()), "b.binding.toml", &move |_| {
+        Ok((urdf.clone(), "r.urdf".to_string()))
+    })
+}
+
+#[test]
+fn bad_urdfs_and_bindings_are_refused_naming_the_element() {
+    let urdf = include_str!("../assets/hands/urdf/dex-urdf-shadow_hand_right.urdf");
+    let same = |s: String| s;
+    assert!(binding_with(urdf, &same).is_ok());
+    type Edit = Box<dyn Fn(String) -> String>;
+    let cases: Vec<(String, Edit, &str)> = vec![
+        // A joint the binding names that the URDF does not have on the way.
+        (
+            urdf.to_string(),
+            Box::new(|s: String| s.replacen("\"THJ3\", ", "\"THJ9\", ", 1)),
+            "THJ9",
+        ),
+        // A tip link that does not exist.
+        (
+            urdf.to_string(),
+            Box::new(|s: String| s.replacen("tip = \"thtip\"", "tip = \"nothing\"", 1)),
+            "no link `nothing`",
+        ),
+        // A NaN origin.
+        (
+            urdf.replacen("xyz=\"0 0 0.038\"", "xyz=\"0 NaN 0.038\"", 1),
+            Box::new(same),
+            "THJ3",
+        ),
+        // A link with two parents.
+        (
+            urdf.replacen("<child link=\"thhub\"/>", "<child link=\"thproximal\"/>", 1),
+            Box::new(same),
+            "two parent joints",
+        ),
+        // Not XML.
+        (
+            "<robot name=\"x\"><link".to_string(),
+            Box::new(same),
+            "not a URDF",
+        ),
+    ];
+    for (u, edit, needle) in cases {
+        let e = binding_with(&u, &*edit).unwrap_err().to_string();
+        assert!(e.contains(needle), "{needle}: {e}");
+    }
+    // On the command line: exit 2, naming the file.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("robot.urdf"), urdf).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_glovemap"))
+        .args(["fk", "--hand", "robot.urdf", "--joints", "0,0,0,0,0"])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("robot.binding.toml"));
+}
