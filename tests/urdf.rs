@@ -182,3 +182,75 @@ fn bad_urdfs_and_bindings_are_refused_naming_the_element() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("robot.binding.toml"));
 }
+
+/// Nothing is Shadow-specific: a hand written for this test (its own names,
+/// lengths and base link) from its URDF and binding, a simulated operator's
+/// session on it, calibrated end to end.
+#[test]
+fn a_generic_urdf_hand_calibrates_end_to_end() {
+    use glovemap::calibrate::{calibrate, Metric, Options, Problem};
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/generic-hand/gripper.binding.toml");
+    let hand = Hand::load(path.to_str().unwrap()).unwrap();
+    assert_eq!(hand.name, "generic-gripper");
+    assert_eq!(chain(&hand, "thumb").chain.dof(), 5);
+    assert_eq!(chain(&hand, "ff").chain.dof(), 4);
+    glovemap::RobotHand::new(&hand).unwrap();
+    let d = glovemap::sim::simulate_subject(&hand, 3, 1, 1).unwrap();
+    let p = Problem::from_session(&hand, &d.subject.profile, &d.calibration, "sim").unwrap();
+    let cal = calibrate(&p, &d.subject.profile, Metric::Minimax, &Options::default());
+    let truth = p.report(&d.subject.truth);
+    let truth_worst = truth.iter().map(|g| g.error_mm).fold(0.0, f64::max);
+    assert!(
+        cal.worst_error_mm <= truth_worst + 0.05,
+        "minimax {} mm, the true map {} mm",
+        cal.worst_error_mm,
+        truth_worst
+    );
+    assert!(cal.outside_cone().is_empty());
+    // And on the command line, by path: the URDF with its binding beside it.
+    let urdf = path.with_file_name("gripper.urdf");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_glovemap"))
+        .args([
+            "fk",
+            "--hand",
+            urdf.to_str().unwrap(),
+            "--chain",
+            "ff",
+            "--joints",
+            "0,0.5,0.5,0.5",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// A prefixed description (`lh_`, as a left hand's URDF names everything) is
+/// bound by the same binding with `prefix = "lh_"`; the robot's joint names
+/// stay THJ1…FFJ4 for the stream. (The names only: a real left hand's URDF is
+/// also mirrored, which this test does not model.)
+#[test]
+fn a_prefix_binds_prefixed_urdf_names() {
+    let urdf = include_str!("../assets/hands/urdf/dex-urdf-shadow_hand_right.urdf")
+        .replace("name=\"", "name=\"lh_")
+        .replace("link=\"", "link=\"lh_")
+        .replace("name=\"lh_shadow_hand", "name=\"shadow_hand");
+    let left = binding_with(&urdf, &|s: String| {
+        s.replacen("palm = \"palm\"", "prefix = \"lh_\"\npalm = \"palm\"", 1)
+    })
+    .unwrap();
+    let right = Hand::load(SHADOW_E3M5).unwrap();
+    for name in ["thumb", "ff"] {
+        let (l, r) = (chain(&left, name), chain(&right, name));
+        assert_eq!(l.hardware_names(), r.hardware_names());
+        let q: Vec<f64> = l.chain.joints.iter().map(|j| j.mid()).collect();
+        assert!((l.chain.tip_and_normal(&q).0 - r.chain.tip_and_normal(&q).0).length() < 1e-9);
+    }
+    // Without the prefix, the binding names links the URDF does not have.
+    let e = binding_with(&urdf, &|s: String| s).unwrap_err().to_string();
+    assert!(e.contains("no link `palm`"), "{e}");
+}
