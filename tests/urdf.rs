@@ -67,6 +67,18 @@ fn the_e3m5_urdf_gives_the_current_hand() {
     assert!((lim("THJ1").0 + 0.2618).abs() < 1e-4);
     let ff = chain(&e3, "ff").hardware.as_ref().unwrap();
     assert!((ff[1].lower + 0.2618).abs() < 1e-4, "FFJ3 from -0.2618");
+    // Capsule radii from the URDF's collision primitives where a link has one
+    // (7 mm cylinders and spheres on the first finger, an 11 mm sphere on the
+    // thumb base), the binding's where it has only meshes.
+    let g = chain(&e3, "ff").geometry.as_ref().unwrap();
+    assert_eq!(g.link_radius, vec![10.0, 7.0, 7.0, 8.5]);
+    let g = chain(&e3, "thumb").geometry.as_ref().unwrap();
+    assert_eq!(g.link_radius[0], 11.0);
+    assert_eq!(g.link_radius[2], 10.0);
+    // The 2013 binding keeps its own capsules (its URDF's boxes are placeholders).
+    let old = Hand::load("shadow-e-2013-urdf").unwrap();
+    let dh = Hand::load(SHADOW_E_2013).unwrap();
+    assert_eq!(chain(&old, "ff").geometry, chain(&dh, "ff").geometry);
     // The same thumb as Table 2, moved by the base's 0.08 mm (y = -8.58 in the
     // palm, +8.58 in T0), wherever the joints are.
     let dh = Hand::load(SHADOW_E_2013).unwrap();

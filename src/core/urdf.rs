@@ -47,6 +47,11 @@ struct RawBinding {
     /// The palm's collision box in palm coordinates (mm).
     #[serde(default)]
     palm_box: Option<RawBox>,
+    /// Where the links' capsule radii come from: the URDF's collision
+    /// primitives where a link has one (`urdf`, the default), else the
+    /// binding's `geometry`; or the binding's only (`binding`).
+    #[serde(default)]
+    collision: Collision,
     thumb: RawBound,
     ff: RawBound,
 }
@@ -108,6 +113,43 @@ struct RawModel {
 
 fn one() -> f64 {
     1.0
+}
+
+/// See [`RawBinding::collision`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+enum Collision {
+    #[default]
+    Urdf,
+    Binding,
+}
+
+/// The default capsule radius of a link without collision data, mm.
+const DEFAULT_RADIUS_MM: f64 = 9.0;
+
+/// A capsule radius for a link from its collision primitives (mm): a
+/// cylinder's, capsule's or sphere's radius, a box's second-largest half
+/// extent (its cross-section); the largest over the link's elements. Meshes
+/// give none (their files are not read).
+fn collision_radius(link: &urdf_rs::Link) -> Option<f64> {
+    let mut r: Option<f64> = None;
+    for c in &link.collision {
+        let v = match &c.geometry {
+            urdf_rs::Geometry::Cylinder { radius, .. }
+            | urdf_rs::Geometry::Capsule { radius, .. }
+            | urdf_rs::Geometry::Sphere { radius } => Some(*radius),
+            urdf_rs::Geometry::Box { size } => {
+                let mut h = [size.0[0] / 2.0, size.0[1] / 2.0, size.0[2] / 2.0];
+                h.sort_by(f64::total_cmp);
+                Some(h[1])
+            }
+            urdf_rs::Geometry::Mesh { .. } => None,
+        };
+        if let Some(v) = v.filter(|v| v.is_finite() && *v > 0.0) {
+            r = Some(r.map_or(v, |r: f64| r.max(v)));
+        }
+    }
+    r.map(|m| m * 1000.0)
 }
 
 #[derive(Debug, Deserialize)]
@@ -296,12 +338,65 @@ pub fn from_binding(text: &str, file: &str, read_urdf: &ReadUrdf<'_>) -> Result<
         if let Some(g) = &bound.glove {
             let _ = writeln!(toml, "glove = {g:?}");
         }
-        if let Some(g) = &bound.geometry {
+        // Capsule radii: per movable joint, the links it moves up to the
+        // next movable joint.
+        let mut segments: Vec<Vec<&str>> = Vec::new();
+        for j in &path {
+            if !matches!(j.joint_type, urdf_rs::JointType::Fixed) {
+                segments.push(Vec::new());
+            }
+            if let Some(seg) = segments.last_mut() {
+                seg.push(j.child.link.as_str());
+            }
+        }
+        let from_urdf: Vec<Option<f64>> = segments
+            .iter()
+            .map(|seg| {
+                if raw.collision == Collision::Binding {
+                    return None;
+                }
+                seg.iter()
+                    .filter_map(|l| tree.link(l).and_then(collision_radius))
+                    .reduce(f64::max)
+            })
+            .collect();
+        if bound.geometry.is_some() || from_urdf.iter().any(Option::is_some) {
+            if let Some(g) = &bound.geometry {
+                if g.link_radius.len() != segments.len() {
+                    return Err(invalid(
+                        file,
+                        &loc,
+                        "geometry.link_radius",
+                        format!(
+                            "gives {} radii for {} joints",
+                            g.link_radius.len(),
+                            segments.len()
+                        ),
+                    ));
+                }
+            }
+            let fallback = |k: usize| {
+                bound
+                    .geometry
+                    .as_ref()
+                    .map_or(DEFAULT_RADIUS_MM, |g| g.link_radius[k])
+            };
+            let radii: Vec<f64> = from_urdf
+                .iter()
+                .enumerate()
+                .map(|(k, r)| r.unwrap_or_else(|| fallback(k)))
+                .collect();
+            let pad = from_urdf
+                .last()
+                .copied()
+                .flatten()
+                .or(bound.geometry.as_ref().map(|g| g.pad_radius))
+                .unwrap_or(DEFAULT_RADIUS_MM);
             let _ = writeln!(
                 toml,
                 "geometry = {{ link_radius = {}, pad_radius = {} }}",
-                arr(&g.link_radius),
-                num(g.pad_radius)
+                arr(&radii),
+                num(pad)
             );
         }
         // Joints: the fixed joints before each movable one fold into its origin.
@@ -420,6 +515,7 @@ fn axis_of(j: &urdf_rs::Joint, file: &str) -> Result<DVec3, HandError> {
 struct Tree<'r> {
     by_child: BTreeMap<&'r str, &'r urdf_rs::Joint>,
     links: BTreeSet<&'r str>,
+    by_name: BTreeMap<&'r str, &'r urdf_rs::Link>,
 }
 
 impl<'r> Tree<'r> {
@@ -446,7 +542,16 @@ impl<'r> Tree<'r> {
                 ));
             }
         }
-        Ok(Tree { by_child, links })
+        let by_name = robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
+        Ok(Tree {
+            by_child,
+            links,
+            by_name,
+        })
+    }
+
+    fn link(&self, name: &str) -> Option<&'r urdf_rs::Link> {
+        self.by_name.get(name).copied()
     }
 
     /// The joints from `from` down to `to`, in order.
