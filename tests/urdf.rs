@@ -241,6 +241,104 @@ fn a_generic_urdf_hand_calibrates_end_to_end() {
     );
 }
 
+/// The mirror image of a right hand's URDF in the palm's y (a left hand as its
+/// description would give it): joint and link origins (x, −y, z), rpy
+/// (−r, p, −y), axes (−x, y, −z).
+fn mirrored(urdf: &str) -> String {
+    fn nums(s: &str) -> Vec<f64> {
+        s.split_whitespace().map(|v| v.parse().unwrap()).collect()
+    }
+    fn fmt(v: &[f64]) -> String {
+        v.iter()
+            .map(|x| format!("{x}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    }
+    fn attr(tag: &str, name: &str, f: &dyn Fn(Vec<f64>) -> Vec<f64>) -> String {
+        let key = format!("{name}=\"");
+        let Some(i) = tag.find(&key) else {
+            return tag.to_string();
+        };
+        let start = i + key.len();
+        let end = start + tag[start..].find('"').unwrap();
+        format!(
+            "{}{}{}",
+            &tag[..start],
+            fmt(&f(nums(&tag[start..end]))),
+            &tag[end..]
+        )
+    }
+    let mut out = String::new();
+    let mut rest = urdf;
+    while let Some(i) = rest.find('<') {
+        out.push_str(&rest[..i]);
+        let end = i + rest[i..].find('>').unwrap() + 1;
+        let tag = &rest[i..end];
+        let t = if tag.starts_with("<origin") {
+            let t = attr(tag, "xyz", &|v| vec![v[0], -v[1], v[2]]);
+            attr(&t, "rpy", &|v| vec![-v[0], v[1], -v[2]])
+        } else if tag.starts_with("<axis") {
+            attr(tag, "xyz", &|v| vec![-v[0], v[1], -v[2]])
+        } else {
+            tag.to_string()
+        };
+        out.push_str(&t);
+        rest = &rest[end..];
+    }
+    out.push_str(rest);
+    out
+}
+
+/// A left hand: its URDF prefixed `lh_` and mirrored. The same binding with
+/// `prefix = "lh_"` and `mirror = true` gives the right hand's chains in T0
+/// (the calibration and the joint values are the same; only the picture is
+/// mirrored); without `mirror` the thumb lands on the other side.
+#[test]
+fn a_left_hand_is_the_same_binding_with_prefix_and_mirror() {
+    let right_urdf = include_str!("../assets/hands/urdf/dex-urdf-shadow_hand_right.urdf");
+    let left_urdf = mirrored(right_urdf)
+        .replace("name=\"", "name=\"lh_")
+        .replace("link=\"", "link=\"lh_")
+        .replace("name=\"lh_shadow_hand", "name=\"shadow_hand");
+    let left = binding_with(&left_urdf, &|s: String| {
+        s.replacen(
+            "palm = \"palm\"",
+            "prefix = \"lh_\"\nmirror = true\npalm = \"palm\"",
+            1,
+        )
+    })
+    .unwrap();
+    let right = Hand::load(SHADOW_E3M5).unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+    for name in ["thumb", "ff"] {
+        let (l, r) = (chain(&left, name), chain(&right, name));
+        assert_eq!(l.hardware_names(), r.hardware_names());
+        for _ in 0..500 {
+            let q = random_pose(&r.chain, &mut rng);
+            let (pl, nl) = l.chain.tip_and_normal(&q);
+            let (pr, nr) = r.chain.tip_and_normal(&q);
+            assert!((pl - pr).length() < 1e-9, "{name}: {pl} vs {pr}");
+            assert!((nl - nr).length() < 1e-9, "{name}: {nl} vs {nr}");
+        }
+    }
+    let unmirrored = binding_with(&left_urdf, &|s: String| {
+        s.replacen("palm = \"palm\"", "prefix = \"lh_\"\npalm = \"palm\"", 1)
+    })
+    .unwrap();
+    let q: Vec<f64> = chain(&right, "thumb")
+        .chain
+        .joints
+        .iter()
+        .map(|j| j.mid())
+        .collect();
+    let (pu, _) = chain(&unmirrored, "thumb").chain.tip_and_normal(&q);
+    let (pr, _) = chain(&right, "thumb").chain.tip_and_normal(&q);
+    assert!(
+        (pu - pr).length() > 10.0,
+        "a mirrored hand read as a right one is elsewhere"
+    );
+}
+
 /// A prefixed description (`lh_`, as a left hand's URDF names everything) is
 /// bound by the same binding with `prefix = "lh_"`; the robot's joint names
 /// stay THJ1…FFJ4 for the stream. (The names only: a real left hand's URDF is

@@ -39,6 +39,12 @@ struct RawBinding {
     /// Prefix of every URDF joint and link name (`rh_`, `lh_`).
     #[serde(default)]
     prefix: String,
+    /// A left hand: its description is the mirror image (in the palm's y)
+    /// of a right hand's. The importer mirrors it back, so that the chains
+    /// are a right hand in T0 (the calibration, the map and the joint values
+    /// are the same as for the right hand; only the picture is mirrored).
+    #[serde(default)]
+    mirror: bool,
     /// The link the chains hang from.
     palm: String,
     /// The palm link's pose in the paper's frame T0: xyz (mm), rpy (rad).
@@ -307,7 +313,7 @@ pub fn from_binding(text: &str, file: &str, read_urdf: &ReadUrdf<'_>) -> Result<
             .unwrap_or(0);
         let mut tip = DAffine3::IDENTITY;
         for j in &path[last + 1..] {
-            tip *= origin(j, &urdf_file)?;
+            tip *= origin(j, &urdf_file, raw.mirror)?;
         }
         if !tip.matrix3.abs_diff_eq(glam::DMat3::IDENTITY, 1e-12) {
             return Err(invalid(
@@ -320,7 +326,7 @@ pub fn from_binding(text: &str, file: &str, read_urdf: &ReadUrdf<'_>) -> Result<
         let pad = match bound.pad_normal {
             Some(n) => DVec3::from_array(n),
             None => {
-                let axis = axis_of(movable[movable.len() - 1], &urdf_file)?;
+                let axis = axis_of(movable[movable.len() - 1], &urdf_file, raw.mirror)?;
                 let v = axis.cross(tip.translation);
                 if v.length() < 1e-9 {
                     return Err(invalid(
@@ -403,7 +409,7 @@ pub fn from_binding(text: &str, file: &str, read_urdf: &ReadUrdf<'_>) -> Result<
         let mut pending = DAffine3::IDENTITY;
         let mut k = 0;
         for j in &path[..=last] {
-            let o = origin(j, &urdf_file)?;
+            let o = origin(j, &urdf_file, raw.mirror)?;
             if matches!(j.joint_type, urdf_rs::JointType::Fixed) {
                 pending *= o;
                 continue;
@@ -414,7 +420,7 @@ pub fn from_binding(text: &str, file: &str, read_urdf: &ReadUrdf<'_>) -> Result<
             let (yaw, pitch, roll) =
                 glam::DQuat::from_mat3(&pose.matrix3).to_euler(glam::EulerRot::ZYX);
             let robot_name = &names[k];
-            let axis = axis_of(j, &urdf_file)?;
+            let axis = axis_of(j, &urdf_file, raw.mirror)?;
             let lower = j.limit.lower;
             let upper = j.limit.upper;
             let velocity = bound.velocity.unwrap_or(j.limit.velocity);
@@ -483,10 +489,16 @@ fn arr(v: &[f64]) -> String {
     )
 }
 
-/// A joint's origin in mm.
-fn origin(j: &urdf_rs::Joint, file: &str) -> Result<DAffine3, HandError> {
-    let xyz = DVec3::from_array(j.origin.xyz.0) * 1000.0;
-    let rpy = DVec3::from_array(j.origin.rpy.0);
+/// A joint's origin in mm (mirrored in y for a left hand: xyz (x, −y, z),
+/// rpy (−r, p, −y), which is S R S for S = diag(1, −1, 1)).
+fn origin(j: &urdf_rs::Joint, file: &str, mirror: bool) -> Result<DAffine3, HandError> {
+    let mut xyz = DVec3::from_array(j.origin.xyz.0) * 1000.0;
+    let mut rpy = DVec3::from_array(j.origin.rpy.0);
+    if mirror {
+        xyz.y = -xyz.y;
+        rpy.x = -rpy.x;
+        rpy.z = -rpy.z;
+    }
     if !(xyz.is_finite() && rpy.is_finite()) {
         return Err(invalid(
             file,
@@ -498,8 +510,13 @@ fn origin(j: &urdf_rs::Joint, file: &str) -> Result<DAffine3, HandError> {
     Ok(crate::kinematics::urdf_origin(xyz, rpy))
 }
 
-fn axis_of(j: &urdf_rs::Joint, file: &str) -> Result<DVec3, HandError> {
-    let a = DVec3::from_array(j.axis.xyz.0);
+/// A joint's unit axis (for a left hand, −S a: a rotation's axis is a
+/// pseudo-vector, so its mirror image turns the mirrored way).
+fn axis_of(j: &urdf_rs::Joint, file: &str, mirror: bool) -> Result<DVec3, HandError> {
+    let mut a = DVec3::from_array(j.axis.xyz.0);
+    if mirror {
+        a = DVec3::new(-a.x, a.y, -a.z);
+    }
     if !(a.is_finite() && a.length() > 1e-9) {
         return Err(invalid(
             file,
