@@ -61,6 +61,17 @@ fn png(file: &'static str, c: &glovemap_scene::raster::Canvas) -> Result<Vec<u8>
         .map_err(|source| ReportError::Encode { file, source })
 }
 
+/// Each series' colour, the same in every chart (Okabe–Ito): the paper grey,
+/// minimax orange, least squares blue, the initial map green.
+pub fn series_color(name: &str) -> glovemap_scene::raster::Rgb {
+    match name {
+        "PAPER" => [120, 120, 120],
+        "MINIMAX" => [213, 94, 0],
+        "LEAST-SQUARES" => [0, 114, 178],
+        _ => [0, 158, 115],
+    }
+}
+
 /// The three charts: robot fingertip distance and pad-normal angle per test
 /// object against the paper's Table 3, and the error per calibration grasp.
 pub fn study_charts(study: &Study) -> Result<Vec<Figure>, ReportError> {
@@ -69,10 +80,12 @@ pub fn study_charts(study: &Study) -> Result<Vec<Figure>, ReportError> {
     let mut dist = vec![Series {
         name: "PAPER".into(),
         values: paper.iter().map(|p| (p.1.mean, p.1.std)).collect(),
+        color: Some(series_color("PAPER")),
     }];
     let mut ang = vec![Series {
         name: "PAPER".into(),
         values: paper.iter().map(|p| (p.2.mean, p.2.std)).collect(),
+        color: Some(series_color("PAPER")),
     }];
     for m in METHODS {
         let t = study.table3(m);
@@ -87,6 +100,7 @@ pub fn study_charts(study: &Study) -> Result<Vec<Figure>, ReportError> {
                 .iter()
                 .map(|p| pick(p.0, &|r| (r.distance_mm.mean, r.distance_mm.std)))
                 .collect(),
+            color: Some(series_color(&m.name().to_uppercase())),
         });
         ang.push(Series {
             name: m.name().to_uppercase(),
@@ -94,6 +108,7 @@ pub fn study_charts(study: &Study) -> Result<Vec<Figure>, ReportError> {
                 .iter()
                 .map(|p| pick(p.0, &|r| (r.angle_deg.mean, r.angle_deg.std)))
                 .collect(),
+            color: Some(series_color(&m.name().to_uppercase())),
         });
     }
     let lengths: Vec<f64> = paper.iter().map(|p| p.0).collect();
@@ -127,6 +142,7 @@ pub fn study_charts(study: &Study) -> Result<Vec<Figure>, ReportError> {
                 .iter()
                 .map(|(_, e)| (e.mean, e.std))
                 .collect(),
+            color: Some(series_color(&m.name().to_uppercase())),
         })
         .collect();
     let c3 = line_chart(

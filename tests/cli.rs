@@ -247,6 +247,42 @@ fn reproduce_writes_the_report_and_charts() {
         let bytes = std::fs::read(dir.path().join("s").join(png)).unwrap();
         assert_eq!(&bytes[1..4], b"PNG", "{png}");
     }
+    // Each method has one colour in every chart (it used to change between them).
+    for png in [
+        "table3-distance.png",
+        "table3-angle.png",
+        "calibration-errors.png",
+    ] {
+        let bytes = std::fs::read(dir.path().join("s").join(png)).unwrap();
+        let mut r = png::Decoder::new(std::io::Cursor::new(bytes))
+            .read_info()
+            .unwrap();
+        let mut buf = vec![0; r.output_buffer_size().unwrap()];
+        let info = r.next_frame(&mut buf).unwrap();
+        let px = &buf[..info.buffer_size()];
+        for method in ["MINIMAX", "LEAST-SQUARES", "INITIAL"] {
+            let c = glovemap::report::series_color(method);
+            let n = px
+                .chunks(4)
+                .filter(|p| p[0] == c[0] && p[1] == c[1] && p[2] == c[2])
+                .count();
+            assert!(n > 50, "{png}: {method}'s colour {c:?} on {n} pixels");
+        }
+        let count = |c: [u8; 3]| {
+            px.chunks(4)
+                .filter(|p| p[0] == c[0] && p[1] == c[1] && p[2] == c[2])
+                .count()
+        };
+        // The paper's grey is in the Table 3 charts only; no series is drawn
+        // in a colour of the palette left to position.
+        let grey = count(glovemap::report::series_color("PAPER"));
+        assert_eq!(
+            grey > 50,
+            png.starts_with("table3"),
+            "{png}: grey on {grey}"
+        );
+        assert_eq!(count([204, 121, 167]), 0, "{png}");
+    }
     // Charts depend only on the seed.
     let (code, _, _) = glovemap(
         &[

@@ -197,6 +197,15 @@ pub struct Series {
     pub name: String,
     /// (mean, std) per group or point.
     pub values: Vec<(f64, f64)>,
+    /// Its colour, the same in every chart it appears in (`None`: by
+    /// position, from [`PALETTE`]).
+    pub color: Option<Rgb>,
+}
+
+impl Series {
+    fn color_at(&self, k: usize) -> Rgb {
+        self.color.unwrap_or(PALETTE[k % PALETTE.len()])
+    }
 }
 
 struct Frame {
@@ -281,11 +290,11 @@ fn axes(c: &mut Canvas, title: &str, x_label: &str, y_label: &str, y0: f64, y1: 
     f
 }
 
-fn legend(c: &mut Canvas, f: &Frame, names: &[&str]) {
+fn legend(c: &mut Canvas, f: &Frame, series: &[Series]) {
     let mut x = f.left as i64 + 10;
     let y = f.top as i64 - 22;
-    for (k, n) in names.iter().enumerate() {
-        let col = PALETTE[k % PALETTE.len()];
+    for (k, s) in series.iter().enumerate() {
+        let (n, col) = (s.name.as_str(), s.color_at(k));
         c.rect(x, y, x + 14, y + 12, col);
         c.text(x + 20, y, n, 2, BLACK);
         x += 20 + Canvas::text_width(n, 2) + 24;
@@ -349,7 +358,7 @@ pub fn bar_chart(
             if !m.is_finite() {
                 continue;
             }
-            let col = PALETTE[k % PALETTE.len()];
+            let col = s.color_at(k);
             let x0 = gx + k as f64 * bw + 2.0;
             let x1 = gx + (k + 1) as f64 * bw - 2.0;
             let base = f.y(y0.max(0.0).min(y1));
@@ -371,8 +380,7 @@ pub fn bar_chart(
             BLACK,
         );
     }
-    let names: Vec<&str> = series.iter().map(|s| s.name.as_str()).collect();
-    legend(&mut c, &f, &names);
+    legend(&mut c, &f, series);
     c
 }
 
@@ -406,7 +414,7 @@ pub fn line_chart(
         );
     }
     for (k, s) in series.iter().enumerate() {
-        let col = PALETTE[k % PALETTE.len()];
+        let col = s.color_at(k);
         let off = (k as f64 - (series.len() as f64 - 1.0) / 2.0) * 6.0;
         let mut prev: Option<(f64, f64)> = None;
         for (x, &(m, sd)) in xs.iter().zip(&s.values) {
@@ -425,8 +433,7 @@ pub fn line_chart(
             prev = Some((xx, yy));
         }
     }
-    let names: Vec<&str> = series.iter().map(|s| s.name.as_str()).collect();
-    legend(&mut c, &f, &names);
+    legend(&mut c, &f, series);
     c
 }
 
@@ -439,6 +446,7 @@ mod tests {
         let s = vec![Series {
             name: "a".into(),
             values: vec![(10.0, 0.0), (20.0, 0.0)],
+            color: None,
         }];
         let c = bar_chart(
             "T",
