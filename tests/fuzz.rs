@@ -74,7 +74,7 @@ proptest! {
 
     #[test]
     fn stream_pipeline(
-        map in proptest::collection::vec(any::<u8>(), 17 * 8),
+        map in proptest::collection::vec(any::<u8>(), 17 * 8 + 11),
         lines in proptest::collection::vec(
             "([0-9]{1,3}(\\.[0-9])?|-1|300|NaN|x|)(,([0-9]{1,3}|NaN|-5|256|)){7}|\\{\"thumb_rotation\": [0-9]{1,3}\\}",
             1..60,
@@ -95,6 +95,9 @@ fn stream_pipeline_on_a_sweep() {
     for (k, v) in [(0usize, 0.01f64), (4, -0.02), (8, 0.015), (12, 0.01)] {
         bytes[k * 8..k * 8 + 8].copy_from_slice(&v.to_le_bytes());
     }
+    // Options: unequal speed limits (infinite, 0.5, 2, 8 rad/s by joint), a
+    // 5 Hz low-pass, a 0.2 s longest step.
+    bytes.extend([0u8, 1, 2, 3, 0, 1, 2, 3, 1, 1, 1]);
     let mut text = String::new();
     for k in 0..2000u32 {
         let r = |s: u32| (k * s) % 256;

@@ -466,3 +466,78 @@ fn refuses_a_non_loopback_bind_without_allow_remote() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--allow-remote"));
 }
+
+/// A loopback UDP flood (one sender as fast as it can, about 1.5 s): the
+/// stream keeps to the newest frames, counts the rest stale, never holds
+/// while frames arrive, and every frame is accounted for.
+#[test]
+fn a_udp_flood_keeps_the_newest_frames_and_never_holds() {
+    let dir = tempfile::tempdir().unwrap();
+    let cal = calibration(dir.path());
+    let stats = dir.path().join("stats.json");
+    let rx = UdpSocket::bind("127.0.0.1:0").unwrap();
+    rx.set_read_timeout(Some(Duration::from_millis(20)))
+        .unwrap();
+    let out_port = rx.local_addr().unwrap().port();
+    let in_port = {
+        let s = UdpSocket::bind("127.0.0.1:0").unwrap();
+        s.local_addr().unwrap().port()
+    };
+    let mut stream = Command::new(bin())
+        .args(["stream", "--quiet", "--calibration"])
+        .arg(&cal)
+        .args(["--input", &format!("udp://127.0.0.1:{in_port}")])
+        .args(["--output", &format!("udp://127.0.0.1:{out_port}")])
+        .arg("--stats-json")
+        .arg(&stats)
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(500));
+    let drain = std::thread::spawn(move || {
+        let mut buf = [0u8; 4096];
+        let mut holds = 0u64;
+        let mut got = 0u64;
+        let t0 = std::time::Instant::now();
+        while t0.elapsed() < Duration::from_millis(2200) {
+            if let Ok(n) = rx.recv(&mut buf) {
+                got += 1;
+                if std::str::from_utf8(&buf[..n]).unwrap().contains("\"hold\"") {
+                    holds += 1;
+                }
+            }
+        }
+        (got, holds)
+    });
+    let tx = UdpSocket::bind("127.0.0.1:0").unwrap();
+    tx.connect(("127.0.0.1", in_port)).unwrap();
+    let t0 = std::time::Instant::now();
+    let mut sent = 0u64;
+    while t0.elapsed() < Duration::from_millis(1500) {
+        let line = format!(
+            "{{\"seq\":{sent},\"thumb_rotation\":{},\"thumb_abduction\":97,\"thumb_mpj\":88,\"thumb_ij\":102,\"index_abduction\":120,\"index_mpj\":141,\"index_pij\":133,\"index_dij\":127}}",
+            100 + sent % 50
+        );
+        let _ = tx.send(line.as_bytes());
+        sent += 1;
+    }
+    let _ = Command::new("kill")
+        .args(["-INT", &stream.id().to_string()])
+        .status();
+    assert!(stream.wait().unwrap().success());
+    let (got, holds) = drain.join().unwrap();
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    let n = |k: &str| s[k].as_u64().unwrap();
+    assert_eq!(holds, 0, "held while frames kept coming: {s}");
+    assert_eq!(n("held"), 0, "{s}");
+    assert_eq!(n("stalls"), 0, "{s}");
+    assert!(n("frames_out") > 100 && got > 100, "{s}");
+    assert_eq!(
+        n("frames_in"),
+        n("frames_out") + n("dropped"),
+        "every frame accounted for: {s}"
+    );
+    assert!(n("frames_in") <= sent);
+    eprintln!("flood: {sent} sent, {s}");
+}

@@ -175,7 +175,8 @@ pub fn stream(a: StreamArgs) -> Result<()> {
             .zip(c.dropped)
             .map(|(r, n)| (r.name().to_string(), n.into()))
             .collect();
-        let pct = |p: f64| summary.latency.percentile(p).map(|s| s * 1e6);
+        let p = summary.latency.percentiles(&[50.0, 90.0, 99.0, 100.0]);
+        let pct = |k: usize| p[k].map(|s| s * 1e6);
         let j = serde_json::json!({
             "frames_in": c.frames_in,
             "frames_out": c.frames_out,
@@ -183,7 +184,7 @@ pub fn stream(a: StreamArgs) -> Result<()> {
             "stalls": c.stalls,
             "dropped": c.dropped_total(),
             "dropped_by_reason": dropped,
-            "latency_us": { "p50": pct(50.0), "p90": pct(90.0), "p99": pct(99.0), "max": pct(100.0) },
+            "latency_us": { "p50": pct(0), "p90": pct(1), "p99": pct(2), "max": pct(3) },
             "ended_by": summary.ended_by.name(),
             "tee_failed": summary.tee_failed,
         });

@@ -525,6 +525,11 @@ pub enum Refusal {
     UnsafePose,
 }
 
+/// Command slots of FFJ1 and FFJ2 (the tendon coupling FFJ1 ≤ FFJ2 the
+/// stream enforces on every command, whatever the hand file says).
+const FFJ1_SLOT: usize = 5;
+const FFJ2_SLOT: usize = 6;
+
 /// `v` inside `[lo, hi]`, or None when `v` is NaN (which `f64::clamp` would
 /// pass through).
 fn clamp_finite(v: f64, lo: f64, hi: f64) -> Option<f64> {
@@ -635,8 +640,8 @@ impl Pipeline {
     /// (counted, nothing sent).
     pub fn step(&mut self, frame: &GloveFrame, t: f64) -> Result<Command, Refusal> {
         let t = match self.last {
-            Some((t0, _)) if t.is_nan() || t < t0 => t0,
-            _ if !t.is_finite() => 0.0,
+            Some((t0, _)) if !(t.is_finite() && t >= t0) => t0,
+            None if !t.is_finite() => 0.0,
             _ => t,
         };
         let target = self
@@ -657,20 +662,29 @@ impl Pipeline {
                 cmd[k] = prev[k] + alpha * (target[k] - prev[k]);
             }
         }
-        self.filtered = Some(cmd);
-        if let Some((_, prev)) = self.last {
-            for k in 0..N_JOINTS {
-                let step = self.options.max_velocity[k] * dt;
-                cmd[k] = cmd[k].clamp(prev[k] - step, prev[k] + step);
+        let filtered = cmd;
+        // The last stage, in command space: every joint inside its limits and
+        // within its speed step of the last command (one interval per joint,
+        // never empty: the last command was inside its limits), FFJ1 ≤ FFJ2
+        // chosen inside both intervals, and nothing that is not finite. No
+        // `f64::clamp` with computed bounds: an infinite speed times a zero
+        // step would be NaN.
+        let mut lo = [0.0; N_JOINTS];
+        let mut hi = [0.0; N_JOINTS];
+        for k in 0..N_JOINTS {
+            (lo[k], hi[k]) = self.limits[k];
+            if let Some((_, prev)) = self.last {
+                let v = self.options.max_velocity[k];
+                if v.is_finite() {
+                    let step = v * dt;
+                    lo[k] = lo[k].max(prev[k] - step);
+                    hi[k] = hi[k].min(prev[k] + step);
+                }
             }
         }
-        // Safety last: limits and couplings win over the speed limit, and
-        // nothing that is not a finite value inside the limits leaves.
-        let safe = self.chains.make_safe(&cmd);
         let mut out = [0.0; N_JOINTS];
         for k in 0..N_JOINTS {
-            let (lo, hi) = self.limits[k];
-            match clamp_finite(safe[k], lo, hi) {
+            match clamp_finite(cmd[k], lo[k], hi[k]) {
                 Some(v) => out[k] = v,
                 None => {
                     self.refused += 1;
@@ -678,6 +692,22 @@ impl Pipeline {
                 }
             }
         }
+        if out[FFJ1_SLOT] > out[FFJ2_SLOT] {
+            // Raise FFJ2 no further than it may move, lower FFJ1 to it.
+            let b = out[FFJ2_SLOT].max(lo[FFJ1_SLOT]).min(hi[FFJ2_SLOT]);
+            out[FFJ2_SLOT] = b;
+            out[FFJ1_SLOT] = out[FFJ1_SLOT].min(b);
+        }
+        let inside = out
+            .iter()
+            .zip(&lo)
+            .zip(&hi)
+            .all(|((v, l), h)| *v >= *l && *v <= *h);
+        if !inside || out[FFJ1_SLOT] > out[FFJ2_SLOT] {
+            self.refused += 1;
+            return Err(Refusal::UnsafePose);
+        }
+        self.filtered = Some(filtered);
         self.last = Some((t, out));
         let c = Command {
             t_s: t,
@@ -696,8 +726,9 @@ impl Pipeline {
     /// speed limit's clock so that the next frame moves from the held pose.
     pub fn hold(&mut self, t: f64) -> Option<Command> {
         let (t0, cmd) = self.last?;
-        let t = if t >= t0 { t } else { t0 };
+        let t = if t.is_finite() && t >= t0 { t } else { t0 };
         self.last = Some((t, cmd));
+        self.filtered = Some(cmd);
         let out = Command {
             t_s: t,
             in_t_s: None,
@@ -741,7 +772,12 @@ impl Counters {
 
     /// Counts a valid frame dropped after parsing (stale, unsafe pose).
     pub fn drop_valid(&mut self, r: DropReason) {
-        self.dropped[r.index()] += 1;
+        self.drop_valid_n(r, 1);
+    }
+
+    /// Counts `n` frames dropped for one reason.
+    pub fn drop_valid_n(&mut self, r: DropReason, n: u64) {
+        self.dropped[r.index()] += n;
     }
 
     /// All dropped frames.
@@ -759,8 +795,8 @@ pub struct Latencies {
 impl Latencies {
     /// Records one latency, s.
     pub fn push(&mut self, s: f64) {
-        // Bounded memory for long sessions: keep the first 10 million.
-        if self.samples.len() < 10_000_000 {
+        // Bounded memory for long sessions: keep the first million (a report sorts them once: about 0.1 s).
+        if self.samples.len() < 1_000_000 {
             self.samples.push(s);
         }
     }
@@ -777,13 +813,22 @@ impl Latencies {
 
     /// The p-th percentile (0–100), nearest rank; None when empty.
     pub fn percentile(&self, p: f64) -> Option<f64> {
+        self.percentiles(&[p])[0]
+    }
+
+    /// Several percentiles from one sort (a report takes four).
+    pub fn percentiles(&self, ps: &[f64]) -> Vec<Option<f64>> {
         if self.samples.is_empty() {
-            return None;
+            return vec![None; ps.len()];
         }
         let mut v = self.samples.clone();
-        v.sort_by(f64::total_cmp);
-        let rank = ((p / 100.0) * v.len() as f64).ceil() as usize;
-        Some(v[rank.clamp(1, v.len()) - 1])
+        v.sort_unstable_by(f64::total_cmp);
+        ps.iter()
+            .map(|p| {
+                let rank = ((p / 100.0) * v.len() as f64).ceil() as usize;
+                Some(v[rank.clamp(1, v.len()) - 1])
+            })
+            .collect()
     }
 }
 
@@ -804,17 +849,14 @@ pub fn stats_text(c: &Counters, lat: &Latencies) -> String {
         .map(|r| format!("{} {}", r.name(), c.dropped[r.index()]))
         .collect();
     let _ = writeln!(s, "  dropped by reason: {}", reasons.join(", "));
-    match (
-        lat.percentile(50.0),
-        lat.percentile(99.0),
-        lat.percentile(100.0),
-    ) {
+    let p = lat.percentiles(&[50.0, 90.0, 99.0, 100.0]);
+    match (p[0], p[2], p[3]) {
         (Some(p50), Some(p99), Some(max)) => {
             let _ = writeln!(
                 s,
                 "  latency receipt->emit: p50 {:.1} us, p90 {:.1} us, p99 {:.1} us, max {:.1} us ({} frames)",
                 p50 * 1e6,
-                lat.percentile(90.0).unwrap_or(p50) * 1e6,
+                p[1].unwrap_or(p50) * 1e6,
                 p99 * 1e6,
                 max * 1e6,
                 lat.len()

@@ -7,7 +7,7 @@
 use std::collections::VecDeque;
 use std::io::{BufRead, Write};
 use std::net::{SocketAddr, ToSocketAddrs, UdpSocket};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError, SyncSender};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -25,6 +25,9 @@ pub const MAX_LINE: usize = 64 * 1024;
 /// this bounds the queue's memory (16 MiB); a UDP backlog is drained to the
 /// newest frame each turn anyway.
 const QUEUE: usize = 256;
+
+/// `glove-feed --csv` repeats its header datagram every this many frames.
+const HEADER_EVERY: usize = 100;
 
 /// Frames a live UDP input may be behind before only the newest is kept.
 const BACKLOG: usize = 8;
@@ -140,7 +143,12 @@ enum Msg {
     Failed(StreamError),
 }
 
-fn spawn_source(src: Source, start: Instant, tx: SyncSender<Msg>) -> Result<(), StreamError> {
+fn spawn_source(
+    src: Source,
+    start: Instant,
+    tx: SyncSender<Msg>,
+    overflow: Arc<AtomicU64>,
+) -> Result<(), StreamError> {
     match src {
         Source::Stdin => {
             std::thread::spawn(move || {
@@ -177,7 +185,27 @@ fn spawn_source(src: Source, start: Instant, tx: SyncSender<Msg>) -> Result<(), 
                             let now = Instant::now();
                             let text = String::from_utf8_lossy(&buf[..n]);
                             for l in text.lines() {
-                                if tx.send(Msg::Line(l.to_string(), now)).is_err() {
+                                let msg = Msg::Line(l.to_string(), now);
+                                // Data lines never wait: a full queue drops
+                                // them (counted stale) so that the socket is
+                                // read on and no backlog ages in the kernel.
+                                // A header or comment line waits its turn.
+                                let data = l.trim_start().starts_with(|c: char| {
+                                    c == '{' || c.is_ascii_digit() || c == '-' || c == '.'
+                                });
+                                let sent = if data {
+                                    match tx.try_send(msg) {
+                                        Err(mpsc::TrySendError::Full(_)) => {
+                                            overflow.fetch_add(1, Ordering::Relaxed);
+                                            Ok(())
+                                        }
+                                        Err(mpsc::TrySendError::Disconnected(_)) => Err(()),
+                                        Ok(()) => Ok(()),
+                                    }
+                                } else {
+                                    tx.send(msg).map_err(|_| ())
+                                };
+                                if sent.is_err() {
                                     return;
                                 }
                             }
@@ -457,8 +485,24 @@ pub fn run(
     options: &LoopOptions,
     signals: &Signals,
 ) -> Result<Summary, StreamError> {
+    let bad = |what: &str| StreamError::BadAddress {
+        what: "loop options".into(),
+        text: what.into(),
+        why: "must be finite and positive (a rate at most 10 kHz)".into(),
+    };
+    if options.timeout.is_zero() {
+        return Err(bad("timeout"));
+    }
+    if !(options.hold_rate.is_finite() && options.hold_rate > 0.0 && options.hold_rate <= 10_000.0)
+    {
+        return Err(bad("hold_rate"));
+    }
+    if options.max_age.is_zero() {
+        return Err(bad("max_age"));
+    }
     let start = Instant::now();
     let (tx, rx): (SyncSender<Msg>, Receiver<Msg>) = mpsc::sync_channel(QUEUE);
+    let overflow = Arc::new(AtomicU64::new(0));
     let live_udp = matches!(source, Source::Udp(_));
     let sock = match &sink {
         Sink::Udp(a) => Some(udp_sender(*a)?),
@@ -473,7 +517,7 @@ pub fn run(
         names: pipeline.chains().names.clone(),
         closed: false,
     };
-    spawn_source(source, start, tx)?;
+    spawn_source(source, start, tx, overflow.clone())?;
     let mut parser = FrameParser::new();
     let mut summary = Summary::default();
     let mut last_valid = Instant::now();
@@ -483,9 +527,10 @@ pub fn run(
     let mut next_hold = Instant::now();
     let mut pending: VecDeque<(GloveFrame, f64, Instant)> = VecDeque::new();
     let mut ended = false;
-    let poll = hold_period
-        .min(options.timeout)
-        .min(Duration::from_millis(50));
+    // Waiting for input: wake at the watchdog's scale; while holding, at the
+    // hold rate.
+    let idle_poll = options.timeout.min(Duration::from_millis(50));
+    let hold_poll = hold_period.min(idle_poll);
     loop {
         if signals.stop.load(Ordering::Relaxed) {
             summary.ended_by = EndedBy::Signal;
@@ -502,6 +547,7 @@ pub fn run(
             );
         }
         if pending.is_empty() {
+            let poll = if stalled { hold_poll } else { idle_poll };
             let msg = match rx.recv_timeout(poll) {
                 Ok(m) => Some(m),
                 Err(RecvTimeoutError::Timeout) => None,
@@ -525,7 +571,17 @@ pub fn run(
                         let p = parser.parse(&l);
                         summary.counters.count(&p);
                         if let Parsed::Frame(f) = p {
+                            // Frames of one datagram share its receipt time:
+                            // the last of them is the newest.
+                            if live_udp && pending.back().is_some_and(|b| b.2 == at) {
+                                pending.pop_back();
+                                summary.counters.drop_valid(DropReason::Stale);
+                            }
                             pending.push_back((f, (at - start).as_secs_f64(), at));
+                            if live_udp && pending.len() > BACKLOG {
+                                pending.pop_front();
+                                summary.counters.drop_valid(DropReason::Stale);
+                            }
                         }
                     }
                 }
@@ -538,7 +594,10 @@ pub fn run(
             // what is already queued; past a few frames behind, keep only the
             // newest and count the ones it supersedes as stale.
             if live_udp && !end {
-                while let Ok(m) = rx.try_recv() {
+                // Bounded: at most a queue's worth a turn, so that commands,
+                // holds and signals keep their turns under any flood.
+                for _ in 0..QUEUE {
+                    let Ok(m) = rx.try_recv() else { break };
                     if take(m, &mut pending)? {
                         end = true;
                         break;
@@ -582,17 +641,21 @@ pub fn run(
                     last_valid.elapsed().as_secs_f64() * 1e3
                 );
             }
-            stalled = false;
-            last_valid = at;
             let c = match pipeline.step(&f, t) {
                 Ok(c) => c,
                 Err(_) => {
-                    // Nothing is sent: the robot stays at the last command.
+                    // Nothing is sent: the robot stays at the last command,
+                    // and a run of refusals is a stall the watchdog sees.
                     summary.counters.drop_valid(DropReason::UnsafePose);
                     continue;
                 }
             };
+            stalled = false;
+            last_valid = at;
             out.emit(&c)?;
+            if out.closed {
+                continue;
+            }
             summary.counters.frames_out += 1;
             summary.latency.push(at.elapsed().as_secs_f64());
             if let Some(s) = &tee {
@@ -619,7 +682,9 @@ pub fn run(
             if now >= next_hold {
                 if let Some(c) = pipeline.hold((now - start).as_secs_f64()) {
                     out.emit(&c)?;
-                    summary.counters.held += 1;
+                    if !out.closed {
+                        summary.counters.held += 1;
+                    }
                 }
                 next_hold += hold_period;
                 if next_hold < now {
@@ -628,6 +693,16 @@ pub fn run(
             }
         }
     }
+    // Frames read but never sent (the stream stopped first), and data lines
+    // the full queue turned away: stale.
+    summary
+        .counters
+        .drop_valid_n(DropReason::Stale, pending.len() as u64);
+    let turned_away = overflow.load(Ordering::Relaxed);
+    summary.counters.frames_in += turned_away;
+    summary
+        .counters
+        .drop_valid_n(DropReason::Stale, turned_away);
     Ok(summary)
 }
 
@@ -682,6 +757,11 @@ pub fn feed(
             t_s: Some(k as f64 * period),
             seq: Some(k as u64),
         };
+        if csv && k > 0 && k % HEADER_EVERY == 0 {
+            // Again now and then: a receiver that started late, or lost the
+            // first datagram, learns the columns.
+            send(&format!("seq,t_s,{}", SENSORS.join(",")))?;
+        }
         let text = if csv {
             let r: Vec<String> = f.readings.iter().map(|v| v.to_string()).collect();
             format!("{k},{},{}", k as f64 * period, r.join(","))

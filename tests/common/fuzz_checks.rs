@@ -64,8 +64,11 @@ fn f64_at(bytes: &[u8], k: usize) -> f64 {
 }
 
 /// The stream pipeline: the first 17 × 8 bytes pick a map (bounded into what
-/// `Pipeline::new` accepts, or left as they are to be refused), the next
-/// bytes times, the rest frame lines. Every command must be safe.
+/// `Pipeline::new` accepts, or left as they are to be refused), the next 11
+/// the options (per-joint speed limits, infinite among them; the low-pass;
+/// the longest step), the rest frame lines, each with its own time (forward,
+/// backward, NaN, infinite, a jump; a bad time touches its own line only).
+/// Every command must be safe.
 pub fn stream(bytes: &[u8]) {
     let hand = Hand::load(glovemap::hand::SHADOW_E_2013).expect("bundled hand");
     let chains = RobotChains::of_hand(&hand).expect("chains");
@@ -78,7 +81,22 @@ pub fn stream(bytes: &[u8]) {
     });
     let use_raw = bytes.first().is_some_and(|b| b & 1 == 1);
     let map = ThumbMap::from_params(if use_raw { &raw } else { &bounded });
-    let options = Pipeline::default_options(&chains);
+    let mut options = Pipeline::default_options(&chains);
+    let opt = |k: usize| bytes.get(N_PARAMS * 8 + k).copied().unwrap_or(2);
+    for k in 0..N_JOINTS {
+        options.max_velocity[k] = match opt(k) % 4 {
+            0 => f64::INFINITY,
+            1 => 0.5,
+            2 => 2.0,
+            _ => 8.0,
+        };
+    }
+    options.lowpass_hz = match opt(9) % 3 {
+        0 => None,
+        1 => Some(5.0),
+        _ => Some(50.0),
+    };
+    options.max_dt = if opt(10) % 2 == 0 { 0.05 } else { 0.2 };
     let limits = chains.limits();
     let speed = options.max_velocity;
     let names = chains.names.clone();
@@ -86,19 +104,24 @@ pub fn stream(bytes: &[u8]) {
         assert!(map.check_drivable().is_err(), "a drivable map was refused");
         return;
     };
-    let rest = bytes.get(N_PARAMS * 8..).unwrap_or(&[]);
+    let rest = bytes.get(N_PARAMS * 8 + 11..).unwrap_or(&[]);
     let text = String::from_utf8_lossy(rest);
     let mut parser = FrameParser::with_header(&glovemap::glove::SENSORS);
     let mut last: Option<(f64, [f64; N_JOINTS])> = None;
-    let mut clock = 0.0f64;
+    let mut base = 0.0f64;
     for (k, line) in text.lines().enumerate() {
-        // Times from the line's bytes: forward, backward, NaN, huge.
         let jitter = line.bytes().next().unwrap_or(0);
-        clock = match jitter % 7 {
-            0 => clock - 0.01,
+        base += 0.001 * f64::from(jitter % 50);
+        let clock = match jitter % 9 {
+            0 => base - 0.05,
             1 => f64::NAN,
-            2 => clock + 1e9,
-            _ => clock + 0.001 * f64::from(jitter % 50),
+            2 => f64::INFINITY,
+            3 => f64::NEG_INFINITY,
+            4 => {
+                base += 1e6;
+                base
+            }
+            _ => base,
         };
         let command = match parser.parse(line) {
             Parsed::Frame(f) => p.step(&f, clock).ok(),
@@ -118,6 +141,9 @@ pub fn stream(bytes: &[u8]) {
             assert!(c.t_s >= t0, "time went back: {json}");
             let dt = c.t_s - t0;
             for k in 0..N_JOINTS {
+                if speed[k].is_infinite() {
+                    continue;
+                }
                 assert!(
                     (c.joints[k] - q0[k]).abs() <= speed[k] * dt + 1e-9,
                     "{} moved {} rad in {dt} s",
