@@ -427,3 +427,32 @@ fn a_huge_input_line_is_one_malformed_frame() {
     assert_eq!(s["dropped_by_reason"]["malformed"].as_u64(), Some(1), "{s}");
     assert_eq!(s["frames_out"].as_u64(), Some(2), "{s}");
 }
+
+/// An input that fails mid-stream (here stdin is a directory: every read
+/// fails) ends the stream with exit 2 and the failure named, after the
+/// statistics are printed and written.
+#[test]
+fn a_failing_input_still_reports_its_statistics() {
+    let dir = tempfile::tempdir().unwrap();
+    calibration_json(dir.path());
+    let out = Command::new(env!("CARGO_BIN_EXE_glovemap"))
+        .args([
+            "stream",
+            "--quiet",
+            "--calibration",
+            "cal.json",
+            "--stats-json",
+            "s.json",
+        ])
+        .current_dir(dir.path())
+        .stdin(std::fs::File::open(dir.path()).unwrap())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("reading stdin"), "{err}");
+    assert!(err.contains("frames in"), "statistics first: {err}");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("s.json")).unwrap()).unwrap();
+    assert_eq!(s["ended_by"], "input failed");
+}

@@ -160,7 +160,7 @@ pub fn stream(a: StreamArgs) -> Result<()> {
         verbose: !a.quiet,
         max_age: std::time::Duration::from_secs_f64(max_age / 1e3),
     };
-    let summary = io::run(pipeline, source, sink, &loop_options, &signals)?;
+    let mut summary = io::run(pipeline, source, sink, &loop_options, &signals)?;
     eprint!("{}", stats_text(&summary.counters, &summary.latency));
     if summary.tee_failed > 0 {
         eprintln!(
@@ -190,7 +190,11 @@ pub fn stream(a: StreamArgs) -> Result<()> {
         });
         glovemap::files::write_atomic(path, serde_json::to_string_pretty(&j)?.as_bytes())?;
     }
-    Ok(())
+    // Statistics first, then the failure that ended the stream.
+    match summary.failure.take() {
+        Some(e) => Err(e.into()),
+        None => Ok(()),
+    }
 }
 
 #[derive(clap::Args, Debug)]

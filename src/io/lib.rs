@@ -432,7 +432,7 @@ pub fn frame_json(f: &GloveFrame) -> String {
 }
 
 /// What a finished stream did.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Default)]
 pub struct Summary {
     /// The counters.
     pub counters: Counters,
@@ -443,6 +443,8 @@ pub struct Summary {
     /// Frames the `--tee` socket failed to send (the stream goes on; the
     /// viewer then misses them).
     pub tee_failed: u64,
+    /// Why the input failed, when it did ([`EndedBy::InputFailed`]).
+    pub failure: Option<StreamError>,
 }
 
 /// Why a stream ended.
@@ -455,6 +457,8 @@ pub enum EndedBy {
     Signal,
     /// The output was closed (a closed pipe).
     OutputClosed,
+    /// The input failed (a socket or pipe error; see [`Summary::failure`]).
+    InputFailed,
 }
 
 impl EndedBy {
@@ -464,6 +468,7 @@ impl EndedBy {
             EndedBy::EndOfInput => "end of input",
             EndedBy::Signal => "signal",
             EndedBy::OutputClosed => "output closed",
+            EndedBy::InputFailed => "input failed",
         }
     }
 }
@@ -587,20 +592,31 @@ pub fn run(
                 }
                 Ok(false)
             };
+            let mut failed: Option<StreamError> = None;
             if let Some(m) = msg {
-                end = take(m, &mut pending)?;
+                match take(m, &mut pending) {
+                    Ok(e) => end = e,
+                    Err(e) => failed = Some(e),
+                }
             }
             // A live UDP input wants the newest frame, not a backlog: take
             // what is already queued; past a few frames behind, keep only the
             // newest and count the ones it supersedes as stale.
-            if live_udp && !end {
+            if live_udp && !end && failed.is_none() {
                 // Bounded: at most a queue's worth a turn, so that commands,
                 // holds and signals keep their turns under any flood.
                 for _ in 0..QUEUE {
                     let Ok(m) = rx.try_recv() else { break };
-                    if take(m, &mut pending)? {
-                        end = true;
-                        break;
+                    match take(m, &mut pending) {
+                        Ok(true) => {
+                            end = true;
+                            break;
+                        }
+                        Ok(false) => {}
+                        Err(e) => {
+                            failed = Some(e);
+                            break;
+                        }
                     }
                 }
                 if pending.len() > BACKLOG {
@@ -610,6 +626,13 @@ pub fn run(
                         summary.counters.drop_valid(DropReason::Stale);
                     }
                 }
+            }
+            if let Some(e) = failed {
+                // The input failed: stop, but keep the statistics (the caller
+                // prints them and then reports the failure).
+                summary.ended_by = EndedBy::InputFailed;
+                summary.failure = Some(e);
+                break;
             }
             if end && pending.is_empty() {
                 summary.ended_by = EndedBy::EndOfInput;
