@@ -60,10 +60,20 @@ fn per_frame(c: &mut Criterion) {
     );
 }
 
-fn udp_latency(c: &mut Criterion) {
+/// The stream's loop on its own thread between two loopback UDP ports: the
+/// socket commands arrive on (with `read_timeout`), the frames' address, the
+/// stop flag and the thread. The watchdog waits `timeout`.
+fn udp_stream(
+    read_timeout: Duration,
+    timeout: Duration,
+) -> (
+    UdpSocket,
+    std::net::SocketAddr,
+    std::sync::Arc<std::sync::atomic::AtomicBool>,
+    std::thread::JoinHandle<Result<io::Summary, io::StreamError>>,
+) {
     let rx = UdpSocket::bind("127.0.0.1:0").expect("bind");
-    rx.set_read_timeout(Some(Duration::from_secs(2)))
-        .expect("timeout");
+    rx.set_read_timeout(Some(read_timeout)).expect("timeout");
     let out_addr = rx.local_addr().expect("addr");
     let in_addr = UdpSocket::bind("127.0.0.1:0")
         .expect("bind")
@@ -73,8 +83,8 @@ fn udp_latency(c: &mut Criterion) {
     let stop = signals.stop.clone();
     let handle = std::thread::spawn(move || {
         let opts = LoopOptions {
-            timeout: Duration::from_secs(3600),
-            hold_rate: 1.0,
+            timeout,
+            hold_rate: 100.0,
             tee: None,
             verbose: false,
             max_age: Duration::from_millis(100),
@@ -87,6 +97,11 @@ fn udp_latency(c: &mut Criterion) {
             &signals,
         )
     });
+    (rx, in_addr, stop, handle)
+}
+
+fn udp_latency(c: &mut Criterion) {
+    let (rx, in_addr, stop, handle) = udp_stream(Duration::from_secs(2), Duration::from_secs(3600));
     std::thread::sleep(Duration::from_millis(200));
     let tx = UdpSocket::bind("127.0.0.1:0").expect("bind");
     tx.connect(in_addr).expect("connect");
@@ -125,32 +140,8 @@ fn udp_latency(c: &mut Criterion) {
 /// receipt-to-emit latency percentiles, the frames dropped as stale and the
 /// watchdog's holds (there must be none while frames arrive).
 fn soak_run(rate_hz: f64, seconds: f64) {
-    let sink = UdpSocket::bind("127.0.0.1:0").expect("bind");
-    sink.set_read_timeout(Some(Duration::from_millis(50)))
-        .expect("timeout");
-    let out_addr = sink.local_addr().expect("addr");
-    let in_addr = UdpSocket::bind("127.0.0.1:0")
-        .expect("bind")
-        .local_addr()
-        .expect("addr");
-    let signals = Signals::default();
-    let stop = signals.stop.clone();
-    let run = std::thread::spawn(move || {
-        let opts = LoopOptions {
-            timeout: Duration::from_millis(250),
-            hold_rate: 100.0,
-            tee: None,
-            verbose: false,
-            max_age: Duration::from_millis(100),
-        };
-        io::run(
-            pipeline(),
-            Source::Udp(in_addr),
-            Sink::Udp(out_addr),
-            &opts,
-            &signals,
-        )
-    });
+    let (sink, in_addr, stop, run) =
+        udp_stream(Duration::from_millis(50), Duration::from_millis(250));
     let drain_stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     let ds = drain_stop.clone();
     let drain = std::thread::spawn(move || {

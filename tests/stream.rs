@@ -369,31 +369,43 @@ fn watchdog_holds_the_last_safe_pose_on_a_stalled_input() {
     assert!(s["held"].as_u64().unwrap() >= 3);
 }
 
-#[test]
-fn udp_loopback_10k_frames_at_1khz_none_lost_order_kept() {
-    let dir = tempfile::tempdir().unwrap();
-    let cal = calibration(dir.path());
-    let stats = dir.path().join("stats.json");
-    // The receiver: this test. Pick free ports by binding to port 0.
+/// `glovemap stream` between two loopback UDP ports (free ones, picked by
+/// binding port 0): the child, the socket this test receives commands on
+/// (with `read_timeout`), and the port the stream reads frames from. Returns
+/// once the stream has had time to bind.
+fn udp_stream(
+    cal: &Path,
+    stats: &Path,
+    read_timeout: Duration,
+) -> (std::process::Child, UdpSocket, u16) {
     let rx = UdpSocket::bind("127.0.0.1:0").unwrap();
-    rx.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    rx.set_read_timeout(Some(read_timeout)).unwrap();
     let out_port = rx.local_addr().unwrap().port();
     let in_port = {
         let s = UdpSocket::bind("127.0.0.1:0").unwrap();
         s.local_addr().unwrap().port()
     };
-    let mut stream = Command::new(bin())
+    let stream = Command::new(bin())
         .args(["stream", "--quiet", "--calibration"])
-        .arg(&cal)
+        .arg(cal)
         .args(["--input", &format!("udp://127.0.0.1:{in_port}")])
         .args(["--output", &format!("udp://127.0.0.1:{out_port}")])
         .arg("--stats-json")
-        .arg(&stats)
+        .arg(stats)
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    // Let the stream bind before the sender starts.
+    // Let the stream bind before a sender starts.
     std::thread::sleep(Duration::from_millis(500));
+    (stream, rx, in_port)
+}
+
+#[test]
+fn udp_loopback_10k_frames_at_1khz_none_lost_order_kept() {
+    let dir = tempfile::tempdir().unwrap();
+    let cal = calibration(dir.path());
+    let stats = dir.path().join("stats.json");
+    let (mut stream, rx, in_port) = udp_stream(&cal, &stats, Duration::from_secs(10));
     let sender = Command::new(bin())
         .args(["glove-feed", "--rate", "1000", "--count", "10000"])
         .args(["--to", &format!("udp://127.0.0.1:{in_port}")])
@@ -475,25 +487,7 @@ fn a_udp_flood_keeps_the_newest_frames_and_never_holds() {
     let dir = tempfile::tempdir().unwrap();
     let cal = calibration(dir.path());
     let stats = dir.path().join("stats.json");
-    let rx = UdpSocket::bind("127.0.0.1:0").unwrap();
-    rx.set_read_timeout(Some(Duration::from_millis(20)))
-        .unwrap();
-    let out_port = rx.local_addr().unwrap().port();
-    let in_port = {
-        let s = UdpSocket::bind("127.0.0.1:0").unwrap();
-        s.local_addr().unwrap().port()
-    };
-    let mut stream = Command::new(bin())
-        .args(["stream", "--quiet", "--calibration"])
-        .arg(&cal)
-        .args(["--input", &format!("udp://127.0.0.1:{in_port}")])
-        .args(["--output", &format!("udp://127.0.0.1:{out_port}")])
-        .arg("--stats-json")
-        .arg(&stats)
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(Duration::from_millis(500));
+    let (mut stream, rx, in_port) = udp_stream(&cal, &stats, Duration::from_millis(20));
     let drain = std::thread::spawn(move || {
         let mut buf = [0u8; 4096];
         let mut holds = 0u64;

@@ -52,3 +52,13 @@ pub fn session_or(path: &Option<PathBuf>, bundled: (&str, &str)) -> Result<(Sess
         None => Ok((Session::parse(bundled.1, bundled.0)?, bundled.0.to_string())),
     }
 }
+
+/// A progress bar of `len` steps drawn with an indicatif `template`.
+pub fn progress(len: usize, template: &str) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(len as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(template)
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar
+}

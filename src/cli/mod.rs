@@ -347,12 +347,9 @@ fn simulate(a: SimulateArgs) -> Result<()> {
         seed,
         trials,
     } = a.operators;
-    let bar = indicatif::ProgressBar::new(subjects as u64);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "simulating {bar:30} {pos}/{len} subjects {elapsed}",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    let bar = args::progress(
+        subjects,
+        "simulating {bar:30} {pos}/{len} subjects {elapsed}",
     );
     let mut written = Vec::new();
     let hand = Hand::load(glovemap::hand::SHADOW_E_2013)?;
@@ -406,12 +403,9 @@ fn reproduce(a: ReproduceArgs) -> Result<()> {
         trials,
         min_normal_angle_deg: a.min_normal_angle,
     };
-    let bar = indicatif::ProgressBar::new(subjects as u64);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "reproducing {bar:30} {pos}/{len} subjects {elapsed}",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    let bar = args::progress(
+        subjects,
+        "reproducing {bar:30} {pos}/{len} subjects {elapsed}",
     );
     let t0 = std::time::Instant::now();
     let study = run_study(&hand, &options, &|| bar.inc(1))?;

@@ -223,11 +223,7 @@ pub fn feed(a: FeedArgs) -> Result<()> {
     if count > 1_000_000_000 {
         return Err(bad(format!("--count {count}: give at most 1e9")));
     }
-    let bar = indicatif::ProgressBar::new(count as u64);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("glove-feed {bar:30} {pos}/{len} frames {per_sec}")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
+    let bar = crate::cli::args::progress(count, "glove-feed {bar:30} {pos}/{len} frames {per_sec}");
     let sent = io::feed(&session, to, rate, count, a.csv, &mut |k| {
         if k % 100 == 0 {
             bar.set_position(k as u64)

@@ -207,18 +207,21 @@ struct RawHand {
     palm_box: Option<RawBox>,
 }
 
+/// A collision box, as hand files and URDF bindings write it (mm).
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawBox {
-    xyz: [f64; 3],
-    half_extents: [f64; 3],
+pub(crate) struct RawBox {
+    pub(crate) xyz: [f64; 3],
+    pub(crate) half_extents: [f64; 3],
 }
 
+/// Capsule radii per joint and the pad ball (mm), as hand files and URDF
+/// bindings write them.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawGeometry {
-    link_radius: Vec<f64>,
-    pad_radius: f64,
+pub(crate) struct RawGeometry {
+    pub(crate) link_radius: Vec<f64>,
+    pub(crate) pad_radius: f64,
 }
 
 #[derive(Debug, Deserialize)]
@@ -286,7 +289,7 @@ struct RawHardware {
     velocity: Option<f64>,
 }
 
-fn one() -> f64 {
+pub(crate) fn one() -> f64 {
     1.0
 }
 
@@ -319,11 +322,12 @@ struct RawModelJoint {
     offset: Option<RawAngle>,
 }
 
+/// `joint ≤ at_most`, by joint name.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawCoupling {
-    joint: String,
-    at_most: String,
+pub(crate) struct RawCoupling {
+    pub(crate) joint: String,
+    pub(crate) at_most: String,
 }
 
 /// How a model joint relates to the robot's own joint: `model = sign · hw + offset`.
@@ -548,7 +552,12 @@ impl Hand {
     }
 }
 
-fn invalid(file: &str, location: &str, field: &str, message: impl Into<String>) -> HandError {
+pub(crate) fn invalid(
+    file: &str,
+    location: &str,
+    field: &str,
+    message: impl Into<String>,
+) -> HandError {
     HandError::Invalid {
         file: file.to_string(),
         location: location.to_string(),

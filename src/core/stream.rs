@@ -412,49 +412,12 @@ impl RobotChains {
         })
     }
 
-    /// Command order, robot convention → model values (thumb, ff).
-    pub fn from_command(&self, cmd: &[f64; N_JOINTS]) -> (Vec<f64>, Vec<f64>) {
-        let mut th = vec![0.0; self.robot.thumb.chain.dof()];
-        let mut ff = vec![0.0; self.robot.ff.chain.dof()];
-        for k in 0..N_JOINTS {
-            let (is_thumb, i) = self.slots[k];
-            if is_thumb {
-                th[i] = cmd[k];
-            } else {
-                ff[i] = cmd[k];
-            }
-        }
-        (
-            self.robot.thumb.from_hardware(&th),
-            self.robot.ff.from_hardware(&ff),
-        )
-    }
-
     /// The command a frame maps to before any filtering: the thumb through the
     /// map, clamped to the limits; the index through the profile, clamped, with
     /// the couplings (FFJ1 ≤ FFJ2). This is the calibration applied offline.
     pub fn target(&self, map: &ThumbMap, profile: &Profile, f: &Readings) -> [f64; N_JOINTS] {
         let pose = self.robot.pose(profile, map, f);
         self.to_command(&pose.thumb, &pose.ff)
-    }
-
-    /// Makes a command safe: inside the hardware limits, couplings held.
-    pub fn make_safe(&self, cmd: &[f64; N_JOINTS]) -> [f64; N_JOINTS] {
-        let (th, ff) = self.from_command(cmd);
-        let th = self.robot.thumb.make_safe(&th);
-        let ff = self.robot.ff.make_safe(&ff);
-        let mut out = self.to_command(&th, &ff);
-        // Belt and braces against rounding in the model↔hardware conversion.
-        // (Comparisons, not `f64::clamp`: no panic on any limits, and a NaN
-        // stays NaN for the pipeline's last stage to refuse.)
-        for (v, (lo, hi)) in out.iter_mut().zip(self.limits()) {
-            if *v < lo {
-                *v = lo;
-            } else if *v > hi {
-                *v = hi;
-            }
-        }
-        out
     }
 }
 

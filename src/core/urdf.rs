@@ -22,7 +22,7 @@ use glam::{DAffine3, DVec3};
 use serde::Deserialize;
 
 use crate::files::{read_text, toml_position};
-use crate::hand::{Hand, HandError};
+use crate::hand::{invalid, Hand, HandError, RawBox, RawCoupling, RawGeometry};
 
 /// The format tag of a binding file.
 pub const BINDING_FORMAT: &str = "glovemap-urdf-binding/1";
@@ -73,13 +73,6 @@ struct RawPose {
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawBox {
-    xyz: [f64; 3],
-    half_extents: [f64; 3],
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
 struct RawBound {
     /// The movable joints, base to tip, without the prefix.
     joints: Vec<String>,
@@ -111,14 +104,10 @@ struct RawBound {
 #[serde(deny_unknown_fields)]
 struct RawModel {
     name: String,
-    #[serde(default = "one")]
+    #[serde(default = "crate::hand::one")]
     sign: f64,
     #[serde(default)]
     offset: f64,
-}
-
-fn one() -> f64 {
-    1.0
 }
 
 /// See [`RawBinding::collision`].
@@ -156,29 +145,6 @@ fn collision_radius(link: &urdf_rs::Link) -> Option<f64> {
         }
     }
     r.map(|m| m * 1000.0)
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawCoupling {
-    joint: String,
-    at_most: String,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawGeometry {
-    link_radius: Vec<f64>,
-    pad_radius: f64,
-}
-
-fn invalid(file: &str, location: &str, field: &str, message: impl Into<String>) -> HandError {
-    HandError::Invalid {
-        file: file.to_string(),
-        location: location.to_string(),
-        field: field.to_string(),
-        message: message.into(),
-    }
 }
 
 /// Whether a hand name or path is a URDF binding (`*.binding.toml`).
