@@ -238,7 +238,7 @@ fn the_scene_shows_contacts_cones_and_colliding_links() {
     let r = report(&t, &f, 20.0, &g);
     let (nt, nf) = (names(&t), names(&f));
     let o = ContactOptions::default();
-    let prims = grasp_primitives(&t, &[0.0; 2], &f, &[0.0; 2], &g, (&nt, &nf), &r, &o);
+    let prims = grasp_primitives(&t, &[0.0; 2], &f, &[0.0; 2], &g, (&nt, &nf), &r, &o, None);
     let cones: Vec<f64> = prims
         .iter()
         .filter_map(|p| match p {

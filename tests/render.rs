@@ -72,7 +72,7 @@ fn frames() -> Vec<(&'static str, Frame)> {
         ),
         (
             "workspaces",
-            figures::workspaces(&cal.map, &profile, 20_000, 1)
+            figures::workspaces(&hand, &cal.map, &profile, 20_000, 1)
                 .unwrap()
                 .0,
         ),
@@ -80,6 +80,29 @@ fn frames() -> Vec<(&'static str, Frame)> {
             "pose",
             figures::pose(
                 &glovemap::pose::RobotHand::new(&hand).unwrap(),
+                &profile,
+                &cal.map,
+                &test_readings(50.0),
+                50.0,
+            )
+            .unwrap(),
+        ),
+        (
+            // A URDF hand's visual meshes (STL, OBJ, COLLADA boxes on each
+            // link and the palm) drawn instead of capsules.
+            "pose-meshed",
+            figures::pose(
+                &glovemap::pose::RobotHand::drawn(
+                    &glovemap::hand::Hand::load(
+                        PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+                            .join("tests/data/meshed-hand/gripper.binding.toml")
+                            .to_str()
+                            .unwrap(),
+                    )
+                    .unwrap(),
+                    None,
+                )
+                .unwrap(),
                 &profile,
                 &cal.map,
                 &test_readings(50.0),

@@ -364,3 +364,103 @@ fn a_prefix_binds_prefixed_urdf_names() {
     let e = binding_with(&urdf, &|s: String| s).unwrap_err().to_string();
     assert!(e.contains("no link `palm`"), "{e}");
 }
+
+/// Fig. 7 is drawn for the hand asked for: the E3M5's cloud is its own
+/// thumb's workspace (not the 2013 hand's), and the paper's printed ranges,
+/// which are the 2013 hand's Table 2, are refused for another hand.
+#[test]
+fn the_workspace_figure_is_of_the_hand_given() {
+    use glovemap::scene::figures::{self, ShadowLimits};
+    use glovemap::workspace::{Sampling, Workspace};
+    let e3m5 = Hand::load(SHADOW_E3M5).unwrap();
+    let f = figures::robot_workspace(&e3m5, 20_000, 1).unwrap();
+    let cloud = &f.views[0].scene.clouds[0].data.positions;
+    let ws = Workspace::sample(
+        &chain(&e3m5, "thumb").chain,
+        Sampling::Random {
+            samples: 20_000,
+            seed: 1,
+        },
+    );
+    assert_eq!(cloud, &ws.points);
+    assert!(f.title.as_deref().unwrap().contains(SHADOW_E3M5));
+    let old = figures::shadow_workspace(ShadowLimits::Hardware, 20_000, 1).unwrap();
+    assert_ne!(&old.views[0].scene.clouds[0].data.positions, cloud);
+    let dir = tempfile::tempdir().unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_glovemap"))
+        .args(["render", "shadow-workspace", "--hand", SHADOW_E3M5])
+        .args(["--limits", "printed", "--samples", "1000", "--out"])
+        .arg(dir.path().join("w.png"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("Table 2"));
+    assert!(!dir.path().join("w.png").exists());
+}
+
+/// The paper's frame T0 and the J1..J5 correspondence are a convention, not
+/// a property of the robot: the map is affine in the readings (J = A β + c),
+/// so a sign or an offset per joint only re-labels A's rows and c, and a
+/// rigid move of the frame moves both digits alike. A binding that states
+/// neither (T0 = the URDF's palm frame, each map row the robot's own joint)
+/// calibrates a session to the same optimum as the binding that states the
+/// paper's (tested on the generic hand). The calibrator's two priors do read
+/// the convention (the THJ1 floor is on the J5 row "flexion to flexion", and
+/// settling pulls toward the initial map, the profile's gains through the
+/// correspondence), so the optimum is compared without them. The search
+/// itself is not exactly invariant (its starts and its parameter scaling are
+/// set in the model's coordinates): minimax agrees to the calibration bar of
+/// 0.05 mm; least squares, in the robot's own convention, stops 0.05 mm (2 %)
+/// above the paper convention's optimum on this subject, a known gap that
+/// this bound of 0.1 mm records.
+#[test]
+fn the_paper_convention_is_optional_in_a_binding() {
+    use glovemap::calibrate::{calibrate, Metric, Options, Problem};
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/generic-hand");
+    let paper = Hand::load(dir.join("gripper.binding.toml").to_str().unwrap()).unwrap();
+    let binding = std::fs::read_to_string(dir.join("gripper.binding.toml")).unwrap();
+    let start = binding.find("model = [").unwrap();
+    let end = start + binding[start..].find("]\n").unwrap() + 2;
+    let own = format!("{}{}", &binding[..start], &binding[end..]).replace(
+        "palm_in_t0 = { xyz = [36, 0, 0], rpy = [0, 0, 3.141592653589793] }\n",
+        "",
+    );
+    assert!(!own.contains("model") && !own.contains("palm_in_t0"));
+    let urdf = std::fs::read_to_string(dir.join("gripper.urdf")).unwrap();
+    let plain = glovemap::urdf::from_binding(&own, "own.binding.toml", &|_| {
+        Ok((urdf.clone(), "gripper.urdf".into()))
+    })
+    .unwrap();
+    let names: Vec<String> = chain(&plain, "thumb")
+        .chain
+        .joints
+        .iter()
+        .map(|j| j.name.clone())
+        .collect();
+    assert_eq!(names[0], "thumb_yaw");
+    let d = glovemap::sim::simulate_subject(&paper, 3, 1, 1).unwrap();
+    for metric in [Metric::Minimax, Metric::LeastSquares] {
+        let solve = |h: &Hand| {
+            let p = Problem::from_session(h, &d.subject.profile, &d.calibration, "sim").unwrap();
+            let o = Options {
+                keep_thj1: None,
+                settle: false,
+                ..Options::default()
+            };
+            let c = calibrate(&p, &d.subject.profile, metric, &o);
+            assert!(c.outside_cone().is_empty());
+            (c.worst_error_mm, c.rms_error_mm)
+        };
+        let (a, b) = (solve(&paper), solve(&plain));
+        let (x, y) = if metric == Metric::Minimax {
+            (a.0, b.0)
+        } else {
+            (a.1, b.1)
+        };
+        let bar = if metric == Metric::Minimax { 0.05 } else { 0.1 };
+        assert!(
+            (x - y).abs() < bar,
+            "{metric:?}: paper's convention {x}, own {y}"
+        );
+    }
+}

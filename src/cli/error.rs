@@ -110,6 +110,8 @@ from_blamed!(
     glovemap::viewer::ViewError,
     glovemap::files::WriteError,
     glovemap::report::ReportError,
+    glovemap::visual::VisualError,
+    glovemap::pose::DrawnHandError,
 );
 
 impl Blamed for BadInput {

@@ -47,10 +47,16 @@ pub struct RenderArgs {
     /// `pose`: eight raw readings instead of a session grasp (SENSORS order).
     #[arg(long)]
     pub readings: Option<String>,
-    /// Robot hand model for `pose`, `calibration` and `workspaces`: a bundled
+    /// Robot hand model for `pose`, `calibration`, `shadow-workspace` and `workspaces`: a bundled
     /// name (`shadow-e-2013`, `shadow-e3m5`) or a hand file, binding or URDF.
     #[arg(long, default_value = glovemap::hand::SHADOW_E_2013)]
     pub hand: String,
+    /// `pose` and `calibration`: where the URDF's visual meshes are
+    /// (`package://PKG/PATH` is looked up as PKG/PATH and PATH under it);
+    /// without it they are looked for beside the URDF and absent ones drawn as
+    /// capsules, which the caption says.
+    #[arg(long)]
+    pub mesh_dir: Option<PathBuf>,
     /// `shadow-workspace`: the joint ranges.
     #[arg(long, value_enum, default_value_t = LimitsArg::Hardware)]
     pub limits: LimitsArg,
@@ -140,11 +146,23 @@ pub fn build_frame(a: &RenderArgs) -> Result<Frame> {
     let profile = Profile::load(a.glove.as_deref())?;
     let frame = match a.scene {
         SceneArg::HumanWorkspace => figures::human_workspace(a.samples, a.seed)?,
-        SceneArg::ShadowWorkspace => figures::shadow_workspace(a.limits.into(), a.samples, a.seed)?,
+        SceneArg::ShadowWorkspace if a.hand == glovemap::hand::SHADOW_E_2013 => {
+            figures::shadow_workspace(a.limits.into(), a.samples, a.seed)?
+        }
+        SceneArg::ShadowWorkspace => {
+            if a.limits == LimitsArg::Printed {
+                return Err(bad(format!(
+                    "--limits printed: the printed ranges are the paper's Table 2, of {} only; {} is drawn within its hardware limits (leave --limits out)",
+                    glovemap::hand::SHADOW_E_2013,
+                    a.hand
+                )));
+            }
+            figures::robot_workspace(&Hand::load(&a.hand)?, a.samples, a.seed)?
+        }
         SceneArg::Workspaces => {
             let hand = Hand::load(&a.hand)?;
             let cal = calibration_or_default(&a.calibration, &hand, &profile)?;
-            let (f, o) = figures::workspaces(&cal.map, &profile, a.samples, a.seed)?;
+            let (f, o) = figures::workspaces(&hand, &cal.map, &profile, a.samples, a.seed)?;
             eprintln!(
                 "render: overlap {} of {} Shadow voxels ({:.0}%), {} mapped-human voxels ({} mm)",
                 o.both,
@@ -177,7 +195,7 @@ pub fn build_frame(a: &RenderArgs) -> Result<Frame> {
                 }
             };
             figures::pose(
-                &RobotHand::new(&hand)?,
+                &RobotHand::drawn(&hand, a.mesh_dir.as_deref())?,
                 &profile,
                 &cal.map,
                 &readings,
@@ -195,7 +213,12 @@ pub fn build_frame(a: &RenderArgs) -> Result<Frame> {
                     calibrate::calibrate(&problem, &profile, Metric::Minimax, &Options::default())
                 }
             };
-            figures::calibration(&RobotHand::new(&hand)?, &profile, &cal, &session.grasps())?
+            figures::calibration(
+                &RobotHand::drawn(&hand, a.mesh_dir.as_deref())?,
+                &profile,
+                &cal,
+                &session.grasps(),
+            )?
         }
     };
     let mut frame = frame;

@@ -39,6 +39,11 @@ pub struct ViewArgs {
     /// hand file, binding or URDF.
     #[arg(long, default_value = glovemap::hand::SHADOW_E_2013)]
     pub hand: String,
+    /// Where the URDF's visual meshes are (`package://PKG/PATH` is looked up
+    /// as PKG/PATH and PATH under it); without it they are looked for beside
+    /// the URDF and absent ones drawn as capsules.
+    #[arg(long)]
+    pub mesh_dir: Option<PathBuf>,
     /// Start with both workspace clouds (Figs. 5 and 7) shown.
     #[arg(long)]
     pub workspaces: bool,
@@ -83,6 +88,7 @@ pub fn view(a: ViewArgs) -> Result<()> {
         show_workspaces: a.workspaces,
         hide_timings: false,
         hand: Some(a.hand),
+        mesh_dir: a.mesh_dir,
     };
     viewer::run(startup, [a.width, a.height])?;
     Ok(())

@@ -79,6 +79,13 @@ impl Blamed for crate::files::WriteError {
     }
 }
 
+impl Blamed for crate::visual::VisualError {
+    /// A mesh file the user's URDF or mesh directory names.
+    fn blame(&self) -> Blame {
+        Blame::Input
+    }
+}
+
 impl Blamed for crate::stream::StreamSetupError {
     /// A hand or calibration a stream cannot drive safely.
     fn blame(&self) -> Blame {

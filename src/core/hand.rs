@@ -468,6 +468,9 @@ pub struct Hand {
     pub chains: Vec<HandChain>,
     /// The palm's collision box, if the file gives one.
     pub palm_box: Option<PalmBox>,
+    /// The visual meshes the hand's URDF names (hands imported from a URDF
+    /// only; [`crate::visual::load`] reads them).
+    pub visuals: Option<crate::visual::VisualRefs>,
 }
 
 impl Hand {
@@ -737,6 +740,7 @@ fn build_hand(raw: RawHand, file: &str) -> Result<Hand, HandError> {
         palm,
         chains,
         palm_box,
+        visuals: None,
     })
 }
 

@@ -24,4 +24,5 @@ pub mod sim;
 pub mod stream;
 pub mod study;
 pub mod urdf;
+pub mod visual;
 pub mod workspace;

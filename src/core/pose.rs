@@ -31,6 +31,23 @@ pub fn thumb_joints(thumb: &Chain, map: &ThumbMap, beta: &[f64; 4]) -> [f64; 5] 
     out
 }
 
+/// Why a hand cannot be drawn: the hand, or its meshes.
+#[derive(Debug, thiserror::Error)]
+pub enum DrawnHandError {
+    /// The hand has no thumb or first finger of the right shape.
+    #[error(transparent)]
+    Hand(#[from] HandError),
+    /// A visual mesh.
+    #[error(transparent)]
+    Visual(#[from] crate::visual::VisualError),
+}
+
+impl crate::error::Blamed for DrawnHandError {
+    fn blame(&self) -> crate::error::Blame {
+        crate::error::Blame::Input
+    }
+}
+
 /// A robot hand ready to pose: its thumb and first-finger chains, their
 /// hardware joint names and, when the hand file has it, collision geometry.
 #[derive(Debug, Clone)]
@@ -44,6 +61,10 @@ pub struct RobotHand {
     /// Collision geometry for the contact report (`None`: the hand file has
     /// none, and poses carry no contact report).
     pub geometry: Option<GraspGeometry>,
+    /// Visual meshes to draw instead of capsules (read by
+    /// [`crate::visual::load`] and set by whoever draws the hand; the
+    /// kinematics and the contact model never use them).
+    pub visuals: Option<std::sync::Arc<crate::visual::Visuals>>,
     thumb_names: Vec<String>,
     ff_names: Vec<String>,
 }
@@ -69,9 +90,30 @@ impl RobotHand {
             thumb_names: thumb.hardware_names(),
             ff_names: ff.hardware_names(),
             geometry: GraspGeometry::of_hand(hand),
+            visuals: None,
             thumb,
             ff,
         })
+    }
+
+    /// The hand drawn with these visual meshes where they cover a link.
+    pub fn with_visuals(mut self, visuals: crate::visual::Visuals) -> RobotHand {
+        self.visuals = Some(std::sync::Arc::new(visuals));
+        self
+    }
+
+    /// The hand as drawn: with the visual meshes its URDF names read from
+    /// disk ([`crate::visual::load`]: absent files listed, or an error when
+    /// `mesh_dir` is given); a hand without a URDF as it is.
+    pub fn drawn(
+        hand: &Hand,
+        mesh_dir: Option<&std::path::Path>,
+    ) -> Result<RobotHand, DrawnHandError> {
+        let robot = RobotHand::new(hand)?;
+        if hand.visuals.is_none() {
+            return Ok(robot);
+        }
+        Ok(robot.with_visuals(crate::visual::load(hand, mesh_dir)?))
     }
 
     /// The robot's joint names, thumb then first finger.

@@ -23,6 +23,7 @@ use serde::Deserialize;
 
 use crate::files::{read_text, toml_position};
 use crate::hand::{invalid, Hand, HandError, RawBox, RawCoupling, RawGeometry};
+use crate::visual::{Attach, ChainPart, MeshFormat, VisualRef, VisualRefs};
 
 /// The format tag of a binding file.
 pub const BINDING_FORMAT: &str = "glovemap-urdf-binding/1";
@@ -122,29 +123,102 @@ enum Collision {
 /// The default capsule radius of a link without collision data, mm.
 const DEFAULT_RADIUS_MM: f64 = 9.0;
 
-/// A capsule radius for a link from its collision primitives (mm): a
+/// A capsule radius for a link from its collision elements (mm): a
 /// cylinder's, capsule's or sphere's radius, a box's second-largest half
-/// extent (its cross-section); the largest over the link's elements. Meshes
-/// give none (their files are not read).
-fn collision_radius(link: &urdf_rs::Link) -> Option<f64> {
+/// extent (its cross-section), a mesh's convex hull (parry) as the capsule
+/// around it on the link's segment (from the joint to `axis_end`, in the
+/// joint's link frame, where the link sits at `at`); the largest over the
+/// link's elements. A mesh file that is not found (or a URDF not read from
+/// disk) gives none and is listed.
+fn collision_radius(
+    link: &urdf_rs::Link,
+    at: DAffine3,
+    axis_end: DVec3,
+    meshes: &mut CollisionMeshes,
+    mirror: bool,
+) -> Result<Option<f64>, HandError> {
     let mut r: Option<f64> = None;
     for c in &link.collision {
         let v = match &c.geometry {
             urdf_rs::Geometry::Cylinder { radius, .. }
             | urdf_rs::Geometry::Capsule { radius, .. }
-            | urdf_rs::Geometry::Sphere { radius } => Some(*radius),
+            | urdf_rs::Geometry::Sphere { radius } => Some(*radius * 1000.0),
             urdf_rs::Geometry::Box { size } => {
                 let mut h = [size.0[0] / 2.0, size.0[1] / 2.0, size.0[2] / 2.0];
                 h.sort_by(f64::total_cmp);
-                Some(h[1])
+                Some(h[1] * 1000.0)
             }
-            urdf_rs::Geometry::Mesh { .. } => None,
+            urdf_rs::Geometry::Mesh { filename, scale } => {
+                let element = format!("link `{}`", link.name);
+                let place = at * pose_mm(&c.origin, &meshes.urdf_file, &element, mirror)?;
+                hull_radius(meshes, &link.name, filename, scale, place, axis_end, mirror)?
+            }
         };
         if let Some(v) = v.filter(|v| v.is_finite() && *v > 0.0) {
             r = Some(r.map_or(v, |r: f64| r.max(v)));
         }
     }
-    r.map(|m| m * 1000.0)
+    Ok(r)
+}
+
+/// The radius (mm) of the capsule about the segment 0 → `axis_end` that
+/// holds a collision mesh's convex hull, the mesh placed by `place`.
+#[allow(clippy::too_many_arguments)]
+fn hull_radius(
+    meshes: &mut CollisionMeshes,
+    link: &str,
+    filename: &str,
+    scale: &Option<urdf_rs::Vec3>,
+    place: DAffine3,
+    axis_end: DVec3,
+    mirror: bool,
+) -> Result<Option<f64>, HandError> {
+    let element = format!("link `{link}`");
+    if MeshFormat::of(filename).is_none() {
+        return Err(invalid(
+            &meshes.urdf_file,
+            &element,
+            "collision mesh",
+            format!("`{filename}`: unknown mesh format (glovemap reads .stl, .obj and .dae)"),
+        ));
+    }
+    let found = crate::visual::candidates(filename, meshes.dir.as_deref(), None)
+        .into_iter()
+        .find(|p| p.is_file());
+    let Some(path) = found.filter(|_| meshes.dir.is_some()) else {
+        meshes.missing.push(format!("{link}: {filename}"));
+        return Ok(None);
+    };
+    let mesh = crate::visual::read_mesh(&path, link)
+        .map_err(|e| invalid(&meshes.urdf_file, &element, "collision mesh", e.to_string()))?;
+    let s = scale.map_or(DVec3::ONE, |s| DVec3::from_array(s.0))
+        * 1000.0
+        * if mirror {
+            DVec3::new(1.0, -1.0, 1.0)
+        } else {
+            DVec3::ONE
+        };
+    let points: Vec<DVec3> = mesh
+        .positions
+        .iter()
+        .map(|p| place.transform_point3(*p * s))
+        .collect();
+    // The hull's vertices are the extreme points: the capsule that holds
+    // them holds the mesh. Degenerate (flat) meshes keep all their points.
+    let hull = parry3d_f64::transformation::try_convex_hull(&points)
+        .map(|(v, _)| v)
+        .unwrap_or(points);
+    let len2 = axis_end.length_squared();
+    let dist = |p: &DVec3| {
+        let t = if len2 > 0.25 {
+            (p.dot(axis_end) / len2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        (*p - axis_end * t).length()
+    };
+    meshes.used += 1;
+    Ok(hull.iter().map(dist).reduce(f64::max))
 }
 
 /// Whether a hand name or path is a URDF binding (`*.binding.toml`).
@@ -156,10 +230,27 @@ pub fn is_binding(name_or_path: &str) -> bool {
 pub fn load(path: &Path) -> Result<Hand, HandError> {
     let (text, file) = read_text(path).map_err(|(file, source)| HandError::Io { file, source })?;
     let dir = path.parent().unwrap_or(Path::new("."));
-    from_binding(&text, &file, &|urdf: &str| {
-        let p = dir.join(urdf);
-        read_text(&p).map_err(|(file, source)| HandError::Io { file, source })
-    })
+    // The URDF's own folder (meshes are named relative to it): the binding
+    // names the URDF, so it is known before the URDF is read.
+    let raw: Option<String> = toml::from_str::<toml::Value>(&text)
+        .ok()
+        .and_then(|v| v.get("urdf")?.as_str().map(str::to_string));
+    let urdf_dir = raw
+        .as_deref()
+        .and_then(|u| dir.join(u).parent().map(Path::to_path_buf));
+    let mut hand = import(
+        &text,
+        &file,
+        &|urdf: &str| {
+            let p = dir.join(urdf);
+            read_text(&p).map_err(|(file, source)| HandError::Io { file, source })
+        },
+        urdf_dir.as_deref(),
+    )?;
+    if let Some(v) = &mut hand.visuals {
+        v.dir = urdf_dir;
+    }
+    Ok(hand)
 }
 
 /// Reads the URDF a binding names (its path relative to the binding): its
@@ -169,6 +260,17 @@ pub type ReadUrdf<'a> = dyn Fn(&str) -> Result<(String, String), HandError> + 'a
 /// The hand of a binding's text; `read_urdf` reads the URDF it names (a path
 /// relative to the binding) and returns (text, file name for messages).
 pub fn from_binding(text: &str, file: &str, read_urdf: &ReadUrdf<'_>) -> Result<Hand, HandError> {
+    import(text, file, read_urdf, None)
+}
+
+/// [`from_binding`] with the URDF's folder, when it was read from disk: its
+/// collision meshes are then read (as convex hulls) for the capsule radii.
+fn import(
+    text: &str,
+    file: &str,
+    read_urdf: &ReadUrdf<'_>,
+    urdf_dir: Option<&Path>,
+) -> Result<Hand, HandError> {
     let raw: RawBinding = toml::from_str(text).map_err(|e| {
         let (line, column, message) = toml_position(text, &e);
         HandError::Syntax {
@@ -210,6 +312,23 @@ pub fn from_binding(text: &str, file: &str, read_urdf: &ReadUrdf<'_>) -> Result<
             arr(&b.half_extents)
         );
     }
+    let mut visuals: Vec<VisualRef> = Vec::new();
+    let mut meshes = CollisionMeshes {
+        urdf_file: urdf_file.clone(),
+        dir: urdf_dir.map(Path::to_path_buf),
+        used: 0,
+        missing: Vec::new(),
+    };
+    let palm_link = format!("{}{}", raw.prefix, raw.palm);
+    visual_refs_of(
+        &tree,
+        &palm_link,
+        Attach::Palm,
+        DAffine3::IDENTITY,
+        &urdf_file,
+        raw.mirror,
+        &mut visuals,
+    )?;
     for (chain, bound) in [("thumb", &raw.thumb), ("ff", &raw.ff)] {
         let loc = format!("[{chain}]");
         let path = tree.path(
@@ -281,6 +400,12 @@ pub fn from_binding(text: &str, file: &str, read_urdf: &ReadUrdf<'_>) -> Result<
         for j in &path[last + 1..] {
             tip *= origin(j, &urdf_file, raw.mirror)?;
         }
+        let part = if chain == "thumb" {
+            ChainPart::Thumb
+        } else {
+            ChainPart::Ff
+        };
+        chain_visuals(&tree, &path, part, &urdf_file, raw.mirror, &mut visuals)?;
         if !tip.matrix3.abs_diff_eq(glam::DMat3::IDENTITY, 1e-12) {
             return Err(invalid(
                 &urdf_file,
@@ -310,31 +435,27 @@ pub fn from_binding(text: &str, file: &str, read_urdf: &ReadUrdf<'_>) -> Result<
         if let Some(g) = &bound.glove {
             let _ = writeln!(toml, "glove = {g:?}");
         }
-        // Capsule radii: per movable joint, the links it moves up to the
-        // next movable joint.
-        let mut segments: Vec<Vec<&str>> = Vec::new();
-        for j in &path {
-            if !matches!(j.joint_type, urdf_rs::JointType::Fixed) {
-                segments.push(Vec::new());
-            }
-            if let Some(seg) = segments.last_mut() {
-                seg.push(j.child.link.as_str());
+        // Capsule radii: per movable joint, from the collision elements of
+        // the links it moves up to the next movable joint.
+        let lay = layout(&path, &urdf_file, raw.mirror)?;
+        let segments = lay.next.len();
+        let mut from_urdf: Vec<Option<f64>> = vec![None; segments];
+        if raw.collision == Collision::Urdf {
+            for (k, r) in from_urdf.iter_mut().enumerate() {
+                for (_, link, acc) in lay.placed.iter().filter(|p| p.0 == Some(k)) {
+                    let Some(l) = tree.link(link) else {
+                        continue;
+                    };
+                    let axis = lay.next[k].translation;
+                    if let Some(v) = collision_radius(l, *acc, axis, &mut meshes, raw.mirror)? {
+                        *r = Some(r.map_or(v, |r: f64| r.max(v)));
+                    }
+                }
             }
         }
-        let from_urdf: Vec<Option<f64>> = segments
-            .iter()
-            .map(|seg| {
-                if raw.collision == Collision::Binding {
-                    return None;
-                }
-                seg.iter()
-                    .filter_map(|l| tree.link(l).and_then(collision_radius))
-                    .reduce(f64::max)
-            })
-            .collect();
         if bound.geometry.is_some() || from_urdf.iter().any(Option::is_some) {
             if let Some(g) = &bound.geometry {
-                if g.link_radius.len() != segments.len() {
+                if g.link_radius.len() != segments {
                     return Err(invalid(
                         file,
                         &loc,
@@ -342,7 +463,7 @@ pub fn from_binding(text: &str, file: &str, read_urdf: &ReadUrdf<'_>) -> Result<
                         format!(
                             "gives {} radii for {} joints",
                             g.link_radius.len(),
-                            segments.len()
+                            segments
                         ),
                     ));
                 }
@@ -430,7 +551,161 @@ pub fn from_binding(text: &str, file: &str, read_urdf: &ReadUrdf<'_>) -> Result<
             );
         }
     }
-    Hand::parse(&toml, &format!("{file} (with {urdf_file})"))
+    let mut hand = Hand::parse(&toml, &format!("{file} (with {urdf_file})"))?;
+    if meshes.used > 0 {
+        let _ = write!(
+            hand.description,
+            "; capsule radii from {} collision meshes (convex hulls)",
+            meshes.used
+        );
+    }
+    if !meshes.missing.is_empty() {
+        let _ = write!(
+            hand.description,
+            "; {} collision meshes not found (binding radii used): {}",
+            meshes.missing.len(),
+            meshes.missing.join(", ")
+        );
+    }
+    hand.visuals = Some(VisualRefs {
+        urdf: urdf_file,
+        dir: None,
+        refs: visuals,
+    });
+    Ok(hand)
+}
+
+fn movable(j: &urdf_rs::Joint) -> bool {
+    !matches!(j.joint_type, urdf_rs::JointType::Fixed)
+}
+
+/// The visual meshes of the links along a chain's path, each placed in the
+/// chain frame that moves it: `frames[k + 1]` of the chain's forward
+/// kinematics is the link of movable joint `k` times `next[k]` (the fixed
+/// joints after it and the next movable joint's origin, or the tip), so a
+/// link reached from it through fixed joints `acc` is at
+/// `frames[k + 1] · next[k]⁻¹ · acc`. Links before the first movable joint
+/// hang from the palm.
+fn chain_visuals(
+    tree: &Tree<'_>,
+    path: &[&urdf_rs::Joint],
+    part: ChainPart,
+    urdf_file: &str,
+    mirror: bool,
+    out: &mut Vec<VisualRef>,
+) -> Result<(), HandError> {
+    let lay = layout(path, urdf_file, mirror)?;
+    for (k, link, acc) in lay.placed {
+        let (attach, frame) = match k {
+            None => (Attach::Palm, acc),
+            Some(joint) => (
+                Attach::Link { chain: part, joint },
+                lay.next[joint].inverse() * acc,
+            ),
+        };
+        visual_refs_of(tree, link, attach, frame, urdf_file, mirror, out)?;
+    }
+    Ok(())
+}
+
+/// Where the links of a chain's path are: each with the movable joint that
+/// moves it (`None`: before the first, on the palm) and its frame in that
+/// joint's link frame (the palm's for `None`); and for each movable joint,
+/// `next`, from its link frame to the chain's next frame (the fixed joints
+/// after it and the next movable joint's origin, or the tip).
+struct Layout<'r> {
+    placed: Vec<(Option<usize>, &'r str, DAffine3)>,
+    next: Vec<DAffine3>,
+}
+
+fn layout<'r>(
+    path: &[&'r urdf_rs::Joint],
+    urdf_file: &str,
+    mirror: bool,
+) -> Result<Layout<'r>, HandError> {
+    let n = path.iter().filter(|j| movable(j)).count();
+    let mut next = vec![DAffine3::IDENTITY; n];
+    let mut placed = Vec::new();
+    let mut k: Option<usize> = None;
+    let mut acc = DAffine3::IDENTITY;
+    for j in path {
+        let o = origin(j, urdf_file, mirror)?;
+        if movable(j) {
+            if let Some(p) = k {
+                next[p] = acc * o;
+            }
+            k = Some(k.map_or(0, |p| p + 1));
+            acc = DAffine3::IDENTITY;
+        } else {
+            acc *= o;
+        }
+        placed.push((k, j.child.link.as_str(), acc));
+    }
+    if let Some(p) = k {
+        next[p] = acc;
+    }
+    Ok(Layout { placed, next })
+}
+
+/// The collision meshes read for the capsule radii, and those not found.
+struct CollisionMeshes {
+    urdf_file: String,
+    dir: Option<std::path::PathBuf>,
+    used: usize,
+    missing: Vec<String>,
+}
+
+/// A link's mesh visuals (once per link), placed by `frame` (from the attach
+/// frame to the link's); a mesh of a format glovemap cannot read is an error
+/// naming the link.
+fn visual_refs_of(
+    tree: &Tree<'_>,
+    link: &str,
+    attach: Attach,
+    frame: DAffine3,
+    urdf_file: &str,
+    mirror: bool,
+    out: &mut Vec<VisualRef>,
+) -> Result<(), HandError> {
+    if out.iter().any(|v| v.link == link) {
+        return Ok(());
+    }
+    let Some(l) = tree.link(link) else {
+        return Ok(());
+    };
+    let element = format!("link `{link}`");
+    for v in &l.visual {
+        let urdf_rs::Geometry::Mesh { filename, scale } = &v.geometry else {
+            continue;
+        };
+        if MeshFormat::of(filename).is_none() {
+            return Err(invalid(
+                urdf_file,
+                &element,
+                "visual mesh",
+                format!("`{filename}`: unknown mesh format (glovemap reads .stl, .obj and .dae)"),
+            ));
+        }
+        let scale = scale.map_or(DVec3::ONE, |s| DVec3::from_array(s.0));
+        if !(scale.is_finite() && scale.min_element().abs() > 0.0) {
+            return Err(invalid(
+                urdf_file,
+                &element,
+                "visual mesh scale",
+                "must be finite and non-zero",
+            ));
+        }
+        let local = frame * pose_mm(&v.origin, urdf_file, &element, mirror)?;
+        out.push(VisualRef {
+            link: link.to_string(),
+            attach,
+            local,
+            scale,
+            filename: filename.clone(),
+            mirror,
+        });
+    }
+    Ok(())
 }
 
 fn num(v: f64) -> String {
@@ -458,8 +733,18 @@ fn arr(v: &[f64]) -> String {
 /// A joint's origin in mm (mirrored in y for a left hand: xyz (x, −y, z),
 /// rpy (−r, p, −y), which is S R S for S = diag(1, −1, 1)).
 fn origin(j: &urdf_rs::Joint, file: &str, mirror: bool) -> Result<DAffine3, HandError> {
-    let mut xyz = DVec3::from_array(j.origin.xyz.0) * 1000.0;
-    let mut rpy = DVec3::from_array(j.origin.rpy.0);
+    pose_mm(&j.origin, file, &format!("joint `{}`", j.name), mirror)
+}
+
+/// A URDF pose (m) in mm, mirrored in y for a left hand (see [`origin`]).
+fn pose_mm(
+    pose: &urdf_rs::Pose,
+    file: &str,
+    element: &str,
+    mirror: bool,
+) -> Result<DAffine3, HandError> {
+    let mut xyz = DVec3::from_array(pose.xyz.0) * 1000.0;
+    let mut rpy = DVec3::from_array(pose.rpy.0);
     if mirror {
         xyz.y = -xyz.y;
         rpy.x = -rpy.x;
@@ -468,7 +753,7 @@ fn origin(j: &urdf_rs::Joint, file: &str, mirror: bool) -> Result<DAffine3, Hand
     if !(xyz.is_finite() && rpy.is_finite()) {
         return Err(invalid(
             file,
-            &format!("joint `{}`", j.name),
+            element,
             "origin",
             "xyz and rpy must be finite",
         ));

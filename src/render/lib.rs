@@ -22,6 +22,7 @@ use wgpu::util::DeviceExt;
 pub use gpu::{Gpu, GpuError};
 
 use glovemap_core::error::{Blame, Blamed};
+use glovemap_core::visual::TriMesh;
 use glovemap_scene::raster::Canvas;
 use glovemap_scene::{Color, Frame, PointData, Primitive, Scene, View};
 
@@ -157,13 +158,37 @@ fn instance(rot: DMat3, scale: DVec3, origin: DVec3, color: [f32; 4], unlit: boo
     }
 }
 
-/// The unit meshes every primitive is made of.
-#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+/// The unit meshes every primitive is made of, and the scene's own meshes
+/// (by the address of their shared data, see [`Renderer::upload_meshes`]).
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug, PartialOrd, Ord)]
 enum Shape {
     Sphere,
     Cylinder,
     Cone,
     Cube,
+    Custom(usize),
+}
+
+/// The key of a scene mesh.
+fn mesh_key(m: &Arc<TriMesh>) -> usize {
+    Arc::as_ptr(m) as usize
+}
+
+/// A mesh as GPU vertices: flat shaded (three vertices a triangle, each with
+/// the face's normal), as CAD meshes of robot links look right.
+fn flat_vertices(m: &TriMesh) -> (Vec<[f32; 6]>, Vec<u32>) {
+    let mut v = Vec::with_capacity(m.triangles.len() * 3);
+    for t in &m.triangles {
+        let p = t.map(|i| m.positions.get(i as usize).copied().unwrap_or(DVec3::ZERO));
+        let n = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or(DVec3::Z);
+        for q in p {
+            v.push([
+                q.x as f32, q.y as f32, q.z as f32, n.x as f32, n.y as f32, n.z as f32,
+            ]);
+        }
+    }
+    let i = (0..v.len() as u32).collect();
+    (v, i)
 }
 
 const SHAPES: [Shape; 4] = [Shape::Sphere, Shape::Cylinder, Shape::Cone, Shape::Cube];
@@ -172,6 +197,14 @@ const SHAPES: [Shape; 4] = [Shape::Sphere, Shape::Cylinder, Shape::Cone, Shape::
 fn expand(p: &Primitive, color: Color, unlit: bool, out: &mut Vec<(Shape, MeshInstance, DVec3)>) {
     let c = linear(color);
     match *p {
+        Primitive::Mesh { ref mesh, pose, .. } => {
+            let (lo, hi) = mesh.bounds();
+            out.push((
+                Shape::Custom(mesh_key(mesh)),
+                instance(pose.matrix3, DVec3::ONE, pose.translation, c, unlit),
+                pose.transform_point3((lo + hi) * 0.5),
+            ));
+        }
         Primitive::Sphere { center, radius, .. } => out.push((
             Shape::Sphere,
             instance(DMat3::IDENTITY, DVec3::splat(radius), center, c, unlit),
@@ -305,6 +338,8 @@ pub struct Renderer {
     modules: (wgpu::ShaderModule, wgpu::ShaderModule, wgpu::ShaderModule),
     pipelines: HashMap<u32, Pipelines>,
     meshes: HashMap<Shape, GpuMesh>,
+    /// The scene meshes on the GPU, while their data lives.
+    custom: HashMap<usize, (Weak<TriMesh>, GpuMesh)>,
     clouds: HashMap<usize, CachedCloud>,
 }
 
@@ -385,7 +420,7 @@ impl Renderer {
                 Shape::Sphere => mesh::sphere(24, 16),
                 Shape::Cylinder => mesh::cylinder(24),
                 Shape::Cone => mesh::cone(24),
-                Shape::Cube => mesh::cube(),
+                Shape::Cube | Shape::Custom(_) => mesh::cube(),
             };
             meshes.insert(
                 s,
@@ -411,7 +446,57 @@ impl Renderer {
             modules,
             pipelines: HashMap::new(),
             meshes,
+            custom: HashMap::new(),
             clouds: HashMap::new(),
+        }
+    }
+
+    /// Puts the scene's meshes on the GPU (once for as long as their data
+    /// lives) and drops those whose data is gone.
+    fn upload_meshes(&mut self, device: &wgpu::Device, s: &Scene) {
+        self.custom.retain(|_, (w, _)| w.strong_count() > 0);
+        for p in s.primitives.iter().chain(s.colored.iter().map(|(p, _)| p)) {
+            let Primitive::Mesh { mesh, .. } = p else {
+                continue;
+            };
+            let key = mesh_key(mesh);
+            let fresh = self
+                .custom
+                .get(&key)
+                .is_none_or(|(w, _)| w.upgrade().is_none_or(|d| !Arc::ptr_eq(&d, mesh)));
+            if fresh {
+                let (v, i) = flat_vertices(mesh);
+                self.custom.insert(
+                    key,
+                    (
+                        Arc::downgrade(mesh),
+                        GpuMesh {
+                            vertices: device.create_buffer_init(
+                                &wgpu::util::BufferInitDescriptor {
+                                    label: Some("scene mesh vertices"),
+                                    contents: bytemuck::cast_slice(&v),
+                                    usage: wgpu::BufferUsages::VERTEX,
+                                },
+                            ),
+                            indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                                label: Some("scene mesh indices"),
+                                contents: bytemuck::cast_slice(&i),
+                                usage: wgpu::BufferUsages::INDEX,
+                            }),
+                            count: i.len() as u32,
+                        },
+                    ),
+                );
+            }
+        }
+    }
+
+    /// The GPU mesh of a shape (a scene mesh uploaded by
+    /// [`Renderer::upload_meshes`]).
+    fn gpu_mesh(&self, shape: &Shape) -> Option<&GpuMesh> {
+        match shape {
+            Shape::Custom(k) => self.custom.get(k).map(|(_, m)| m),
+            s => self.meshes.get(s),
         }
     }
 
@@ -592,7 +677,9 @@ impl Renderer {
             }
             pass.set_pipeline(&p.opaque);
             for (shape, buf, n) in &vb.opaque {
-                let m = &self.meshes[shape];
+                let Some(m) = self.gpu_mesh(shape) else {
+                    continue;
+                };
                 pass.set_vertex_buffer(0, m.vertices.slice(..));
                 pass.set_vertex_buffer(1, buf.slice(..));
                 pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
@@ -612,7 +699,9 @@ impl Renderer {
                 pass.set_pipeline(&p.translucent);
                 pass.set_vertex_buffer(1, buf.slice(..));
                 for (k, shape) in shapes.iter().enumerate() {
-                    let m = &self.meshes[shape];
+                    let Some(m) = self.gpu_mesh(shape) else {
+                        continue;
+                    };
                     pass.set_vertex_buffer(0, m.vertices.slice(..));
                     pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
                     pass.draw_indexed(0..m.count, 0, k as u32..k as u32 + 1);
@@ -637,6 +726,7 @@ impl Renderer {
         width: u32,
         height: u32,
     ) -> ViewBuffers {
+        self.upload_meshes(device, &v.scene);
         let [fx, fy, fw, fh] = v.rect;
         let x = (fx * width as f64).round();
         let y = (fy * height as f64).round();
@@ -676,6 +766,7 @@ impl Renderer {
                 | Primitive::Sphere { role, .. }
                 | Primitive::Arrow { role, .. }
                 | Primitive::Cone { role, .. }
+                | Primitive::Mesh { role, .. }
                 | Primitive::Block { role, .. } => *role,
             };
             expand(p, role.color(), false, &mut items);
@@ -696,7 +787,9 @@ impl Renderer {
                 usage: wgpu::BufferUsages::VERTEX,
             })
         };
-        let opaque: Vec<(Shape, wgpu::Buffer, u32)> = SHAPES
+        let mut shapes: Vec<Shape> = by_shape.keys().copied().collect();
+        shapes.sort();
+        let opaque: Vec<(Shape, wgpu::Buffer, u32)> = shapes
             .iter()
             .filter_map(|s| {
                 let list = by_shape.get(s)?;

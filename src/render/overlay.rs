@@ -70,9 +70,12 @@ pub fn draw(canvas: &mut Canvas, frame: &Frame) {
             }
         }
         if let Some(cap) = &v.caption {
-            let text = cap.to_uppercase();
-            let (tx, ty) = (x0 as i64 + 4 * s, y0 as i64 + 4 * s);
-            boxed_text(canvas, tx, ty, &text, s, INK);
+            // One line each, top left down.
+            for (k, line) in cap.lines().enumerate() {
+                let text = line.to_uppercase();
+                let (tx, ty) = (x0 as i64 + 4 * s, y0 as i64 + 4 * s + 11 * s * k as i64);
+                boxed_text(canvas, tx, ty, &text, s, INK);
+            }
         }
     }
     if let Some(t) = &frame.title {

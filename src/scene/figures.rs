@@ -128,7 +128,7 @@ fn frame_of(scene: Scene, camera: Camera, title: &str, legend: Option<Legend>) -
 /// A workspace figure: a hand's thumb-tip cloud coloured by height, with the
 /// thumb at mid-range, a ground grid, the axes and a height legend.
 fn workspace_figure(
-    hand_name: &str,
+    hand: &Hand,
     role: Role,
     radii: &[f64],
     title: &str,
@@ -136,8 +136,7 @@ fn workspace_figure(
     seed: u64,
 ) -> Result<Frame, SceneError> {
     check_samples(samples)?;
-    let hand = Hand::load(hand_name)?;
-    let thumb = thumb_of(&hand)?;
+    let thumb = thumb_of(hand)?;
     let ws = Workspace::sample(thumb, Sampling::Random { samples, seed });
     let (mut s, range) = cloud_scene(&ws, size_for(samples));
     let names: Vec<String> = thumb.joints.iter().map(|j| j.name.clone()).collect();
@@ -173,7 +172,7 @@ fn workspace_figure(
 /// thumb at mid-range.
 pub fn human_workspace(samples: usize, seed: u64) -> Result<Frame, SceneError> {
     workspace_figure(
-        glovemap_core::hand::HUMAN_THUMB,
+        &Hand::load(glovemap_core::hand::HUMAN_THUMB)?,
         Role::Human,
         &[8.0, 8.0, 7.0, 6.0],
         "Fig. 5: human-thumb tip workspace",
@@ -194,10 +193,29 @@ pub fn shadow_workspace(
         ShadowLimits::Hardware => (glovemap_core::hand::SHADOW_E_2013, "hardware limits"),
     };
     workspace_figure(
-        name,
+        &Hand::load(name)?,
         Role::Robot,
         &[8.0, 8.0, 8.0, 7.0, 6.5],
         &format!("Fig. 7: Shadow thumb-tip workspace, {what}"),
+        samples,
+        seed,
+    )
+}
+
+/// Fig. 7 for any robot hand: its thumb's tip workspace within its hardware
+/// limits, coloured by height, the thumb at mid-range drawn with the hand's
+/// own capsule radii.
+pub fn robot_workspace(hand: &Hand, samples: usize, seed: u64) -> Result<Frame, SceneError> {
+    let radii = hand
+        .chain("thumb")?
+        .geometry
+        .as_ref()
+        .map_or_else(|| vec![8.0, 8.0, 8.0, 7.0, 6.5], |g| g.link_radius.clone());
+    workspace_figure(
+        hand,
+        Role::Robot,
+        &radii,
+        &format!("Thumb-tip workspace of {}, hardware limits", hand.name),
         samples,
         seed,
     )
@@ -209,6 +227,7 @@ pub fn shadow_workspace(
 /// 255 counts), mapped by `map`, clamped to the hardware limits, through the
 /// Shadow's kinematics.
 pub fn mapped_human_workspace(
+    robot: &Hand,
     map: &ThumbMap,
     profile: &Profile,
     samples: usize,
@@ -217,8 +236,7 @@ pub fn mapped_human_workspace(
     check_samples(samples)?;
     let human = Hand::load(glovemap_core::hand::HUMAN_THUMB)?;
     let human = thumb_of(&human)?;
-    let shadow = Hand::load(glovemap_core::hand::SHADOW_E_2013)?;
-    let shadow = thumb_of(&shadow)?;
+    let shadow = thumb_of(robot)?;
     let q = Workspace::sample(human, Sampling::Random { samples, seed });
     let cal = THUMB_SENSORS.map(|s| profile.cal(s));
     Ok(q.joints
@@ -273,16 +291,16 @@ impl Overlap {
 /// (hardware limits) and the human's through `map`, coloured by where they
 /// overlap (5 mm voxels).
 pub fn workspaces(
+    hand: &Hand,
     map: &ThumbMap,
     profile: &Profile,
     samples: usize,
     seed: u64,
 ) -> Result<(Frame, Overlap), SceneError> {
     check_samples(samples)?;
-    let hand = Hand::load(glovemap_core::hand::SHADOW_E_2013)?;
-    let thumb = thumb_of(&hand)?;
+    let thumb = thumb_of(hand)?;
     let ws = Workspace::sample(thumb, Sampling::Random { samples, seed });
-    let mapped = mapped_human_workspace(map, profile, samples, seed.wrapping_add(1))?;
+    let mapped = mapped_human_workspace(hand, map, profile, samples, seed.wrapping_add(1))?;
     let cell = 5.0;
     let vs = voxels(&ws.points, cell);
     let vm = voxels(&mapped, cell);
@@ -422,6 +440,7 @@ pub fn robot_grasp(
             robot.names(),
             &r,
             &o,
+            robot.visuals.as_deref(),
         ),
         ..Scene::default()
     };
@@ -439,13 +458,17 @@ pub fn robot_grasp(
             color: Role::Colliding.color(),
         });
     }
-    let caption = format!(
+    let mut caption = format!(
         "{} mm: {:.1} mm apart, {:.0} deg, {}",
         glovemap_core::glove::fmt_num(object_mm),
         r.tip_distance_mm,
         r.normal_angle_deg,
         r.outcome.name()
     );
+    if let Some(note) = robot.visuals.as_ref().and_then(|v| v.note()) {
+        caption.push('\n');
+        caption.push_str(&note);
+    }
     Ok(RobotGrasp {
         scene: s,
         caption,
@@ -615,10 +638,15 @@ pub fn calibration(
     Ok(Frame {
         views,
         title: Some(format!(
-            "Calibration ({}): worst {:.2} mm, rms {:.2} mm",
+            "Calibration ({}): worst {:.2} mm, rms {:.2} mm{}",
             cal.metric.name(),
             cal.worst_error_mm,
-            cal.rms_error_mm
+            cal.rms_error_mm,
+            robot
+                .visuals
+                .as_ref()
+                .and_then(|v| v.note())
+                .map_or(String::new(), |n| format!("; {n}"))
         )),
         legend: None,
         background: BACKGROUND,

@@ -8,10 +8,13 @@
 pub mod figures;
 pub mod raster;
 
-use glam::DVec3;
+use std::sync::Arc;
+
+use glam::{DAffine3, DVec3};
 
 use glovemap_core::contact::{ContactOptions, ContactReport, GraspGeometry};
 use glovemap_core::kinematics::Chain;
+use glovemap_core::visual::{Attach, ChainPart, TriMesh, Visuals};
 
 /// Colours by role, so that every view uses the same legend.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -85,6 +88,17 @@ pub enum Primitive {
         /// Colour role.
         role: Role,
     },
+    /// A triangle mesh (a link's visual from its URDF) placed by `pose`.
+    Mesh {
+        /// The mesh, mm in its own frame.
+        mesh: Arc<TriMesh>,
+        /// Its pose (a proper rigid motion; mirroring is in the vertices).
+        pose: DAffine3,
+        /// Colour role.
+        role: Role,
+        /// What it is (`thumb THJ2: thmiddle`).
+        label: String,
+    },
     /// A box: centre, unit axis of its length, length and square width.
     Block {
         /// Centre.
@@ -113,6 +127,20 @@ pub fn chain_primitives(
     colliding: &[String],
     names: &[String],
 ) -> Vec<Primitive> {
+    meshed_chain_primitives(chain, q, radii, role, colliding, names, None)
+}
+
+/// [`chain_primitives`] with visual meshes: a link that has meshes (the
+/// chain being `part` of the hand) is drawn by them, the others as capsules.
+pub fn meshed_chain_primitives(
+    chain: &Chain,
+    q: &[f64],
+    radii: &[f64],
+    role: Role,
+    colliding: &[String],
+    names: &[String],
+    visuals: Option<(&Visuals, ChainPart)>,
+) -> Vec<Primitive> {
     let pose = chain.forward(q);
     let mut out = Vec::new();
     for j in 0..chain.dof() {
@@ -123,6 +151,24 @@ pub fn chain_primitives(
             .get(j)
             .cloned()
             .unwrap_or_else(|| chain.joints[j].name.clone());
+        if let Some((v, part)) = visuals {
+            let at = Attach::Link {
+                chain: part,
+                joint: j,
+            };
+            if v.covers(at) {
+                let hit = colliding.contains(&name);
+                for m in v.meshes.iter().filter(|m| m.attach == at) {
+                    out.push(Primitive::Mesh {
+                        mesh: m.mesh.clone(),
+                        pose: pose.frames[j + 1] * m.local,
+                        role: if hit { Role::Colliding } else { role },
+                        label: format!("{} {name}: {}", chain.name, m.link),
+                    });
+                }
+                continue;
+            }
+        }
         out.push(Primitive::Sphere {
             center: a,
             radius: r * 1.05,
@@ -142,9 +188,10 @@ pub fn chain_primitives(
     out
 }
 
-/// Everything of one grasp: both chains (colliding links highlighted), the
-/// object, pad normals, contact points and friction cones coloured by whether the
-/// squeeze line stays inside.
+/// Everything of one grasp: both chains (colliding links highlighted; drawn
+/// by their visual meshes where `visuals` has them, with the palm's), the
+/// object, pad normals, contact points and friction cones coloured by whether
+/// the squeeze line stays inside.
 #[allow(clippy::too_many_arguments)]
 pub fn grasp_primitives(
     thumb: &Chain,
@@ -155,28 +202,43 @@ pub fn grasp_primitives(
     names: (&[String], &[String]),
     report: &ContactReport,
     o: &ContactOptions,
+    visuals: Option<&Visuals>,
 ) -> Vec<Primitive> {
     let colliding: Vec<String> = report
         .collisions
         .iter()
         .map(|c| c.thumb_link.clone())
         .collect();
-    let mut out = chain_primitives(
+    let mut out = meshed_chain_primitives(
         thumb,
         qt,
         &geo.thumb.link_radius,
         Role::Robot,
         &colliding,
         names.0,
+        visuals.map(|v| (v, ChainPart::Thumb)),
     );
-    out.extend(chain_primitives(
+    out.extend(meshed_chain_primitives(
         finger,
         qf,
         &geo.finger.link_radius,
         Role::Robot,
         &[],
         names.1,
+        visuals.map(|v| (v, ChainPart::Ff)),
     ));
+    for m in visuals
+        .iter()
+        .flat_map(|v| v.meshes.iter())
+        .filter(|m| m.attach == Attach::Palm)
+    {
+        out.push(Primitive::Mesh {
+            mesh: m.mesh.clone(),
+            pose: m.local,
+            role: Role::Robot,
+            label: format!("palm: {}", m.link),
+        });
+    }
     out.push(Primitive::Block {
         center: v(report.object.center),
         axis: v(report.object.axis),
@@ -575,6 +637,17 @@ impl Scene {
                 } => {
                     let r = DVec3::splat(length.max(*width) * 0.5);
                     pts.extend([*center - r, *center + r]);
+                }
+                Primitive::Mesh { mesh, pose, .. } => {
+                    let (lo, hi) = mesh.bounds();
+                    for k in 0..8 {
+                        let c = DVec3::new(
+                            if k & 1 == 0 { lo.x } else { hi.x },
+                            if k & 2 == 0 { lo.y } else { hi.y },
+                            if k & 4 == 0 { lo.z } else { hi.z },
+                        );
+                        pts.push(pose.transform_point3(c));
+                    }
                 }
             }
         }

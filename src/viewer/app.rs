@@ -95,6 +95,9 @@ pub struct Startup {
     pub hide_timings: bool,
     /// The robot hand (a bundled name or a path; `None`: `shadow-e-2013`).
     pub hand: Option<String>,
+    /// Where the URDF's visual meshes are (`None`: beside the URDF, absent
+    /// ones drawn as capsules).
+    pub mesh_dir: Option<PathBuf>,
 }
 
 type Job = Receiver<Result<(Calibration, Vec<f64>), String>>;
@@ -207,7 +210,7 @@ impl ViewerApp {
                 .as_deref()
                 .unwrap_or(glovemap_core::hand::SHADOW_E_2013),
         )?;
-        let shadow = RobotHand::new(&hand)?;
+        let shadow = RobotHand::drawn(&hand, s.mesh_dir.as_deref())?;
         let profile = Profile::load(s.glove.as_deref())?;
         let (session, session_name) = match &s.session {
             Some(p) => (Session::from_file(p)?, p.display().to_string()),
@@ -574,6 +577,7 @@ impl ViewerApp {
 
     fn clouds(&mut self) -> &(PointCloud, PointCloud) {
         let n = self.workspace_samples;
+        let hand = &self.hand;
         self.clouds.get_or_insert_with(|| {
             let pick = |f: Result<Frame, figures::SceneError>| {
                 f.ok()
@@ -588,7 +592,11 @@ impl ViewerApp {
             };
             (
                 pick(figures::human_workspace(n, 1)),
-                pick(figures::shadow_workspace(ShadowLimits::Hardware, n, 1)),
+                pick(if hand.name == glovemap_core::hand::SHADOW_E_2013 {
+                    figures::shadow_workspace(ShadowLimits::Hardware, n, 1)
+                } else {
+                    figures::robot_workspace(hand, n, 1)
+                }),
             )
         })
     }
@@ -597,6 +605,7 @@ impl ViewerApp {
         let key = self.map.params();
         if self.mapped.as_ref().is_none_or(|(k, _)| *k != key) {
             let pts = figures::mapped_human_workspace(
+                &self.hand,
                 &self.map,
                 &self.profile,
                 self.workspace_samples,

@@ -19,6 +19,9 @@ pub enum ViewError {
     /// The robot hand would not load.
     #[error(transparent)]
     Hand(#[from] glovemap_core::hand::HandError),
+    /// The hand's visual meshes would not load.
+    #[error(transparent)]
+    Drawn(#[from] glovemap_core::pose::DrawnHandError),
     /// A glove profile or session file is bad.
     #[error(transparent)]
     Glove(#[from] glovemap_core::glove::GloveError),
@@ -56,6 +59,7 @@ impl glovemap_core::error::Blamed for ViewError {
         use glovemap_core::error::Blame;
         match self {
             ViewError::Hand(e) => e.blame(),
+            ViewError::Drawn(e) => e.blame(),
             ViewError::Glove(e) => e.blame(),
             ViewError::Calibration(e) => e.blame(),
             ViewError::Address(e) => e.blame(),
