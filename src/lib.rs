@@ -100,8 +100,8 @@
 
 pub use glovemap_core as core;
 pub use glovemap_core::{
-    assets, calibrate, contact, error, evaluate, files, glove, hand, kinematics, mapping, pinch,
-    pose, sim, stream, study, urdf, visual, workspace,
+    assets, calibrate, contact, cyberglove, error, evaluate, files, glove, hand, kinematics,
+    mapping, pinch, pose, sim, stream, study, urdf, visual, workspace,
 };
 pub use glovemap_io as io;
 pub use glovemap_render as render;

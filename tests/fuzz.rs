@@ -73,6 +73,37 @@ proptest! {
     }
 
     #[test]
+    fn glove_bytes(bytes in proptest::collection::vec(any::<u8>(), 0..400)) {
+        fuzz_checks::glove_bytes(&bytes);
+    }
+
+    /// Valid records (22 sensors, status byte) with bytes replaced,
+    /// inserted or removed: the torn records a real line gives.
+    #[test]
+    fn glove_records_mutated(
+        edits in proptest::collection::vec((0usize..300, any::<u8>(), 0u8..3), 0..10),
+    ) {
+        let mut b = vec![1u8, 1];
+        for k in 0..10u8 {
+            b.push(b'S');
+            b.extend((0..22u8).map(|i| 1 + (i * 11 + k * 7) % 254));
+            b.extend([0b101, 0]);
+        }
+        for (at, byte, op) in edits {
+            let at = (2 + at).min(b.len());
+            match op {
+                0 if at < b.len() => b[at] = byte,
+                1 => b.insert(at, byte),
+                _ if at < b.len() => {
+                    b.remove(at);
+                }
+                _ => {}
+            }
+        }
+        fuzz_checks::glove_bytes(&b);
+    }
+
+    #[test]
     fn stream_pipeline(
         map in proptest::collection::vec(any::<u8>(), 17 * 8 + 11),
         lines in proptest::collection::vec(

@@ -22,9 +22,11 @@ pub struct StreamArgs {
     /// Robot hand model (limits, speeds, couplings).
     #[arg(long, default_value = glovemap::hand::SHADOW_E_2013)]
     pub hand: String,
-    /// `-` (stdin), `udp://127.0.0.1:PORT`, or a session file replayed in real time.
-    /// Frames: CSV lines under a header of the session's sensor names, or JSON
-    /// objects keyed by sensor name; `t_s` and `seq` are optional.
+    /// `-` (stdin), `udp://127.0.0.1:PORT`, a CyberGlove II on its serial port
+    /// (`serial:///dev/ttyUSB0`, Bluetooth `serial:///dev/rfcomm0`; options
+    /// `?mode=stream|poll&hz=100`), or a session file replayed in real time.
+    /// Text frames: CSV lines under a header of the session's sensor names, or
+    /// JSON objects keyed by sensor name; `t_s` and `seq` are optional.
     #[arg(long, default_value = "-")]
     pub input: String,
     /// `-` (stdout) or `udp://HOST:PORT`: one JSON command per line/datagram.
@@ -112,6 +114,8 @@ pub fn stream(a: StreamArgs) -> Result<()> {
             )));
         }
         Source::Udp(addr)
+    } else if a.input.starts_with("serial://") {
+        Source::Serial(io::parse_serial("--input", &a.input).map_err(|e| bad(e.to_string()))?)
     } else {
         let session = Session::from_file(std::path::Path::new(&a.input))?;
         // Checked here so that a bad time stamp names the file.
@@ -162,6 +166,21 @@ pub fn stream(a: StreamArgs) -> Result<()> {
     };
     let mut summary = io::run(pipeline, source, sink, &loop_options, &signals)?;
     eprint!("{}", stats_text(&summary.counters, &summary.latency));
+    if let Some(g) = &summary.serial {
+        eprintln!(
+            "stream: glove: {} records, {} torn, {} unterminated, {} with an error inside, {} error replies, {} bytes skipped, {} with the wrist light off, {} unplugged; {} connections, {} reconnects",
+            g.parser.records,
+            g.parser.short,
+            g.parser.unterminated,
+            g.parser.error_inside,
+            g.parser.replies,
+            g.parser.skipped,
+            g.light_off,
+            g.unplugged,
+            g.connections,
+            g.reconnects
+        );
+    }
     if summary.tee_failed > 0 {
         eprintln!(
             "stream: warning: {} frame(s) could not be sent to --tee",
@@ -187,6 +206,19 @@ pub fn stream(a: StreamArgs) -> Result<()> {
             "latency_us": { "p50": pct(0), "p90": pct(1), "p99": pct(2), "max": pct(3) },
             "ended_by": summary.ended_by.name(),
             "tee_failed": summary.tee_failed,
+            "glove": summary.serial.map(|g| serde_json::json!({
+                "sensors": g.sensors,
+                "records": g.parser.records,
+                "torn": g.parser.short,
+                "unterminated": g.parser.unterminated,
+                "error_inside": g.parser.error_inside,
+                "error_replies": g.parser.replies,
+                "bytes_skipped": g.parser.skipped,
+                "light_off": g.light_off,
+                "unplugged": g.unplugged,
+                "connections": g.connections,
+                "reconnects": g.reconnects,
+            })),
         });
         glovemap::files::write_atomic(path, serde_json::to_string_pretty(&j)?.as_bytes())?;
     }

@@ -11,6 +11,7 @@ pub mod assets;
 pub mod calibrate;
 mod conic;
 pub mod contact;
+pub mod cyberglove;
 pub mod error;
 pub mod evaluate;
 pub mod files;

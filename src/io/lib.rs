@@ -12,6 +12,10 @@ use std::sync::mpsc::{self, Receiver, RecvTimeoutError, SyncSender};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+pub mod serial;
+
+pub use serial::{parse_serial, SerialCounts, SerialMode, SerialSpec};
+
 use glovemap_core::glove::{Session, SENSORS};
 use glovemap_core::stream::{
     Command, Counters, DropReason, FrameParser, GloveFrame, Latencies, Parsed, Pipeline,
@@ -58,6 +62,9 @@ pub enum StreamError {
         /// What is wrong.
         why: String,
     },
+    /// A glove the serial driver cannot use.
+    #[error("{0}")]
+    Glove(String),
     /// A socket or pipe failed.
     #[error("{what}")]
     Io {
@@ -107,6 +114,8 @@ pub enum Source {
         /// Replay without sleeping.
         fast: bool,
     },
+    /// A CyberGlove on a serial port (reopened when it goes away).
+    Serial(SerialSpec),
 }
 
 /// Where commands go.
@@ -139,6 +148,8 @@ enum Msg {
     /// A line that is not text or is longer than [`MAX_LINE`]: malformed.
     Bad,
     Frame(GloveFrame, f64, Instant),
+    /// Nothing: a source checking that the loop still listens.
+    Tick,
     End,
     Failed(StreamError),
 }
@@ -148,8 +159,13 @@ fn spawn_source(
     start: Instant,
     tx: SyncSender<Msg>,
     overflow: Arc<AtomicU64>,
+    serial_stats: Option<(Arc<serial::SerialStats>, bool)>,
 ) -> Result<(), StreamError> {
     match src {
+        Source::Serial(spec) => {
+            let (stats, verbose) = serial_stats.unwrap_or_default();
+            serial::spawn(spec, start, tx, stats, verbose);
+        }
         Source::Stdin => {
             std::thread::spawn(move || {
                 let stdin = std::io::stdin();
@@ -445,6 +461,9 @@ pub struct Summary {
     pub tee_failed: u64,
     /// Why the input failed, when it did ([`EndedBy::InputFailed`]).
     pub failure: Option<StreamError>,
+    /// A serial glove's counters (records, torn records, error replies,
+    /// wrist light off, reconnects), for a serial input.
+    pub serial: Option<SerialCounts>,
 }
 
 /// Why a stream ended.
@@ -522,7 +541,15 @@ pub fn run(
         names: pipeline.chains().names.clone(),
         closed: false,
     };
-    spawn_source(source, start, tx, overflow.clone())?;
+    let serial_stats =
+        matches!(source, Source::Serial(_)).then(|| Arc::new(serial::SerialStats::default()));
+    spawn_source(
+        source,
+        start,
+        tx,
+        overflow.clone(),
+        serial_stats.clone().map(|s| (s, options.verbose)),
+    )?;
     let mut parser = FrameParser::new();
     let mut summary = Summary::default();
     let mut last_valid = Instant::now();
@@ -565,6 +592,7 @@ pub fn run(
                 match m {
                     Msg::End => return Ok(true),
                     Msg::Failed(e) => return Err(e),
+                    Msg::Tick => {}
                     Msg::Bad => summary
                         .counters
                         .count(&Parsed::Dropped(DropReason::Malformed)),
@@ -726,6 +754,7 @@ pub fn run(
     summary
         .counters
         .drop_valid_n(DropReason::Stale, turned_away);
+    summary.serial = serial_stats.map(|s| s.counts());
     Ok(summary)
 }
 

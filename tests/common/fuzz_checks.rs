@@ -155,3 +155,50 @@ pub fn stream(bytes: &[u8]) {
         last = Some((c.t_s, c.joints));
     }
 }
+
+/// The CyberGlove record parser on any bytes (the first two choose the
+/// sensor count and the status byte): never panics; every record it returns
+/// has exactly the glove's sensor bytes, none 0, and the status byte when
+/// asked; its counters add up to what it returned; fed byte by byte or in
+/// one piece, it says the same.
+pub fn glove_bytes(bytes: &[u8]) {
+    use glovemap::cyberglove::{Event, Parser};
+    let sensors = if bytes.first().is_some_and(|b| b & 1 == 1) {
+        22
+    } else {
+        18
+    };
+    let status = bytes.get(1).is_some_and(|b| b & 1 == 1);
+    let data = bytes.get(2..).unwrap_or(&[]);
+    let mut p = Parser::new(sensors, status);
+    let mut out = Vec::new();
+    p.feed(data, &mut out);
+    let mut one = Parser::new(sensors, status);
+    let mut byte_by_byte = Vec::new();
+    for &b in data {
+        if let Some(e) = one.push(b) {
+            byte_by_byte.push(e);
+        }
+    }
+    assert_eq!(out, byte_by_byte);
+    let (mut recs, mut broken, mut replies) = (0u64, 0u64, 0u64);
+    for e in &out {
+        match e {
+            Event::Record(r) => {
+                recs += 1;
+                assert_eq!(r.sensors.len(), sensors);
+                assert!(r.sensors.iter().all(|&b| b != 0));
+                assert_eq!(r.status.is_some(), status);
+                let idx = glovemap::cyberglove::sensor_indices(sensors).unwrap();
+                let v = glovemap::cyberglove::readings(r, &idx).unwrap();
+                assert!(v.iter().all(|x| (1.0..=255.0).contains(x)));
+            }
+            Event::Broken(_) => broken += 1,
+            Event::Reply(_) => replies += 1,
+        }
+    }
+    let c = p.counts();
+    assert_eq!(c.records, recs);
+    assert_eq!(c.short + c.unterminated + c.error_inside, broken);
+    assert_eq!(c.replies, replies);
+}

@@ -1,0 +1,407 @@
+//! A CyberGlove II on its serial port (`serial:///dev/ttyUSB0`, a Bluetooth
+//! glove as `/dev/rfcomm0`): 115200 8N1 raw, `?S` for the sensor count, the
+//! sample period, the status byte, then streamed (`S`) or polled (`G`)
+//! records through [`glovemap_core::cyberglove::Parser`] into glove frames.
+//! The port is reopened when it goes away (an unplugged USB adapter, a
+//! Bluetooth link lost) without ending the stream: the watchdog holds the
+//! robot meanwhile. Everything is counted ([`SerialCounts`]).
+
+use std::io::{Read, Write};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::mpsc::SyncSender;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use glovemap_core::cyberglove::{self, command, Event, Parser, ParserCounts};
+use glovemap_core::stream::GloveFrame;
+
+use crate::{Msg, StreamError};
+
+/// How records are asked for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SerialMode {
+    /// The glove streams at its sample period (`S`): Shadow's driver's way.
+    Stream,
+    /// One `G` per period: slower, but every record answers a request.
+    Poll,
+}
+
+/// A serial glove input: `serial://PATH[?mode=stream|poll&hz=N]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SerialSpec {
+    /// The device (`/dev/ttyUSB0`, `/dev/rfcomm0`).
+    pub path: String,
+    /// Streamed or polled.
+    pub mode: SerialMode,
+    /// Records per second (the glove's sample period, or the polling rate).
+    pub hz: f64,
+}
+
+/// Parses `serial://PATH[?mode=stream|poll&hz=N]` (default: stream at
+/// 100 Hz, Shadow's setting for the CyberGlove II).
+pub fn parse_serial(what: &str, text: &str) -> Result<SerialSpec, StreamError> {
+    let bad = |why: String| StreamError::BadAddress {
+        what: what.into(),
+        text: text.into(),
+        why,
+    };
+    let rest = text
+        .strip_prefix("serial://")
+        .ok_or_else(|| bad("no serial:// prefix".into()))?;
+    let (path, query) = rest.split_once('?').unwrap_or((rest, ""));
+    if path.is_empty() {
+        return Err(bad("no device path (serial:///dev/ttyUSB0)".into()));
+    }
+    let mut spec = SerialSpec {
+        path: path.to_string(),
+        mode: SerialMode::Stream,
+        hz: 100.0,
+    };
+    for kv in query.split('&').filter(|s| !s.is_empty()) {
+        let (k, v) = kv.split_once('=').unwrap_or((kv, ""));
+        match k {
+            "mode" => {
+                spec.mode = match v {
+                    "stream" => SerialMode::Stream,
+                    "poll" => SerialMode::Poll,
+                    _ => return Err(bad(format!("mode={v}: expected stream or poll"))),
+                }
+            }
+            "hz" => {
+                spec.hz = v
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|h| command::period(*h).is_some())
+                    .ok_or_else(|| bad(format!("hz={v}: give 2 to 1000")))?;
+            }
+            _ => return Err(bad(format!("unknown option `{k}` (mode, hz)"))),
+        }
+    }
+    Ok(spec)
+}
+
+/// What a serial glove input did.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SerialCounts {
+    /// The parser's counters over every connection.
+    pub parser: ParserCounts,
+    /// Records dropped because the wrist light was off (the operator's "no
+    /// data" switch, as in Shadow's driver).
+    pub light_off: u64,
+    /// Records whose status byte said the glove was unplugged.
+    pub unplugged: u64,
+    /// Times the port was opened and the glove answered.
+    pub connections: u64,
+    /// Times the port went away or did not answer and was reopened.
+    pub reconnects: u64,
+    /// The glove's sensor count (18 or 22), once known.
+    pub sensors: u64,
+}
+
+/// The counters, shared between the reading thread and the loop.
+#[derive(Debug, Default)]
+pub struct SerialStats {
+    records: AtomicU64,
+    short: AtomicU64,
+    unterminated: AtomicU64,
+    error_inside: AtomicU64,
+    replies: AtomicU64,
+    skipped: AtomicU64,
+    light_off: AtomicU64,
+    unplugged: AtomicU64,
+    connections: AtomicU64,
+    reconnects: AtomicU64,
+    sensors: AtomicU64,
+}
+
+impl SerialStats {
+    /// A snapshot.
+    pub fn counts(&self) -> SerialCounts {
+        let l = |a: &AtomicU64| a.load(Ordering::Relaxed);
+        SerialCounts {
+            parser: ParserCounts {
+                records: l(&self.records),
+                short: l(&self.short),
+                unterminated: l(&self.unterminated),
+                error_inside: l(&self.error_inside),
+                replies: l(&self.replies),
+                skipped: l(&self.skipped),
+            },
+            light_off: l(&self.light_off),
+            unplugged: l(&self.unplugged),
+            connections: l(&self.connections),
+            reconnects: l(&self.reconnects),
+            sensors: l(&self.sensors),
+        }
+    }
+
+    fn add_parser(&self, before: ParserCounts, after: ParserCounts) {
+        let add = |a: &AtomicU64, x: u64, y: u64| {
+            a.fetch_add(y.saturating_sub(x), Ordering::Relaxed);
+        };
+        add(&self.records, before.records, after.records);
+        add(&self.short, before.short, after.short);
+        add(&self.unterminated, before.unterminated, after.unterminated);
+        add(&self.error_inside, before.error_inside, after.error_inside);
+        add(&self.replies, before.replies, after.replies);
+        add(&self.skipped, before.skipped, after.skipped);
+    }
+}
+
+/// How long to wait before reopening a port that went away.
+const REOPEN: Duration = Duration::from_millis(300);
+/// How long the glove has to answer `?S`.
+const ANSWER: Duration = Duration::from_millis(1000);
+
+/// Starts the reading thread.
+pub(crate) fn spawn(
+    spec: SerialSpec,
+    start: Instant,
+    tx: SyncSender<Msg>,
+    stats: Arc<SerialStats>,
+    verbose: bool,
+) {
+    std::thread::spawn(move || {
+        let mut said_waiting = false;
+        loop {
+            let port = serialport::new(spec.path.as_str(), 115_200)
+                .data_bits(serialport::DataBits::Eight)
+                .parity(serialport::Parity::None)
+                .stop_bits(serialport::StopBits::One)
+                .flow_control(serialport::FlowControl::None)
+                .timeout(Duration::from_millis(50))
+                .open_native();
+            match port {
+                Err(e) => {
+                    if verbose && !said_waiting {
+                        eprintln!(
+                            "stream: glove {}: {e}; retrying every {} ms (the robot holds)",
+                            spec.path,
+                            REOPEN.as_millis()
+                        );
+                        said_waiting = true;
+                    }
+                }
+                Ok(mut port) => {
+                    said_waiting = false;
+                    match session(&mut port, &spec, start, &tx, &stats, verbose) {
+                        Ended::Receiver => return,
+                        Ended::Fatal(e) => {
+                            let _ = tx.send(Msg::Failed(e));
+                            return;
+                        }
+                        Ended::Lost(why) => {
+                            if verbose {
+                                eprintln!(
+                                    "stream: glove {}: {why}; reconnecting (the robot holds)",
+                                    spec.path
+                                );
+                            }
+                        }
+                    }
+                }
+            }
+            stats.reconnects.fetch_add(1, Ordering::Relaxed);
+            std::thread::sleep(REOPEN);
+            // The loop has stopped listening: nothing more to do.
+            if tx
+                .try_send(Msg::Tick)
+                .is_err_and(|e| matches!(e, std::sync::mpsc::TrySendError::Disconnected(_)))
+            {
+                return;
+            }
+        }
+    });
+}
+
+enum Ended {
+    /// The loop is gone.
+    Receiver,
+    /// The port went away or the glove stopped answering: reopen.
+    Lost(String),
+    /// The glove cannot be used (its sensor count): end the stream.
+    Fatal(StreamError),
+}
+
+fn lost(what: &str, e: impl std::fmt::Display) -> Ended {
+    Ended::Lost(format!("{what}: {e}"))
+}
+
+/// Reads until `deadline`, appending to `buf`; stops early when `done` says so.
+fn read_until(
+    port: &mut impl Read,
+    buf: &mut Vec<u8>,
+    deadline: Instant,
+    done: impl Fn(&[u8]) -> bool,
+) -> Result<(), std::io::Error> {
+    let mut chunk = [0u8; 256];
+    while Instant::now() < deadline && !done(buf) {
+        match port.read(&mut chunk) {
+            Ok(0) => {
+                return Err(std::io::Error::new(
+                    std::io::ErrorKind::UnexpectedEof,
+                    "the port closed",
+                ))
+            }
+            Ok(n) => buf.extend_from_slice(&chunk[..n]),
+            Err(e) if e.kind() == std::io::ErrorKind::TimedOut => {}
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(())
+}
+
+/// One connection: set the glove up, then read records into frames until
+/// the port fails.
+fn session(
+    port: &mut serialport::TTYPort,
+    spec: &SerialSpec,
+    start: Instant,
+    tx: &SyncSender<Msg>,
+    stats: &SerialStats,
+    verbose: bool,
+) -> Ended {
+    use serialport::SerialPort;
+    // Stop a stream left running, forget what it sent, ask the sensor count.
+    if let Err(e) = port.write_all(command::STOP) {
+        return lost("writing", e);
+    }
+    let mut junk = Vec::new();
+    let _ = read_until(
+        port,
+        &mut junk,
+        Instant::now() + Duration::from_millis(60),
+        |_| false,
+    );
+    let _ = port.clear(serialport::ClearBuffer::Input);
+    if let Err(e) = port.write_all(command::QUERY_SENSORS) {
+        return lost("writing", e);
+    }
+    let mut reply = Vec::new();
+    if let Err(e) = read_until(port, &mut reply, Instant::now() + ANSWER, |b| {
+        cyberglove::sensor_count_reply(b).is_some()
+    }) {
+        return lost("reading", e);
+    }
+    let Some(n) = cyberglove::sensor_count_reply(&reply) else {
+        return Ended::Lost("no answer to ?S (is the glove on and paired?)".into());
+    };
+    let Some(indices) = cyberglove::sensor_indices(n) else {
+        return Ended::Fatal(StreamError::Glove(format!(
+            "{}: the glove reports {n} sensors; glovemap reads 18- and 22-sensor CyberGlove IIs",
+            spec.path
+        )));
+    };
+    stats.sensors.store(n as u64, Ordering::Relaxed);
+    // Sample period and the status byte; the set commands' echoes are read
+    // past.
+    let period = command::period(spec.hz).unwrap_or_else(|| b"t 1152 1\r".to_vec());
+    for c in [period.as_slice(), command::STATUS_ON] {
+        if let Err(e) = port.write_all(c) {
+            return lost("writing", e);
+        }
+        let mut echo = Vec::new();
+        let _ = read_until(
+            port,
+            &mut echo,
+            Instant::now() + Duration::from_millis(100),
+            |b| b.contains(&0),
+        );
+    }
+    stats.connections.fetch_add(1, Ordering::Relaxed);
+    if verbose {
+        eprintln!(
+            "stream: glove {}: {n} sensors, {} at {} Hz{}",
+            spec.path,
+            match spec.mode {
+                SerialMode::Stream => "streaming",
+                SerialMode::Poll => "polled",
+            },
+            spec.hz,
+            if n == 18 {
+                " (18 sensors: no index DIJ sensor, its PIJ stands in)"
+            } else {
+                ""
+            }
+        );
+    }
+    let mut parser = Parser::new(n, true);
+    let mut events = Vec::new();
+    let period = Duration::from_secs_f64(1.0 / spec.hz);
+    if spec.mode == SerialMode::Stream {
+        if let Err(e) = port.write_all(command::STREAM) {
+            return lost("writing", e);
+        }
+    }
+    let mut chunk = [0u8; 512];
+    let mut next_poll = Instant::now();
+    let mut last_byte = Instant::now();
+    loop {
+        if spec.mode == SerialMode::Poll && Instant::now() >= next_poll {
+            if let Err(e) = port.write_all(command::POLL) {
+                return lost("writing", e);
+            }
+            next_poll += period;
+            if next_poll < Instant::now() {
+                next_poll = Instant::now() + period;
+            }
+        }
+        match port.read(&mut chunk) {
+            Ok(0) => return Ended::Lost("the port closed".into()),
+            Ok(k) => {
+                last_byte = Instant::now();
+                let before = parser.counts();
+                parser.feed(&chunk[..k], &mut events);
+                stats.add_parser(before, parser.counts());
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::TimedOut => {}
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return lost("reading", e),
+        }
+        // A glove that says nothing for a second is set up again (a
+        // Bluetooth glove that dropped its link keeps the port open).
+        if last_byte.elapsed() > ANSWER.max(period * 4) {
+            return Ended::Lost("no data for a second".into());
+        }
+        for e in events.drain(..) {
+            let msg = match e {
+                Event::Record(r) => {
+                    if r.unplugged() == Some(true) {
+                        stats.unplugged.fetch_add(1, Ordering::Relaxed);
+                        continue;
+                    }
+                    if r.light_off() == Some(true) {
+                        stats.light_off.fetch_add(1, Ordering::Relaxed);
+                        continue;
+                    }
+                    match cyberglove::readings(&r, &indices) {
+                        Some(readings) => Msg::Frame(
+                            GloveFrame {
+                                readings,
+                                t_s: None,
+                                seq: None,
+                            },
+                            start.elapsed().as_secs_f64(),
+                            Instant::now(),
+                        ),
+                        None => Msg::Bad,
+                    }
+                }
+                // A record dropped is a malformed frame to the stream.
+                Event::Broken(_) => Msg::Bad,
+                Event::Reply(r) => {
+                    if verbose {
+                        eprintln!("stream: glove {}: error reply {}", spec.path, r.describe());
+                    }
+                    continue;
+                }
+            };
+            // Frames wait for the loop (it drains to the newest); a loop
+            // that is gone ends the thread.
+            if tx.send(msg).is_err() {
+                return Ended::Receiver;
+            }
+        }
+    }
+}

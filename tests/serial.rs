@@ -1,0 +1,374 @@
+#![allow(clippy::unwrap_used)]
+//! `glovemap stream --input serial://…` against a scripted fake CyberGlove II
+//! on a pseudo-terminal (serialport's `TTYPort::pair`): it answers `?S`, the
+//! period and status commands, and streams records mixed with garbage, torn
+//! and unterminated records, error replies and wrist-light-off records. The
+//! commands must be exactly the offline map of the good records, every bad
+//! one counted; an unplugged glove (its pty closed, a new one behind the same
+//! path) is reconnected while the robot holds. One pty test at a time.
+
+use std::io::{BufRead, BufReader, Read, Write};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use glovemap::calibrate::Calibration;
+use glovemap::glove::Profile;
+use glovemap::hand::Hand;
+use glovemap::stream::{RobotChains, N_JOINTS};
+use serialport::{SerialPort, TTYPort};
+
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+
+fn bin() -> &'static str {
+    env!("CARGO_BIN_EXE_glovemap")
+}
+
+/// The 22 sensor bytes of record `k` (never 0).
+fn sensors(k: usize) -> Vec<u8> {
+    (0..22)
+        .map(|i| (1 + (i * 37 + k * 11) % 254) as u8)
+        .collect()
+}
+
+fn record(sensors: &[u8], status: u8, tail: &[u8]) -> Vec<u8> {
+    let mut v = vec![b'S'];
+    v.extend_from_slice(sensors);
+    v.push(status);
+    v.extend_from_slice(tail);
+    v.push(0);
+    v
+}
+
+/// glovemap's eight readings of a 22-sensor record (HARDWARE.md §A6).
+fn readings(s: &[u8]) -> [f64; 8] {
+    [0, 3, 1, 2, 10, 4, 5, 6].map(|i| f64::from(s[i]))
+}
+
+/// A fake glove on the master side of a pty: answers the set-up commands,
+/// streams `script` (one chunk every 4 ms) after `S`, until `stop` or the
+/// script ends; returns the commands it was sent.
+fn fake_glove(
+    mut master: TTYPort,
+    script: Vec<Vec<u8>>,
+    stop: Arc<AtomicBool>,
+) -> std::thread::JoinHandle<Vec<String>> {
+    std::thread::spawn(move || {
+        master.set_timeout(Duration::from_millis(4)).unwrap();
+        let mut seen = Vec::new();
+        let mut buf: Vec<u8> = Vec::new();
+        let mut streaming = false;
+        let mut next = 0;
+        let mut chunk = [0u8; 256];
+        while !stop.load(Ordering::Relaxed) {
+            match master.read(&mut chunk) {
+                Ok(n) => buf.extend_from_slice(&chunk[..n]),
+                Err(e) if e.kind() == std::io::ErrorKind::TimedOut => {}
+                Err(_) => std::thread::sleep(Duration::from_millis(4)),
+            }
+            // Commands, as the glove reads them.
+            loop {
+                let (used, reply): (usize, Vec<u8>) = if buf.starts_with(b"^c") {
+                    streaming = false;
+                    (2, vec![])
+                } else if buf.starts_with(b"?S") {
+                    (2, vec![b'?', b'S', 22, 0])
+                } else if buf.first().is_some_and(|b| *b == b't' || *b == b'u') {
+                    match buf.iter().position(|&b| b == b'\r') {
+                        Some(end) => (end + 1, vec![buf[0], 0]),
+                        None => break,
+                    }
+                } else if buf.starts_with(b"S") {
+                    streaming = true;
+                    (1, vec![])
+                } else if buf.starts_with(b"G") {
+                    // Polled: the next record of the script, as a G record.
+                    let mut r = script.get(next).cloned().unwrap_or_default();
+                    next += 1;
+                    if let Some(h) = r.first_mut() {
+                        *h = b'G';
+                    }
+                    (1, r)
+                } else if !buf.is_empty() {
+                    (1, b"e?".to_vec())
+                } else {
+                    break;
+                };
+                seen.push(String::from_utf8_lossy(&buf[..used]).to_string());
+                buf.drain(..used);
+                if !reply.is_empty() {
+                    let _ = master.write_all(&reply);
+                }
+            }
+            if streaming && next < script.len() {
+                let _ = master.write_all(&script[next]);
+                next += 1;
+            }
+        }
+        seen
+    })
+}
+
+/// A pty whose slave is reachable at `link` (re-pointed for a "new" glove).
+fn pty_at(link: &Path) -> (TTYPort, TTYPort) {
+    let (master, slave) = TTYPort::pair().unwrap();
+    let name = slave.name().unwrap();
+    let _ = std::fs::remove_file(link);
+    std::os::unix::fs::symlink(name, link).unwrap();
+    (master, slave)
+}
+
+fn calibration(dir: &Path) -> PathBuf {
+    let out = dir.join("cal.json");
+    let st = Command::new(bin())
+        .args(["calibrate", "--out"])
+        .arg(&out)
+        .stdout(Stdio::null())
+        .status()
+        .unwrap();
+    assert!(st.success());
+    out
+}
+
+fn stream(cal: &Path, link: &Path, stats: &Path, timeout_ms: &str) -> Child {
+    stream_with(
+        cal,
+        &format!("serial://{}", link.display()),
+        stats,
+        timeout_ms,
+    )
+}
+
+fn stream_with(cal: &Path, input: &str, stats: &Path, timeout_ms: &str) -> Child {
+    Command::new(bin())
+        .args(["stream", "--no-velocity-limit", "--timeout-ms", timeout_ms])
+        .args(["--rate", "50", "--calibration"])
+        .arg(cal)
+        .arg("--input")
+        .arg(input)
+        .arg("--stats-json")
+        .arg(stats)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// Reads command lines until `want` of them are not holds (or 20 s pass).
+fn read_commands(r: &mut impl BufRead, want: usize) -> Vec<serde_json::Value> {
+    let t0 = Instant::now();
+    let mut out = Vec::new();
+    while out
+        .iter()
+        .filter(|v: &&serde_json::Value| v.get("hold").is_none())
+        .count()
+        < want
+    {
+        assert!(t0.elapsed() < Duration::from_secs(20), "only {out:?}");
+        let mut l = String::new();
+        assert!(r.read_line(&mut l).unwrap() > 0, "stream ended early");
+        out.push(serde_json::from_str(&l).unwrap());
+    }
+    out
+}
+
+fn stop(mut child: Child) -> String {
+    Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    let mut err = String::new();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut err)
+        .unwrap();
+    let st = child.wait().unwrap();
+    assert!(st.success(), "{err}");
+    err
+}
+
+fn joints(v: &serde_json::Value, c: &RobotChains) -> [f64; N_JOINTS] {
+    std::array::from_fn(|k| v[&c.names[k]].as_f64().unwrap())
+}
+
+#[test]
+fn a_streaming_glove_drives_the_robot_and_every_bad_record_is_counted() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = tempfile::tempdir().unwrap();
+    let cal_path = calibration(dir.path());
+    let link = dir.path().join("glove");
+    let (master, _slave) = pty_at(&link);
+    // Per cycle: a good record, garbage, a torn record, an error reply, a
+    // record with the wrist light off, a good one in Shadow's CyberGlove II
+    // layout (two more bytes before the 0), an unterminated one.
+    let cycles = 40;
+    let mut script = Vec::new();
+    let mut good = Vec::new();
+    for k in 0..cycles {
+        let a = sensors(2 * k);
+        let b = sensors(2 * k + 1);
+        script.push(record(&a, 0b101, &[]));
+        script.push(vec![0x13, 0x99, 0x07]);
+        script.push(vec![b'S', 9, 9, 9, 0]);
+        script.push(b"e?".to_vec());
+        script.push(record(&sensors(999), 0b001, &[]));
+        script.push(record(&b, 0b111, &[4, 2]));
+        script.push(record(&sensors(7), 0b101, &[1, 1, 1, 1]));
+        good.push(a);
+        good.push(b);
+    }
+    let halt = Arc::new(AtomicBool::new(false));
+    let glove = fake_glove(master, script, halt.clone());
+    let stats = dir.path().join("stats.json");
+    let mut child = stream(&cal_path, &link, &stats, "2000");
+    let mut out = BufReader::new(child.stdout.take().unwrap());
+    let got = read_commands(&mut out, good.len());
+    let err = stop(child);
+    halt.store(true, Ordering::Relaxed);
+    let seen = glove.join().unwrap();
+    assert!(err.contains("22 sensors"), "{err}");
+    // The set-up the driver sent: stop, sensor count, 100 Hz, status byte,
+    // stream.
+    assert_eq!(
+        seen[..5],
+        ["^c", "?S", "t 1152 1\r", "u 1\r", "S"],
+        "{seen:?}"
+    );
+    let cal = Calibration::from_file(&cal_path).unwrap();
+    let profile = Profile::bundled().unwrap();
+    let c = RobotChains::of_hand(&Hand::load("shadow-e-2013").unwrap()).unwrap();
+    let frames: Vec<&serde_json::Value> = got.iter().filter(|v| v.get("hold").is_none()).collect();
+    assert_eq!(frames.len(), good.len());
+    for (k, (v, s)) in frames.iter().zip(&good).enumerate() {
+        let want = c.target(&cal.map, &profile, &readings(s));
+        assert_eq!(joints(v, &c), want, "record {k}");
+    }
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    let g = &s["glove"];
+    let n = cycles as u64;
+    assert_eq!(g["sensors"].as_u64(), Some(22));
+    // Every good record and every light-off one is a record; the light-off
+    // ones are dropped before the stream.
+    assert_eq!(g["records"].as_u64(), Some(3 * n), "{g}");
+    assert_eq!(g["light_off"].as_u64(), Some(n), "{g}");
+    assert_eq!(g["torn"].as_u64(), Some(n), "{g}");
+    assert_eq!(g["unterminated"].as_u64(), Some(n), "{g}");
+    assert_eq!(g["error_replies"].as_u64(), Some(n), "{g}");
+    assert_eq!(g["connections"].as_u64(), Some(1), "{g}");
+    // Torn and unterminated records reach the stream as malformed frames.
+    assert_eq!(
+        s["dropped_by_reason"]["malformed"].as_u64(),
+        Some(2 * n),
+        "{s}"
+    );
+}
+
+#[test]
+fn an_unplugged_glove_is_reconnected_while_the_robot_holds() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = tempfile::tempdir().unwrap();
+    let cal_path = calibration(dir.path());
+    let link = dir.path().join("glove");
+    let (master, slave) = pty_at(&link);
+    let first: Vec<Vec<u8>> = (0..20).map(|k| record(&sensors(k), 0b101, &[])).collect();
+    let halt = Arc::new(AtomicBool::new(false));
+    let glove = fake_glove(master, first, halt.clone());
+    let stats = dir.path().join("stats.json");
+    let mut child = stream(&cal_path, &link, &stats, "100");
+    let mut out = BufReader::new(child.stdout.take().unwrap());
+    let before = read_commands(&mut out, 20);
+    assert_eq!(before.len(), 20, "no holds while the glove streams");
+    // Unplugged: the pty goes away.
+    halt.store(true, Ordering::Relaxed);
+    glove.join().unwrap();
+    drop(slave);
+    let _ = std::fs::remove_file(&link);
+    // The robot holds meanwhile (watchdog 100 ms, holds at 50 Hz).
+    let t0 = Instant::now();
+    let mut held = 0;
+    while held < 5 {
+        assert!(t0.elapsed() < Duration::from_secs(10));
+        let mut l = String::new();
+        assert!(out.read_line(&mut l).unwrap() > 0);
+        let v: serde_json::Value = serde_json::from_str(&l).unwrap();
+        if v["hold"].as_bool() == Some(true) {
+            held += 1;
+        }
+    }
+    // Plugged back in (a new pty behind the same path).
+    let (master, _slave2) = pty_at(&link);
+    let second: Vec<Vec<u8>> = (100..120)
+        .map(|k| record(&sensors(k), 0b101, &[]))
+        .collect();
+    let halt = Arc::new(AtomicBool::new(false));
+    let glove = fake_glove(master, second, halt.clone());
+    let after = read_commands(&mut out, 20);
+    let err = stop(child);
+    halt.store(true, Ordering::Relaxed);
+    glove.join().unwrap();
+    let c = RobotChains::of_hand(&Hand::load("shadow-e-2013").unwrap()).unwrap();
+    let cal = Calibration::from_file(&cal_path).unwrap();
+    let profile = Profile::bundled().unwrap();
+    let resumed: Vec<&serde_json::Value> =
+        after.iter().filter(|v| v.get("hold").is_none()).collect();
+    let want = c.target(&cal.map, &profile, &readings(&sensors(100)));
+    assert_eq!(
+        joints(resumed[0], &c),
+        want,
+        "the first record after the reconnect"
+    );
+    assert!(err.contains("reconnecting"), "{err}");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(s["glove"]["connections"].as_u64(), Some(2), "{s}");
+    assert!(s["glove"]["reconnects"].as_u64().unwrap() >= 1, "{s}");
+    assert!(s["stalls"].as_u64().unwrap() >= 1, "{s}");
+}
+
+#[test]
+fn a_polled_glove_answers_one_record_per_g() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = tempfile::tempdir().unwrap();
+    let cal_path = calibration(dir.path());
+    let link = dir.path().join("glove");
+    let (master, _slave) = pty_at(&link);
+    let script: Vec<Vec<u8>> = (0..15).map(|k| record(&sensors(k), 0b101, &[])).collect();
+    let halt = Arc::new(AtomicBool::new(false));
+    let glove = fake_glove(master, script, halt.clone());
+    let stats = dir.path().join("stats.json");
+    let input = format!("serial://{}?mode=poll&hz=50", link.display());
+    let mut child = stream_with(&cal_path, &input, &stats, "2000");
+    let mut out = BufReader::new(child.stdout.take().unwrap());
+    let got = read_commands(&mut out, 10);
+    stop(child);
+    halt.store(true, Ordering::Relaxed);
+    let seen = glove.join().unwrap();
+    // 50 Hz: `t 2304 1`, no `S`, one `G` per record.
+    assert!(seen.contains(&"t 2304 1\r".to_string()), "{seen:?}");
+    assert!(!seen.contains(&"S".to_string()), "{seen:?}");
+    assert!(seen.iter().filter(|c| *c == "G").count() >= 10, "{seen:?}");
+    let c = RobotChains::of_hand(&Hand::load("shadow-e-2013").unwrap()).unwrap();
+    let cal = Calibration::from_file(&cal_path).unwrap();
+    let profile = Profile::bundled().unwrap();
+    let frames: Vec<&serde_json::Value> = got.iter().filter(|v| v.get("hold").is_none()).collect();
+    for (k, v) in frames.iter().enumerate() {
+        assert_eq!(
+            joints(v, &c),
+            c.target(&cal.map, &profile, &readings(&sensors(k)))
+        );
+    }
+    // Bad inputs are refused before anything opens.
+    let out = Command::new(bin())
+        .args(["stream", "--calibration"])
+        .arg(&cal_path)
+        .args(["--input", "serial:///dev/null?mode=fast"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("mode=fast"));
+}
