@@ -372,3 +372,33 @@ fn a_polled_glove_answers_one_record_per_g() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("mode=fast"));
 }
+
+/// `view --live serial://…`: the viewer's live input reads the glove through
+/// the same driver; its newest frame is the glove's last record.
+#[test]
+fn the_viewer_reads_a_glove_directly() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = tempfile::tempdir().unwrap();
+    let link = dir.path().join("glove");
+    let (master, _slave) = pty_at(&link);
+    let script: Vec<Vec<u8>> = (0..30).map(|k| record(&sensors(k), 0b101, &[])).collect();
+    let halt = Arc::new(AtomicBool::new(false));
+    let glove = fake_glove(master, script, halt.clone());
+    let live =
+        glovemap::viewer::LiveInput::connect(&format!("serial://{}", link.display())).unwrap();
+    let t0 = Instant::now();
+    while live.frames() < 30 {
+        assert!(
+            t0.elapsed() < Duration::from_secs(10),
+            "{} frames",
+            live.frames()
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let (f, age) = live.latest().unwrap();
+    assert_eq!(f.readings, readings(&sensors(29)));
+    assert!(age < 5.0);
+    drop(live);
+    halt.store(true, Ordering::Relaxed);
+    glove.join().unwrap();
+}

@@ -17,7 +17,9 @@ pub struct ViewArgs {
     /// Calibration to apply (default: the profile's initial map).
     #[arg(long)]
     pub calibration: Option<PathBuf>,
-    /// Attach to a live glove stream, `udp://127.0.0.1:PORT` (e.g. `glovemap stream --tee`).
+    /// Attach to a live glove stream, `udp://127.0.0.1:PORT` (e.g. `glovemap
+    /// stream --tee`), or read a CyberGlove II directly,
+    /// `serial:///dev/ttyUSB0[?mode=stream|poll&hz=100]`.
     #[arg(long)]
     pub live: Option<String>,
     /// Render --frames frames in the window, save its image here and exit.

@@ -14,7 +14,7 @@ use std::time::{Duration, Instant};
 
 pub mod serial;
 
-pub use serial::{parse_serial, SerialCounts, SerialMode, SerialSpec};
+pub use serial::{parse_serial, SerialCounts, SerialEvent, SerialMode, SerialSpec, SerialStats};
 
 use glovemap_core::glove::{Session, SENSORS};
 use glovemap_core::stream::{
@@ -164,7 +164,18 @@ fn spawn_source(
     match src {
         Source::Serial(spec) => {
             let (stats, verbose) = serial_stats.unwrap_or_default();
-            serial::spawn(spec, start, tx, stats, verbose);
+            serial::start(spec, start, stats, verbose, move |e| match e {
+                SerialEvent::Frame(f, t, at) => tx.send(Msg::Frame(f, t, at)).is_ok(),
+                SerialEvent::Bad => tx.send(Msg::Bad).is_ok(),
+                SerialEvent::Failed(e) => {
+                    let _ = tx.send(Msg::Failed(e));
+                    false
+                }
+                SerialEvent::Alive => !matches!(
+                    tx.try_send(Msg::Tick),
+                    Err(mpsc::TrySendError::Disconnected(_))
+                ),
+            });
         }
         Source::Stdin => {
             std::thread::spawn(move || {

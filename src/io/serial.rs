@@ -8,14 +8,28 @@
 
 use std::io::{Read, Write};
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::mpsc::SyncSender;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use glovemap_core::cyberglove::{self, command, Event, Parser, ParserCounts};
 use glovemap_core::stream::GloveFrame;
 
-use crate::{Msg, StreamError};
+use crate::StreamError;
+
+/// What the reading thread hands its consumer.
+#[derive(Debug)]
+pub enum SerialEvent {
+    /// A frame from a good record, with its arrival time and the seconds
+    /// since the stream's start.
+    Frame(GloveFrame, f64, Instant),
+    /// A record dropped as broken (a malformed frame to the stream).
+    Bad,
+    /// The glove cannot be used: the thread ends.
+    Failed(StreamError),
+    /// Nothing: asks whether the consumer still listens (while the port is
+    /// away).
+    Alive,
+}
 
 /// How records are asked for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -153,15 +167,17 @@ const REOPEN: Duration = Duration::from_millis(300);
 /// How long the glove has to answer `?S`.
 const ANSWER: Duration = Duration::from_millis(1000);
 
-/// Starts the reading thread.
-pub(crate) fn spawn(
+/// Starts the reading thread: events go to `sink`, which returns `false`
+/// once nobody listens (the thread then ends).
+pub fn start(
     spec: SerialSpec,
     start: Instant,
-    tx: SyncSender<Msg>,
     stats: Arc<SerialStats>,
     verbose: bool,
+    mut sink: impl FnMut(SerialEvent) -> bool + Send + 'static,
 ) {
     std::thread::spawn(move || {
+        let tx = &mut sink;
         let mut said_waiting = false;
         loop {
             let port = serialport::new(spec.path.as_str(), 115_200)
@@ -184,10 +200,10 @@ pub(crate) fn spawn(
                 }
                 Ok(mut port) => {
                     said_waiting = false;
-                    match session(&mut port, &spec, start, &tx, &stats, verbose) {
+                    match session(&mut port, &spec, start, tx, &stats, verbose) {
                         Ended::Receiver => return,
                         Ended::Fatal(e) => {
-                            let _ = tx.send(Msg::Failed(e));
+                            tx(SerialEvent::Failed(e));
                             return;
                         }
                         Ended::Lost(why) => {
@@ -203,11 +219,8 @@ pub(crate) fn spawn(
             }
             stats.reconnects.fetch_add(1, Ordering::Relaxed);
             std::thread::sleep(REOPEN);
-            // The loop has stopped listening: nothing more to do.
-            if tx
-                .try_send(Msg::Tick)
-                .is_err_and(|e| matches!(e, std::sync::mpsc::TrySendError::Disconnected(_)))
-            {
+            // The consumer has stopped listening: nothing more to do.
+            if !tx(SerialEvent::Alive) {
                 return;
             }
         }
@@ -258,7 +271,7 @@ fn session(
     port: &mut serialport::TTYPort,
     spec: &SerialSpec,
     start: Instant,
-    tx: &SyncSender<Msg>,
+    tx: &mut impl FnMut(SerialEvent) -> bool,
     stats: &SerialStats,
     verbose: bool,
 ) -> Ended {
@@ -376,7 +389,7 @@ fn session(
                         continue;
                     }
                     match cyberglove::readings(&r, &indices) {
-                        Some(readings) => Msg::Frame(
+                        Some(readings) => SerialEvent::Frame(
                             GloveFrame {
                                 readings,
                                 t_s: None,
@@ -385,11 +398,11 @@ fn session(
                             start.elapsed().as_secs_f64(),
                             Instant::now(),
                         ),
-                        None => Msg::Bad,
+                        None => SerialEvent::Bad,
                     }
                 }
                 // A record dropped is a malformed frame to the stream.
-                Event::Broken(_) => Msg::Bad,
+                Event::Broken(_) => SerialEvent::Bad,
                 Event::Reply(r) => {
                     if verbose {
                         eprintln!("stream: glove {}: error reply {}", spec.path, r.describe());
@@ -399,7 +412,7 @@ fn session(
             };
             // Frames wait for the loop (it drains to the newest); a loop
             // that is gone ends the thread.
-            if tx.send(msg).is_err() {
+            if !tx(msg) {
                 return Ended::Receiver;
             }
         }

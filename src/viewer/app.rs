@@ -396,7 +396,11 @@ impl ViewerApp {
     fn connect_live(&mut self, addr: String) {
         match LiveInput::connect(&addr) {
             Ok(l) => {
-                self.status = format!("listening on {addr}");
+                self.status = if addr.starts_with("serial://") {
+                    format!("reading the glove on {addr}")
+                } else {
+                    format!("listening on {addr}")
+                };
                 self.live = Some(l);
                 self.input = InputMode::Live;
             }
@@ -1038,7 +1042,7 @@ impl ViewerApp {
                 if let Some(l) = &self.live {
                     ui.label(format!("{} frames, {} dropped", l.frames(), l.dropped()));
                 }
-                ui.label("Feed it with `glovemap stream --tee udp://127.0.0.1:9101 …` or `glovemap glove-feed --to udp://127.0.0.1:9101`.");
+                ui.label("Feed it with `glovemap stream --tee udp://127.0.0.1:9101 …` or `glovemap glove-feed --to udp://127.0.0.1:9101`, or read a glove directly: `serial:///dev/ttyUSB0`.");
                 ui.add(egui::Slider::new(&mut self.object_mm, 5.0..=100.0).text("object_mm"));
             }
         }

@@ -1,6 +1,7 @@
 //! A live glove stream for the viewer: a UDP socket on loopback, read on its
 //! own thread with the stream's parser (CSV under a header, or JSON frames, as
-//! `glovemap stream --tee` and `glovemap glove-feed` send).
+//! `glovemap stream --tee` and `glovemap glove-feed` send), or a CyberGlove on
+//! its serial port (`serial:///dev/ttyUSB0`, through the stream's driver).
 
 use std::net::UdpSocket;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -22,8 +23,12 @@ pub struct LiveInput {
 }
 
 impl LiveInput {
-    /// Binds `udp://127.0.0.1:PORT` (loopback only) and starts reading.
+    /// Binds `udp://127.0.0.1:PORT` (loopback only) or opens
+    /// `serial://PATH[?mode=…&hz=…]`, and starts reading.
     pub fn connect(addr: &str) -> Result<LiveInput, ViewError> {
+        if addr.starts_with("serial://") {
+            return LiveInput::serial(addr);
+        }
         let a = glovemap_io::parse_udp("live input", addr)?;
         if !a.ip().is_loopback() {
             return Err(ViewError::NotLoopback(addr.into()));
@@ -67,6 +72,50 @@ impl LiveInput {
                 }
             }
         });
+        Ok(LiveInput {
+            latest,
+            frames,
+            dropped,
+            stop,
+        })
+    }
+
+    /// A glove on its serial port, through the stream's driver (reopened
+    /// when it goes away; the age of the newest frame says so meanwhile).
+    fn serial(addr: &str) -> Result<LiveInput, ViewError> {
+        let spec = glovemap_io::parse_serial("live input", addr)?;
+        let latest: Latest = Arc::new(Mutex::new(None));
+        let frames = Arc::new(AtomicU64::new(0));
+        let dropped = Arc::new(AtomicU64::new(0));
+        let stop = Arc::new(AtomicBool::new(false));
+        let (l, f, d, s) = (
+            latest.clone(),
+            frames.clone(),
+            dropped.clone(),
+            stop.clone(),
+        );
+        glovemap_io::serial::start(
+            spec,
+            Instant::now(),
+            Arc::new(glovemap_io::SerialStats::default()),
+            false,
+            move |e| {
+                match e {
+                    glovemap_io::SerialEvent::Frame(frame, _, at) => {
+                        f.fetch_add(1, Ordering::Relaxed);
+                        if let Ok(mut g) = l.lock() {
+                            *g = Some((frame, at));
+                        }
+                    }
+                    glovemap_io::SerialEvent::Bad => {
+                        d.fetch_add(1, Ordering::Relaxed);
+                    }
+                    glovemap_io::SerialEvent::Failed(_) => return false,
+                    glovemap_io::SerialEvent::Alive => {}
+                }
+                !s.load(Ordering::Relaxed)
+            },
+        );
         Ok(LiveInput {
             latest,
             frames,
