@@ -29,7 +29,13 @@ pub struct StreamArgs {
     /// JSON objects keyed by sensor name; `t_s` and `seq` are optional.
     #[arg(long, default_value = "-")]
     pub input: String,
-    /// `-` (stdout) or `udp://HOST:PORT`: one JSON command per line/datagram.
+    /// `-` (stdout) or `udp://HOST:PORT`: one JSON command per line/datagram;
+    /// or the Shadow Hand on ROS 1 (master at ROS_MASTER_URI):
+    /// `ros:///rh_trajectory_controller/command[?prefix=rh_&time_from_start=0.02]`
+    /// (one trajectory_msgs/JointTrajectory per command, rh_THJ1..rh_FFJ4,
+    /// radians), or `ros-joints://[?prefix=rh_&controller=position_controller]`
+    /// (std_msgs/Float64 on /sh_<prefix><joint>_<controller>/command, FFJ0 =
+    /// FFJ1 + FFJ2; no prefix is the 2013 naming). One path or the other.
     #[arg(long, default_value = "-")]
     pub output: String,
     /// Replay rate of a session without `t_s`, and rate of the held-pose commands
@@ -128,6 +134,8 @@ pub fn stream(a: StreamArgs) -> Result<()> {
     };
     let sink = if a.output == "-" {
         Sink::Stdout
+    } else if a.output.starts_with("ros://") || a.output.starts_with("ros-joints://") {
+        Sink::Ros(io::parse_ros("--output", &a.output).map_err(|e| bad(e.to_string()))?)
     } else {
         Sink::Udp(io::parse_udp("--output", &a.output).map_err(|e| bad(e.to_string()))?)
     };
@@ -166,6 +174,12 @@ pub fn stream(a: StreamArgs) -> Result<()> {
     };
     let mut summary = io::run(pipeline, source, sink, &loop_options, &signals)?;
     eprint!("{}", stats_text(&summary.counters, &summary.latency));
+    if let Some(r) = &summary.ros {
+        eprintln!(
+            "stream: ROS: {} commands published, master lost {} times, topics advertised again {} times",
+            r.published, r.master_lost, r.readvertised
+        );
+    }
     if let Some(g) = &summary.serial {
         eprintln!(
             "stream: glove: {} records, {} torn, {} unterminated, {} with an error inside, {} error replies, {} bytes skipped, {} with the wrist light off, {} unplugged; {} connections, {} reconnects",
@@ -206,6 +220,11 @@ pub fn stream(a: StreamArgs) -> Result<()> {
             "latency_us": { "p50": pct(0), "p90": pct(1), "p99": pct(2), "max": pct(3) },
             "ended_by": summary.ended_by.name(),
             "tee_failed": summary.tee_failed,
+            "ros": summary.ros.map(|r| serde_json::json!({
+                "published": r.published,
+                "master_lost": r.master_lost,
+                "readvertised": r.readvertised,
+            })),
             "glove": summary.serial.map(|g| serde_json::json!({
                 "sensors": g.sensors,
                 "records": g.parser.records,

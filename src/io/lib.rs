@@ -12,8 +12,10 @@ use std::sync::mpsc::{self, Receiver, RecvTimeoutError, SyncSender};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+pub mod ros;
 pub mod serial;
 
+pub use ros::{parse_ros, RosCounts, RosTarget};
 pub use serial::{parse_serial, SerialCounts, SerialEvent, SerialMode, SerialSpec, SerialStats};
 
 use glovemap_core::glove::{Session, SENSORS};
@@ -65,6 +67,9 @@ pub enum StreamError {
     /// A glove the serial driver cannot use.
     #[error("{0}")]
     Glove(String),
+    /// The ROS output failed (no master, a topic refused) or was not built.
+    #[error("ROS output: {0}")]
+    Ros(String),
     /// A socket or pipe failed.
     #[error("{what}")]
     Io {
@@ -125,6 +130,8 @@ pub enum Sink {
     Stdout,
     /// One datagram per command.
     Udp(SocketAddr),
+    /// ROS 1 topics of the Shadow Hand's controllers (the `ros` feature).
+    Ros(RosTarget),
 }
 
 /// Settings of the loop.
@@ -376,6 +383,8 @@ fn read_line_bounded<'b>(
 struct Output {
     sink: Sink,
     sock: Option<UdpSocket>,
+    #[cfg(feature = "ros")]
+    ros: Option<ros::RosSink>,
     stdout: std::io::BufWriter<std::io::Stdout>,
     line: String,
     names: [String; glovemap_core::stream::N_JOINTS],
@@ -435,8 +444,23 @@ impl Output {
                 },
                 None => Ok(()),
             },
+            #[cfg(feature = "ros")]
+            Sink::Ros(_) => match &mut self.ros {
+                Some(r) => r.send(c),
+                None => Ok(()),
+            },
+            #[cfg(not(feature = "ros"))]
+            Sink::Ros(_) => Err(no_ros()),
         }
     }
+}
+
+/// The error of a `ros://` output in a build without the `ros` feature.
+#[cfg(not(feature = "ros"))]
+fn no_ros() -> StreamError {
+    StreamError::Ros(
+        "this glovemap was built without the `ros` feature (cargo build --features ros)".into(),
+    )
 }
 
 /// A glove frame as the JSON line `stream` reads (the tee and `glove-feed` write it).
@@ -475,6 +499,8 @@ pub struct Summary {
     /// A serial glove's counters (records, torn records, error replies,
     /// wrist light off, reconnects), for a serial input.
     pub serial: Option<SerialCounts>,
+    /// The ROS output's counters, for a ROS output.
+    pub ros: Option<RosCounts>,
 }
 
 /// Why a stream ended.
@@ -541,12 +567,23 @@ pub fn run(
     let live_udp = matches!(source, Source::Udp(_));
     let sock = match &sink {
         Sink::Udp(a) => Some(udp_sender(*a)?),
-        Sink::Stdout => None,
+        Sink::Stdout | Sink::Ros(_) => None,
     };
     let tee = options.tee.map(udp_sender).transpose()?;
+    #[cfg(feature = "ros")]
+    let ros = match &sink {
+        Sink::Ros(t) => Some(ros::RosSink::connect(t.clone(), &pipeline.chains().names)?),
+        _ => None,
+    };
+    #[cfg(not(feature = "ros"))]
+    if matches!(sink, Sink::Ros(_)) {
+        return Err(no_ros());
+    }
     let mut out = Output {
         sink,
         sock,
+        #[cfg(feature = "ros")]
+        ros,
         stdout: std::io::BufWriter::new(std::io::stdout()),
         line: String::with_capacity(512),
         names: pipeline.chains().names.clone(),
@@ -766,6 +803,10 @@ pub fn run(
         .counters
         .drop_valid_n(DropReason::Stale, turned_away);
     summary.serial = serial_stats.map(|s| s.counts());
+    #[cfg(feature = "ros")]
+    {
+        summary.ros = out.ros.as_ref().map(|r| r.counts());
+    }
     Ok(summary)
 }
 

@@ -1,0 +1,411 @@
+#![allow(clippy::unwrap_used)]
+//! `glovemap stream --output ros://…` into a real ROS 1 master (`rosmaster`
+//! on a loopback port of its own), checked by a rospy subscriber
+//! (`tests/ros/subscribe.py`): the trajectory controller's JointTrajectory
+//! (names, radians equal to the offline map of the frames, the limits, one
+//! point and its time_from_start, the rate), the 2013 per-joint Float64
+//! topics with FFJ0 = FFJ1 + FFJ2, and a master that goes away and comes back
+//! (the topics advertised again, counted). Without ROS installed the tests
+//! skip, saying so; `GLOVEMAP_REQUIRE_ROS=1` (set by `.ci/run`) fails them
+//! instead.
+#![cfg(feature = "ros")]
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Child, ChildStdin, Command, Stdio};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use glovemap::calibrate::Calibration;
+use glovemap::glove::{Profile, SENSORS};
+use glovemap::hand::Hand;
+use glovemap::stream::{RobotChains, N_JOINTS};
+
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+
+fn bin() -> &'static str {
+    env!("CARGO_BIN_EXE_glovemap")
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Whether ROS must be here (`GLOVEMAP_REQUIRE_ROS=1`).
+fn required() -> bool {
+    std::env::var("GLOVEMAP_REQUIRE_ROS").is_ok_and(|v| v == "1")
+}
+
+/// A ROS 1 master on `port`: `rosmaster --core`, the master roscore starts,
+/// run directly (roscore's launcher, roslaunch, stops its children by
+/// process group, which a test harness should not trust with its own
+/// processes; nothing here needs rosout). Stopped on drop.
+struct Master {
+    child: Child,
+    uri: String,
+}
+
+impl Master {
+    fn start(port: u16) -> Option<Master> {
+        let have = Command::new("sh")
+            .args(["-c", "command -v rosmaster && command -v rostopic"])
+            .output()
+            .is_ok_and(|o| o.status.success());
+        if !have {
+            assert!(
+                !required(),
+                "GLOVEMAP_REQUIRE_ROS=1 but ROS (rosmaster, rostopic) is not installed"
+            );
+            let _ = writeln!(
+                std::io::stderr(),
+                "SKIPPED: no ROS master (apt-get install ros-core python3-rospy python3-std-msgs python3-trajectory-msgs; GLOVEMAP_REQUIRE_ROS=1 fails instead)"
+            );
+            return None;
+        }
+        let uri = format!("http://127.0.0.1:{port}");
+        let child = Command::new("rosmaster")
+            .args(["--core", "-p", &port.to_string()])
+            .env("ROS_MASTER_URI", &uri)
+            .env("ROS_HOSTNAME", "127.0.0.1")
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let m = Master { child, uri };
+        let t0 = Instant::now();
+        while !m.answers() {
+            assert!(
+                t0.elapsed() < Duration::from_secs(30),
+                "rosmaster did not start"
+            );
+            std::thread::sleep(Duration::from_millis(200));
+        }
+        Some(m)
+    }
+
+    fn answers(&self) -> bool {
+        Command::new("rostopic")
+            .arg("list")
+            .env("ROS_MASTER_URI", &self.uri)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .status()
+            .is_ok_and(|s| s.success())
+    }
+
+    fn stop(&mut self) {
+        if matches!(self.child.try_wait(), Ok(Some(_))) {
+            return;
+        }
+        let _ = Command::new("kill")
+            .args(["-INT", &self.child.id().to_string()])
+            .status();
+        let t0 = Instant::now();
+        while t0.elapsed() < Duration::from_secs(5) {
+            if matches!(self.child.try_wait(), Ok(Some(_))) {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+impl Drop for Master {
+    fn drop(&mut self) {
+        self.stop();
+    }
+}
+
+fn calibration(dir: &Path) -> PathBuf {
+    let out = dir.join("cal.json");
+    let st = Command::new(bin())
+        .args(["calibrate", "--out"])
+        .arg(&out)
+        .stdout(Stdio::null())
+        .status()
+        .unwrap();
+    assert!(st.success());
+    out
+}
+
+/// The readings of frame `k` (a sweep over the reading box).
+fn readings(k: usize) -> [f64; 8] {
+    std::array::from_fn(|i| ((k * (7 + 6 * i) + 40 * i) % 256) as f64)
+}
+
+/// `glovemap stream` into ROS, fed frames on stdin by a thread at 100 Hz.
+fn stream(
+    m: &Master,
+    cal: &Path,
+    output: &str,
+    stats: &Path,
+    frames: usize,
+) -> (Child, std::thread::JoinHandle<()>) {
+    let mut child = Command::new(bin())
+        .args(["stream", "--no-velocity-limit", "--calibration"])
+        .arg(cal)
+        .args(["--output", output, "--stats-json"])
+        .arg(stats)
+        .env("ROS_MASTER_URI", &m.uri)
+        .env("ROS_HOSTNAME", "127.0.0.1")
+        .stdin(Stdio::piped())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin: ChildStdin = child.stdin.take().unwrap();
+    let feeder = std::thread::spawn(move || {
+        let _ = writeln!(stdin, "{}", SENSORS.join(","));
+        let t0 = Instant::now();
+        for k in 0..frames {
+            let r = readings(k).map(|v| v.to_string()).join(",");
+            if writeln!(stdin, "{r}").is_err() {
+                return;
+            }
+            let due = t0 + Duration::from_millis(10 * (k as u64 + 1));
+            if let Some(d) = due.checked_duration_since(Instant::now()) {
+                std::thread::sleep(d);
+            }
+        }
+    });
+    (child, feeder)
+}
+
+fn subscribe(
+    m: &Master,
+    out: &Path,
+    count: usize,
+    timeout_s: f64,
+    topics: &[String],
+) -> serde_json::Value {
+    let st = Command::new("/usr/bin/python3")
+        .arg(root().join("tests/ros/subscribe.py"))
+        .arg(out)
+        .args([count.to_string(), timeout_s.to_string()])
+        .args(topics)
+        .env("ROS_MASTER_URI", &m.uri)
+        .env("ROS_HOSTNAME", "127.0.0.1")
+        .status()
+        .unwrap();
+    assert!(st.success());
+    serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap()
+}
+
+fn finish(mut child: Child, feeder: std::thread::JoinHandle<()>) -> String {
+    let _ = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status();
+    let mut err = String::new();
+    std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
+    assert!(child.wait().unwrap().success(), "{err}");
+    let _ = feeder.join();
+    err
+}
+
+struct Expect {
+    chains: RobotChains,
+    cal: Calibration,
+    profile: Profile,
+}
+
+impl Expect {
+    fn new(cal: &Path) -> Expect {
+        Expect {
+            chains: RobotChains::of_hand(&Hand::load("shadow-e-2013").unwrap()).unwrap(),
+            cal: Calibration::from_file(cal).unwrap(),
+            profile: Profile::bundled().unwrap(),
+        }
+    }
+
+    fn target(&self, k: usize) -> [f64; N_JOINTS] {
+        self.chains
+            .target(&self.cal.map, &self.profile, &readings(k))
+    }
+
+    /// The frame each received command is, in order (a subscriber joins
+    /// late, so the first is any frame; then each is a later one).
+    fn match_in_order(&self, got: &[[f64; N_JOINTS]], frames: usize) -> Vec<usize> {
+        let mut at = 0;
+        let mut out = Vec::new();
+        for g in got {
+            let k = (at..frames)
+                .find(|&k| self.target(k) == *g)
+                .unwrap_or_else(|| panic!("{g:?} is no frame after {at}"));
+            out.push(k);
+            at = k + 1;
+        }
+        out
+    }
+}
+
+#[test]
+fn trajectory_commands_reach_a_ros_subscriber() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(m) = Master::start(11511) else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let cal = calibration(dir.path());
+    let stats = dir.path().join("stats.json");
+    let frames = 600;
+    let (child, feeder) = stream(
+        &m,
+        &cal,
+        "ros:///rh_trajectory_controller/command",
+        &stats,
+        frames,
+    );
+    let got = subscribe(
+        &m,
+        &dir.path().join("got.json"),
+        100,
+        20.0,
+        &["/rh_trajectory_controller/command:trajectory".into()],
+    );
+    finish(child, feeder);
+    let msgs = got["/rh_trajectory_controller/command"].as_array().unwrap();
+    assert_eq!(msgs.len(), 100, "{got}");
+    let e = Expect::new(&cal);
+    let names: Vec<String> = e.chains.names.iter().map(|n| format!("rh_{n}")).collect();
+    let hand = Hand::load("shadow-e-2013").unwrap();
+    let limits: Vec<(f64, f64)> = ["thumb", "ff"]
+        .iter()
+        .flat_map(|c| {
+            let hc = hand.chain(c).unwrap().clone();
+            hc.hardware
+                .unwrap()
+                .into_iter()
+                .map(|h| (h.name, (h.lower, h.upper)))
+        })
+        .fold(Vec::new(), |mut v, (n, l)| {
+            if let Some(k) = e.chains.names.iter().position(|x| *x == n) {
+                v.resize(N_JOINTS.max(v.len()), (0.0, 0.0));
+                v[k] = l;
+            }
+            v
+        });
+    let mut joints = Vec::new();
+    for v in msgs {
+        let n: Vec<String> = serde_json::from_value(v["names"].clone()).unwrap();
+        assert_eq!(n, names);
+        let points = v["points"].as_array().unwrap();
+        assert_eq!(points.len(), 1);
+        assert!((points[0]["tfs"].as_f64().unwrap() - 0.02).abs() < 1e-9);
+        let p: Vec<f64> = serde_json::from_value(points[0]["positions"].clone()).unwrap();
+        let p: [f64; N_JOINTS] = p.try_into().unwrap();
+        for (k, (lo, hi)) in limits.iter().enumerate() {
+            assert!(
+                *lo - 1e-12 <= p[k] && p[k] <= *hi + 1e-12,
+                "{} = {} outside [{lo}, {hi}]",
+                names[k],
+                p[k]
+            );
+        }
+        joints.push(p);
+    }
+    // Equal to the offline map of frames in order (as the JSON commands are).
+    let ks = e.match_in_order(&joints, frames);
+    // The rate: 100 Hz in, 100 Hz out (receipt times over the 100 messages).
+    let t = |i: usize| msgs[i]["t"].as_f64().unwrap();
+    let hz = 99.0 / (t(99) - t(0));
+    assert!((60.0..=140.0).contains(&hz), "{hz} Hz");
+    assert!(ks[99] - ks[0] < 130, "{ks:?}: messages lost");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert!(s["ros"]["published"].as_u64().unwrap() >= 100, "{s}");
+}
+
+#[test]
+fn per_joint_topics_carry_the_2013_names_and_ffj0() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(m) = Master::start(11512) else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let cal = calibration(dir.path());
+    let stats = dir.path().join("stats.json");
+    let (child, feeder) = stream(&m, &cal, "ros-joints://", &stats, 400);
+    let joints = [
+        "thj1", "thj2", "thj3", "thj4", "thj5", "ffj0", "ffj3", "ffj4",
+    ];
+    let topics: Vec<String> = joints
+        .iter()
+        .map(|j| format!("/sh_{j}_position_controller/command:float64"))
+        .collect();
+    let got = subscribe(&m, &dir.path().join("got.json"), 30, 20.0, &topics);
+    finish(child, feeder);
+    let e = Expect::new(&cal);
+    let idx = |n: &str| e.chains.names.iter().position(|x| x == n).unwrap();
+    // Every value of every topic is that joint in some frame's command
+    // (the topics are subscribed independently, so frames are matched per
+    // topic): FFJ0 is FFJ1 + FFJ2 of the same command.
+    let targets: Vec<[f64; N_JOINTS]> = (0..400).map(|k| e.target(k)).collect();
+    for j in joints {
+        let vals = got[format!("/sh_{j}_position_controller/command")]
+            .as_array()
+            .unwrap();
+        assert_eq!(vals.len(), 30, "{j}: {got}");
+        for v in vals {
+            let x = v["data"].as_f64().unwrap();
+            let ok = targets.iter().any(|t| {
+                let want = if j == "ffj0" {
+                    t[idx("FFJ1")] + t[idx("FFJ2")]
+                } else {
+                    t[idx(&j.to_uppercase())]
+                };
+                want == x
+            });
+            assert!(ok, "{j} = {x} is no frame's");
+        }
+    }
+}
+
+#[test]
+fn a_master_that_goes_away_and_comes_back_is_survived() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(mut m) = Master::start(11513) else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let cal = calibration(dir.path());
+    let stats = dir.path().join("stats.json");
+    let topic = "/rh_trajectory_controller/command".to_string();
+    let (child, feeder) = stream(
+        &m,
+        &cal,
+        "ros:///rh_trajectory_controller/command",
+        &stats,
+        3000,
+    );
+    let first = subscribe(
+        &m,
+        &dir.path().join("a.json"),
+        10,
+        20.0,
+        &[format!("{topic}:trajectory")],
+    );
+    assert_eq!(first[&topic].as_array().unwrap().len(), 10);
+    m.stop();
+    std::thread::sleep(Duration::from_millis(1500));
+    let m2 = Master::start(11513).unwrap();
+    // A subscriber that comes after the new master finds the stream.
+    let second = subscribe(
+        &m2,
+        &dir.path().join("b.json"),
+        10,
+        20.0,
+        &[format!("{topic}:trajectory")],
+    );
+    assert_eq!(second[&topic].as_array().unwrap().len(), 10, "{second}");
+    let err = finish(child, feeder);
+    assert!(
+        err.contains("master lost") && err.contains("advertised again"),
+        "{err}"
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert!(s["ros"]["master_lost"].as_u64().unwrap() >= 1, "{s}");
+    assert!(s["ros"]["readvertised"].as_u64().unwrap() >= 1, "{s}");
+}
