@@ -40,6 +40,7 @@ fn bundled_hand() -> &'static str {
 
 const PROFILE: &str = include_str!("../assets/gloves/cyberglove2-manual.toml");
 const CALIBRATION: &str = include_str!("data/calibration.json");
+const SHADOW_CAL: &str = include_str!("data/shadow/operator-cyberglove.yaml");
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(600))]
@@ -66,10 +67,16 @@ proptest! {
 
     #[test]
     fn arbitrary_bytes(bytes in proptest::collection::vec(any::<u8>(), 0..600)) {
+        fuzz_checks::shadow_calibration(&bytes);
         fuzz_checks::session(&bytes);
         fuzz_checks::profile(&bytes);
         fuzz_checks::hand(&bytes);
         fuzz_checks::calibration(&bytes);
+    }
+
+    #[test]
+    fn shadow_calibrations(bytes in mutated(SHADOW_CAL)) {
+        fuzz_checks::shadow_calibration(&bytes);
     }
 
     #[test]

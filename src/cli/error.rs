@@ -112,6 +112,7 @@ from_blamed!(
     glovemap::report::ReportError,
     glovemap::visual::VisualError,
     glovemap::pose::DrawnHandError,
+    glovemap::shadow::ShadowError,
 );
 
 impl Blamed for BadInput {

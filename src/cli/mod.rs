@@ -4,6 +4,7 @@ pub mod args;
 pub mod calib;
 pub mod error;
 pub mod render;
+pub mod shadow;
 pub mod stream;
 pub mod view;
 
@@ -55,6 +56,10 @@ enum Command {
     GloveFeed(crate::cli::stream::FeedArgs),
     /// Rerun the paper's whole study on simulated operators; write DIR/report.md and charts.
     Reproduce(ReproduceArgs),
+    /// A glove profile from Shadow's cyberglove calibration (YAML).
+    GloveFromShadow(crate::cli::shadow::FromShadowArgs),
+    /// A calibration as Shadow's GloveToHandMappings matrix (and what it cannot say).
+    MappingToShadow(crate::cli::shadow::ToShadowArgs),
 }
 
 /// The virtual operators of a study: shared by `simulate` and `reproduce`.
@@ -172,6 +177,8 @@ pub fn run() -> Result<()> {
         Command::Render(a) => crate::cli::render::render(a),
         Command::Stream(a) => crate::cli::stream::stream(a),
         Command::GloveFeed(a) => crate::cli::stream::feed(a),
+        Command::GloveFromShadow(a) => crate::cli::shadow::from_shadow(a),
+        Command::MappingToShadow(a) => crate::cli::shadow::to_shadow(a),
     }
 }
 

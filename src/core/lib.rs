@@ -21,6 +21,7 @@ pub mod kinematics;
 pub mod mapping;
 pub mod pinch;
 pub mod pose;
+pub mod shadow;
 pub mod sim;
 pub mod stream;
 pub mod study;

@@ -202,3 +202,26 @@ pub fn glove_bytes(bytes: &[u8]) {
     assert_eq!(c.short + c.unterminated + c.error_inside, broken);
     assert_eq!(c.replies, replies);
 }
+
+/// Shadow's cyberglove calibration YAML on any bytes: never panics; what it
+/// accepts has finite points, and a profile made from it is a valid profile
+/// (or a clear error naming the sensor).
+pub fn shadow_calibration(bytes: &[u8]) {
+    let Ok(text) = std::str::from_utf8(bytes) else {
+        return;
+    };
+    let Ok(c) = glovemap::shadow::parse_calibration(text, "fuzz.yaml") else {
+        return;
+    };
+    assert!(c
+        .sensors
+        .values()
+        .flatten()
+        .all(|(x, y)| x.is_finite() && y.is_finite()));
+    match glovemap::shadow::profile_from(&c, "fuzz.yaml", "fuzz") {
+        Ok((toml, _)) => {
+            glovemap::glove::Profile::parse(&toml, "fuzz").unwrap();
+        }
+        Err(e) => assert!(e.to_string().contains("fuzz.yaml")),
+    }
+}

@@ -1,0 +1,95 @@
+//! `glovemap glove-from-shadow` and `glovemap mapping-to-shadow`: Shadow's own
+//! cyberglove files in and out (`glovemap::shadow`).
+
+use std::path::PathBuf;
+
+use crate::cli::error::{Context, Result};
+
+use glovemap::calibrate::Calibration;
+use glovemap::glove::Profile;
+use glovemap::hand::Hand;
+
+#[derive(clap::Args, Debug)]
+pub struct FromShadowArgs {
+    /// Shadow's cyberglove calibration (YAML, `sr_cyberglove_config`'s
+    /// `calibrations/*.yaml`).
+    pub calibration: PathBuf,
+    /// The glove profile to write (TOML).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// The profile's name.
+    #[arg(long)]
+    pub name: Option<String>,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct ToShadowArgs {
+    /// glovemap calibration (JSON) whose thumb map drives THJ1..THJ5.
+    #[arg(long)]
+    pub calibration: PathBuf,
+    /// Shadow's cyberglove calibration the lab's Shadow stack runs (its
+    /// calibrated radians are the matrix's input).
+    #[arg(long)]
+    pub shadow_calibration: PathBuf,
+    /// glovemap glove profile of the index finger (default: the bundled one).
+    #[arg(long)]
+    pub glove: Option<PathBuf>,
+    /// Robot hand model (its joint names and correspondence).
+    #[arg(long, default_value = glovemap::hand::SHADOW_E_2013)]
+    pub hand: String,
+    /// The `GloveToHandMappings` file to write.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+pub fn from_shadow(a: FromShadowArgs) -> Result<()> {
+    let (text, file) = glovemap::files::read_text(&a.calibration)
+        .map_err(|(file, e)| crate::cli::error::bad(format!("{file}: {e}")))?;
+    let cal = glovemap::shadow::parse_calibration(&text, &file)?;
+    let name = a
+        .name
+        .unwrap_or_else(|| format!("CyberGlove II, Shadow calibration {file}"));
+    let (toml, notes) = glovemap::shadow::profile_from(&cal, &file, &name)?;
+    for n in &notes {
+        eprintln!("glove-from-shadow: {n}");
+    }
+    glovemap::files::write_atomic(&a.out, toml.as_bytes())?;
+    println!("wrote {} (8 sensors from {file})", a.out.display());
+    Ok(())
+}
+
+pub fn to_shadow(a: ToShadowArgs) -> Result<()> {
+    let cal = Calibration::from_file(&a.calibration)?;
+    let profile = Profile::load(a.glove.as_deref())?;
+    let hand = Hand::load(&a.hand)?;
+    let (text, file) = glovemap::files::read_text(&a.shadow_calibration)
+        .map_err(|(file, e)| crate::cli::error::bad(format!("{file}: {e}")))?;
+    let shadow = glovemap::shadow::parse_calibration(&text, &file)?;
+    let glovemap::shadow::Mapping {
+        matrix: m, notes, ..
+    } = glovemap::shadow::mapping_for(
+        &cal,
+        &profile,
+        &shadow,
+        &file,
+        hand.chain("thumb")?,
+        hand.chain("ff")?,
+    )
+    .with_context(|| format!("--calibration {}", a.calibration.display()))?;
+    let mut comments = vec![format!(
+        "GloveToHandMappings written by glovemap from {} ({} calibration, hand {}), for Shadow's calibration {file}.",
+        a.calibration.display(),
+        cal.metric.name(),
+        a.hand
+    )];
+    comments.extend(notes.iter().cloned());
+    for n in &notes {
+        eprintln!("mapping-to-shadow: {n}");
+    }
+    glovemap::files::write_atomic(
+        &a.out,
+        glovemap::shadow::mapping_text(&m, &comments).as_bytes(),
+    )?;
+    println!("wrote {} (22 sensors x 20 joints)", a.out.display());
+    Ok(())
+}

@@ -1,0 +1,636 @@
+//! Shadow's own glove files (docs/HARDWARE.md §B2–B3), so that a lab with
+//! Shadow's stack can compare and switch: its cyberglove calibration (the
+//! YAML of `sr_cyberglove_config`: per sensor, points of normalised raw value
+//! and degrees) read as a glovemap glove profile, and a glovemap calibration
+//! written as a `GloveToHandMappings` matrix (22 glove sensors × 20 hand
+//! joints, calibrated radians in, joint radians out), with what the matrix
+//! cannot say listed.
+//!
+//! Units: Shadow normalises a raw byte v (1–254) to (v − 1)/254 and its
+//! calibration maps that to degrees; glovemap reads raw counts and a profile
+//! maps them linearly to radians, `angle = gain · (raw − offset)`.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+use crate::calibrate::Calibration;
+use crate::glove::{Profile, INDEX_SENSORS, THUMB_SENSORS};
+use crate::hand::HandChain;
+
+/// Why a Shadow file cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum ShadowError {
+    /// The text is not the calibration's shape.
+    #[error("{file}: line {line}, column {column}: {message}")]
+    Syntax {
+        /// The file.
+        file: String,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// What was expected.
+        message: String,
+    },
+    /// A sensor glovemap needs is missing or unusable.
+    #[error("{file}: sensor {sensor}: {message}")]
+    Sensor {
+        /// The file.
+        file: String,
+        /// Shadow's sensor name (`G_ThumbAb`).
+        sensor: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// The hand has no thumb or first finger to map to.
+    #[error("{0}")]
+    Hand(String),
+}
+
+impl crate::error::Blamed for ShadowError {
+    fn blame(&self) -> crate::error::Blame {
+        crate::error::Blame::Input
+    }
+}
+
+/// Shadow's 22 sensor names in the glove's order (docs/HARDWARE.md §A6): the
+/// rows of `GloveToHandMappings`.
+pub const SHADOW_SENSORS: [&str; 22] = [
+    "G_ThumbRotate",
+    "G_ThumbMPJ",
+    "G_ThumbIJ",
+    "G_ThumbAb",
+    "G_IndexMPJ",
+    "G_IndexPIJ",
+    "G_IndexDIJ",
+    "G_MiddleMPJ",
+    "G_MiddlePIJ",
+    "G_MiddleDIJ",
+    "G_MiddleIndexAb",
+    "G_RingMPJ",
+    "G_RingPIJ",
+    "G_RingDIJ",
+    "G_RingMiddleAb",
+    "G_PinkieMPJ",
+    "G_PinkiePIJ",
+    "G_PinkieDIJ",
+    "G_PinkieRingAb",
+    "G_PalmArch",
+    "G_WristPitch",
+    "G_WristYaw",
+];
+
+/// The columns of `GloveToHandMappings` (docs/HARDWARE.md §B3).
+pub const SHADOW_JOINTS: [&str; 20] = [
+    "THJ1", "THJ2", "THJ3", "THJ4", "THJ5", "FFJ0", "FFJ3", "FFJ4", "MFJ0", "MFJ3", "MFJ4", "RFJ0",
+    "RFJ3", "RFJ4", "LFJ0", "LFJ3", "LFJ4", "LFJ5", "WRJ1", "WRJ2",
+];
+
+/// Shadow's sensor for each of glovemap's eight (`glove::SENSORS` order).
+pub const SENSOR_NAMES: [(&str, &str); 8] = [
+    ("thumb_rotation", "G_ThumbRotate"),
+    ("thumb_abduction", "G_ThumbAb"),
+    ("thumb_mpj", "G_ThumbMPJ"),
+    ("thumb_ij", "G_ThumbIJ"),
+    ("index_abduction", "G_MiddleIndexAb"),
+    ("index_mpj", "G_IndexMPJ"),
+    ("index_pij", "G_IndexPIJ"),
+    ("index_dij", "G_IndexDIJ"),
+];
+
+/// Shadow's calibration: per sensor, (normalised raw, degrees) points.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShadowCalibration {
+    /// The points of each sensor, in file order.
+    pub sensors: BTreeMap<String, Vec<(f64, f64)>>,
+}
+
+/// A linear fit of one sensor's table in glovemap's terms.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LineFit {
+    /// Radians per raw count.
+    pub gain: f64,
+    /// The raw count at zero angle.
+    pub offset: f64,
+    /// The largest distance of a table point from the line, degrees (0 for
+    /// two points).
+    pub max_dev_deg: f64,
+}
+
+/// The table spans less than this share of the normalised range: a
+/// placeholder (Shadow's files carry `[[-0.001, 0], [0, 90]]` for sensors a
+/// glove lacks), not a calibration.
+const MIN_SPAN: f64 = 0.01;
+
+impl ShadowCalibration {
+    /// The least-squares line through a sensor's points, in counts and
+    /// radians; `None` when the table is a placeholder or flat.
+    pub fn fit(&self, sensor: &str) -> Option<LineFit> {
+        let pts = self.sensors.get(sensor)?;
+        let lo = pts.iter().map(|p| p.0).fold(f64::INFINITY, f64::min);
+        let hi = pts.iter().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max);
+        let span = hi - lo;
+        if pts.len() < 2 || !span.is_finite() || span < MIN_SPAN {
+            return None;
+        }
+        // In counts c = 1 + 254 v and radians.
+        let xs: Vec<f64> = pts.iter().map(|p| 1.0 + 254.0 * p.0).collect();
+        let ys: Vec<f64> = pts.iter().map(|p| p.1.to_radians()).collect();
+        let n = xs.len() as f64;
+        let (mx, my) = (xs.iter().sum::<f64>() / n, ys.iter().sum::<f64>() / n);
+        let sxx: f64 = xs.iter().map(|x| (x - mx).powi(2)).sum();
+        let sxy: f64 = xs.iter().zip(&ys).map(|(x, y)| (x - mx) * (y - my)).sum();
+        let gain = sxy / sxx;
+        if !(gain.is_finite() && gain.abs() >= crate::glove::MIN_GAIN) {
+            return None;
+        }
+        let offset = mx - my / gain;
+        let max_dev_deg = xs
+            .iter()
+            .zip(&ys)
+            .map(|(x, y)| (gain * (x - offset) - y).abs().to_degrees())
+            .fold(0.0, f64::max);
+        Some(LineFit {
+            gain,
+            offset,
+            max_dev_deg,
+        })
+    }
+}
+
+// ---------------------------------------------------------------------------
+// The calibration file: YAML in flow style (`{'cyberglove_calibration':
+// [['G_ThumbAb', [[0.18, 0.0], [0.58, 50.0]]], …]}`), or the same list under
+// a block key (`cyberglove_calibration: [...]`).
+
+#[derive(Debug, Clone, PartialEq)]
+enum Val {
+    Str(String),
+    Num(f64),
+    List(Vec<Val>),
+    Map(Vec<(String, Val)>),
+}
+
+struct Reader<'a> {
+    text: &'a [u8],
+    at: usize,
+    file: &'a str,
+    depth: usize,
+}
+
+impl Reader<'_> {
+    fn fail(&self, message: impl Into<String>) -> ShadowError {
+        let before = &self.text[..self.at.min(self.text.len())];
+        let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
+        let column = before.iter().rev().take_while(|&&b| b != b'\n').count() + 1;
+        ShadowError::Syntax {
+            file: self.file.to_string(),
+            line,
+            column,
+            message: message.into(),
+        }
+    }
+
+    fn skip(&mut self) {
+        while let Some(&b) = self.text.get(self.at) {
+            if b == b'#' {
+                while self.text.get(self.at).is_some_and(|&b| b != b'\n') {
+                    self.at += 1;
+                }
+            } else if b.is_ascii_whitespace() {
+                self.at += 1;
+            } else {
+                break;
+            }
+        }
+    }
+
+    fn peek(&mut self) -> Option<u8> {
+        self.skip();
+        self.text.get(self.at).copied()
+    }
+
+    fn expect(&mut self, c: u8) -> Result<(), ShadowError> {
+        if self.peek() == Some(c) {
+            self.at += 1;
+            Ok(())
+        } else {
+            Err(self.fail(format!("expected `{}`", c as char)))
+        }
+    }
+
+    fn value(&mut self) -> Result<Val, ShadowError> {
+        self.depth += 1;
+        if self.depth > 16 {
+            return Err(self.fail("nested too deep"));
+        }
+        let v = match self.peek() {
+            Some(b'[') => {
+                self.at += 1;
+                let mut items = Vec::new();
+                loop {
+                    if self.peek() == Some(b']') {
+                        self.at += 1;
+                        break;
+                    }
+                    items.push(self.value()?);
+                    match self.peek() {
+                        Some(b',') => self.at += 1,
+                        Some(b']') => {}
+                        _ => return Err(self.fail("expected `,` or `]`")),
+                    }
+                }
+                Val::List(items)
+            }
+            Some(b'{') => {
+                self.at += 1;
+                let mut items = Vec::new();
+                loop {
+                    if self.peek() == Some(b'}') {
+                        self.at += 1;
+                        break;
+                    }
+                    let Val::Str(k) = self.scalar()? else {
+                        return Err(self.fail("a key must be a name"));
+                    };
+                    self.expect(b':')?;
+                    items.push((k, self.value()?));
+                    match self.peek() {
+                        Some(b',') => self.at += 1,
+                        Some(b'}') => {}
+                        _ => return Err(self.fail("expected `,` or `}`")),
+                    }
+                }
+                Val::Map(items)
+            }
+            Some(_) => self.scalar()?,
+            None => return Err(self.fail("unexpected end of file")),
+        };
+        self.depth -= 1;
+        Ok(v)
+    }
+
+    fn scalar(&mut self) -> Result<Val, ShadowError> {
+        match self.peek() {
+            Some(q @ (b'\'' | b'"')) => {
+                self.at += 1;
+                let start = self.at;
+                while self
+                    .text
+                    .get(self.at)
+                    .is_some_and(|&b| b != q && b != b'\n')
+                {
+                    self.at += 1;
+                }
+                if self.text.get(self.at) != Some(&q) {
+                    return Err(self.fail("unterminated string"));
+                }
+                let s = String::from_utf8_lossy(&self.text[start..self.at]).to_string();
+                self.at += 1;
+                Ok(Val::Str(s))
+            }
+            Some(_) => {
+                let start = self.at;
+                while self
+                    .text
+                    .get(self.at)
+                    .is_some_and(|&b| !b",:[]{}#".contains(&b) && !b.is_ascii_whitespace())
+                {
+                    self.at += 1;
+                }
+                if start == self.at {
+                    return Err(self.fail("expected a value"));
+                }
+                let s = String::from_utf8_lossy(&self.text[start..self.at]).to_string();
+                Ok(match s.parse::<f64>() {
+                    Ok(x) => Val::Num(x),
+                    Err(_) => Val::Str(s),
+                })
+            }
+            None => Err(self.fail("unexpected end of file")),
+        }
+    }
+}
+
+/// Reads Shadow's cyberglove calibration YAML.
+pub fn parse_calibration(text: &str, file: &str) -> Result<ShadowCalibration, ShadowError> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let mut r = Reader {
+        text: text.as_bytes(),
+        at: 0,
+        file,
+        depth: 0,
+    };
+    // `{...}` or `cyberglove_calibration: [...]`.
+    let top = if r.peek() == Some(b'{') {
+        r.value()?
+    } else {
+        let Val::Str(k) = r.scalar()? else {
+            return Err(r.fail("expected `cyberglove_calibration:`"));
+        };
+        r.expect(b':')?;
+        Val::Map(vec![(k, r.value()?)])
+    };
+    if r.peek().is_some() {
+        return Err(r.fail("text after the calibration"));
+    }
+    let Val::Map(items) = top else {
+        return Err(r.fail("expected a map"));
+    };
+    let Some((_, Val::List(list))) = items
+        .into_iter()
+        .find(|(k, _)| k == "cyberglove_calibration")
+    else {
+        return Err(ShadowError::Syntax {
+            file: file.into(),
+            line: 1,
+            column: 1,
+            message: "no `cyberglove_calibration` list".into(),
+        });
+    };
+    let mut sensors = BTreeMap::new();
+    for (k, item) in list.into_iter().enumerate() {
+        let bad = |m: &str| ShadowError::Syntax {
+            file: file.into(),
+            line: 1,
+            column: 1,
+            message: format!("entry {}: {m}", k + 1),
+        };
+        let Val::List(pair) = item else {
+            return Err(bad("expected [name, [[raw, degrees], ...]]"));
+        };
+        let [Val::Str(name), Val::List(points)] = pair.as_slice() else {
+            return Err(bad("expected [name, [[raw, degrees], ...]]"));
+        };
+        let mut pts = Vec::new();
+        for p in points {
+            match p {
+                Val::List(xy) => match xy.as_slice() {
+                    [Val::Num(x), Val::Num(y)] if x.is_finite() && y.is_finite() => {
+                        pts.push((*x, *y))
+                    }
+                    _ => return Err(bad(&format!("{name}: a point is [raw, degrees], finite"))),
+                },
+                _ => return Err(bad(&format!("{name}: a point is [raw, degrees]"))),
+            }
+        }
+        if sensors.insert(name.clone(), pts).is_some() {
+            return Err(bad(&format!("{name} given twice")));
+        }
+    }
+    Ok(ShadowCalibration { sensors })
+}
+
+/// A glovemap profile from Shadow's calibration: each of the eight sensors'
+/// table fitted by a line (exact for two points). Conventions: glovemap's
+/// thumb abduction is negative when abducted (Table 1) and Shadow's positive,
+/// so its sign is turned; the others are taken as Shadow gives them. An
+/// index DIJ table that is a placeholder takes the PIJ's (said in the
+/// notes); any other unusable table is an error. Returns the profile's TOML
+/// and the notes.
+pub fn profile_from(
+    cal: &ShadowCalibration,
+    file: &str,
+    name: &str,
+) -> Result<(String, Vec<String>), ShadowError> {
+    let mut notes = Vec::new();
+    let mut toml = String::new();
+    let _ = writeln!(
+        toml,
+        "# Imported by glovemap from Shadow's cyberglove calibration {file}:\n\
+         # each sensor's [normalised raw, degrees] table as a line in raw counts\n\
+         # (count = 1 + 254 * normalised) and radians. thumb_abduction's sign is\n\
+         # turned (glovemap's Table 1 abduction is negative when abducted)."
+    );
+    let _ = writeln!(toml, "format = \"{}\"", crate::glove::GLOVE_FORMAT);
+    let _ = writeln!(toml, "name = {name:?}");
+    for (ours, theirs) in SENSOR_NAMES {
+        let fit = match cal.fit(theirs) {
+            Some(f) => f,
+            None if ours == "index_dij" => {
+                let f = cal.fit("G_IndexPIJ").ok_or_else(|| ShadowError::Sensor {
+                    file: file.into(),
+                    sensor: "G_IndexPIJ".into(),
+                    message: "no usable table (needed for the DIJ too)".into(),
+                })?;
+                notes.push(format!(
+                    "{theirs}: the table is missing or a placeholder (spans under {MIN_SPAN} of the range): index_dij takes G_IndexPIJ's calibration (the DIJ follows the PIJ; the Shadow Hand couples FFJ1 to FFJ2)"
+                ));
+                f
+            }
+            None => {
+                return Err(ShadowError::Sensor {
+                    file: file.into(),
+                    sensor: theirs.into(),
+                    message: if cal.sensors.contains_key(theirs) {
+                        format!("the table spans under {MIN_SPAN} of the range or is flat: not a calibration")
+                    } else {
+                        "not in the file".into()
+                    },
+                })
+            }
+        };
+        let gain = if ours == "thumb_abduction" {
+            -fit.gain
+        } else {
+            fit.gain
+        };
+        if !gain.is_finite() || gain.abs() > crate::glove::MAX_GAIN {
+            return Err(ShadowError::Sensor {
+                file: file.into(),
+                sensor: theirs.into(),
+                message: format!("{gain} rad/count is steeper than any glove"),
+            });
+        }
+        if fit.max_dev_deg > 0.05 {
+            notes.push(format!(
+                "{theirs}: {} points fitted by a line, {:.2}° from it at worst",
+                cal.sensors[theirs].len(),
+                fit.max_dev_deg
+            ));
+        }
+        let _ = writeln!(
+            toml,
+            "\n[sensor.{ours}]\n# {theirs}\ngain = {gain:?}\noffset = {:?}",
+            fit.offset
+        );
+    }
+    // What glovemap reads back is what was written.
+    Profile::parse(&toml, file).map_err(|e| ShadowError::Hand(e.to_string()))?;
+    Ok((toml, notes))
+}
+
+/// A `GloveToHandMappings` matrix for a glovemap calibration: what each
+/// hand joint is as a linear combination of Shadow's calibrated sensors
+/// (radians, from `shadow`, the calibration the lab's Shadow stack runs),
+/// and what it cannot express. `thumb` and `ff` are the hand's chains.
+/// Returns the matrix, the constant each joint would need added (radians,
+/// per column: the matrix has no offsets, so these are what it leaves out)
+/// and notes.
+pub fn mapping_for(
+    cal: &Calibration,
+    profile: &Profile,
+    shadow: &ShadowCalibration,
+    shadow_file: &str,
+    thumb: &HandChain,
+    ff: &HandChain,
+) -> Result<Mapping, ShadowError> {
+    let mut m = [[0.0; 20]; 22];
+    let mut constants = [0.0; 20];
+    let mut notes = Vec::new();
+    let row = |s: &str| {
+        let shadow_name = SENSOR_NAMES.iter().find(|(o, _)| *o == s).map(|p| p.1)?;
+        SHADOW_SENSORS.iter().position(|n| *n == shadow_name)
+    };
+    let col = |j: &str| SHADOW_JOINTS.iter().position(|n| *n == j);
+    // A raw count in terms of Shadow's calibrated radians σ: c = o + σ / g.
+    let line = |s: &str| -> Result<LineFit, ShadowError> {
+        let theirs = SENSOR_NAMES
+            .iter()
+            .find(|(o, _)| *o == s)
+            .map_or("?", |p| p.1);
+        shadow.fit(theirs).ok_or_else(|| ShadowError::Sensor {
+            file: shadow_file.into(),
+            sensor: theirs.into(),
+            message: "no usable table: its sensor cannot be expressed in calibrated radians".into(),
+        })
+    };
+    let hw = |c: &HandChain, k: usize| -> Result<(String, f64, f64), ShadowError> {
+        match c.hardware.as_ref().and_then(|h| h.get(k)) {
+            Some(h) => Ok((h.name.clone(), h.sign, h.offset)),
+            None => Err(ShadowError::Hand(format!(
+                "chain {} has no robot joint names: not a Shadow hand",
+                c.chain.name
+            ))),
+        }
+    };
+    // Thumb: model J_k = Σ_j A_kj (β_j − b_j); the robot joint is
+    // (J_k − offset_k) / sign_k.
+    for k in 0..5 {
+        let (name, sign, off) = hw(thumb, k)?;
+        let Some(c) = col(&name) else {
+            return Err(ShadowError::Hand(format!(
+                "thumb joint {name} is not a GloveToHandMappings column"
+            )));
+        };
+        let mut constant = -off / sign;
+        for (j, s) in THUMB_SENSORS.iter().enumerate() {
+            let a = cal.map.a[k][j];
+            if a == 0.0 {
+                continue;
+            }
+            let f = line(s)?;
+            let r = row(s).unwrap_or(0);
+            m[r][c] += a / (sign * f.gain);
+            constant += a * (f.offset - cal.map.b[j]) / sign;
+        }
+        constants[c] += constant;
+        if constant.abs() > 1e-9 {
+            notes.push(format!(
+                "{name}: needs {constant:+.4} rad added, which GloveToHandMappings has no place for (it has no offsets)"
+            ));
+        }
+    }
+    // First finger: each joint its sensor through the profile, FFJ1 and FFJ2
+    // summed into FFJ0.
+    for (k, s) in INDEX_SENSORS.iter().enumerate() {
+        let (name, sign, off) = hw(ff, k)?;
+        let target = match name.as_str() {
+            "FFJ1" | "FFJ2" => "FFJ0",
+            n => n,
+        };
+        let Some(c) = col(target) else {
+            return Err(ShadowError::Hand(format!(
+                "finger joint {name} is not a GloveToHandMappings column"
+            )));
+        };
+        let ours = profile.cal(s);
+        let f = match line(s) {
+            Ok(f) => f,
+            // A glove without the sensor: Shadow's pipeline has no value for
+            // it, so its share of the joint cannot be in the matrix.
+            Err(_) if *s == "index_dij" => {
+                notes.push(format!(
+                    "{name} from G_IndexDIJ: Shadow's table for the sensor is missing or a placeholder, so the matrix leaves it out (FFJ0 gets the PIJ's FFJ2 only)"
+                ));
+                continue;
+            }
+            Err(e) => return Err(e),
+        };
+        let r = row(s).unwrap_or(0);
+        // Model angle g (β − o) = g (f.offset − o) + (g / f.gain) σ; the
+        // robot joint (model − off) / sign.
+        m[r][c] += ours.gain / (f.gain * sign);
+        let constant = (ours.gain * (f.offset - ours.offset) - off) / sign;
+        constants[c] += constant;
+        if constant.abs() > 1e-9 {
+            notes.push(format!(
+                "{name}: needs {constant:+.4} rad added, which GloveToHandMappings has no place for"
+            ));
+        }
+    }
+    notes.push(
+        "not expressible in the matrix, done by glovemap's stream: the clamp to the joint limits, FFJ1 ≤ FFJ2 (Shadow's code splits FFJ0 in halves), the speed limit, the low-pass and the watchdog; Shadow's pipeline also recomputes FFJ4 from the three abduction sensors after the matrix".into(),
+    );
+    Ok(Mapping {
+        matrix: m,
+        constants,
+        notes,
+    })
+}
+
+/// A calibration as `GloveToHandMappings`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mapping {
+    /// 22 sensors × 20 joints: joint c = Σ_r σ_r · matrix[r][c], σ Shadow's
+    /// calibrated sensor radians.
+    pub matrix: [[f64; 20]; 22],
+    /// What each joint would need added (the matrix has no offsets).
+    pub constants: [f64; 20],
+    /// What cannot be expressed, in words.
+    pub notes: Vec<String>,
+}
+
+/// The matrix as Shadow's file: `#` comment lines (which its reader skips),
+/// then 22 rows of 20 numbers.
+pub fn mapping_text(m: &[[f64; 20]; 22], comments: &[String]) -> String {
+    let mut s = String::new();
+    for c in comments {
+        for line in c.lines() {
+            let _ = writeln!(s, "# {line}");
+        }
+    }
+    let _ = writeln!(s, "# rows: {}", SHADOW_SENSORS.join(" "));
+    let _ = writeln!(s, "# columns: {}", SHADOW_JOINTS.join(" "));
+    for r in m {
+        let cells: Vec<String> = r.iter().map(|v| format!("{:.6}", v + 0.0)).collect();
+        let _ = writeln!(s, " {}", cells.join(" "));
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SAMPLE: &str = "{'cyberglove_calibration': [\n['G_ThumbAb', [[0.181102,0.000000],[0.578740,50.000000]]],\n['G_IndexDIJ', [[-0.001000,0.000000],[0.000000,90.000000]]],\n['G_WristPitch', [[0.2,-30],[0.5,0],[0.7,40]]],\n]}\n";
+
+    #[test]
+    fn reads_the_flow_yaml_and_fits_lines() {
+        let c = parse_calibration(SAMPLE, "s.yaml").unwrap();
+        assert_eq!(c.sensors.len(), 3);
+        let f = c.fit("G_ThumbAb").unwrap();
+        // 50° over 0.397638 of the range.
+        let gain = 50f64.to_radians() / (0.397638 * 254.0);
+        assert!((f.gain - gain).abs() < 1e-9);
+        assert!((f.offset - (1.0 + 254.0 * 0.181102)).abs() < 1e-6);
+        assert!(c.fit("G_IndexDIJ").is_none(), "a placeholder");
+        assert!(c.fit("G_WristPitch").unwrap().max_dev_deg > 1.0);
+        let block = "cyberglove_calibration: [['G_ThumbAb', [[0.1, 0], [0.5, 50]]]]";
+        assert_eq!(parse_calibration(block, "b").unwrap().sensors.len(), 1);
+        let e = parse_calibration("{'cyberglove_calibration': [['G_X', [[0.1,]]]]}", "x")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("x: line 1"), "{e}");
+    }
+}
