@@ -402,3 +402,66 @@ fn the_viewer_reads_a_glove_directly() {
     halt.store(true, Ordering::Relaxed);
     glove.join().unwrap();
 }
+
+/// A recorded byte stream (`tests/data/glove/stream-22.bin`, written by its
+/// `make.py`: 200 records with a cut record at the start, noise, torn records,
+/// error replies, `es` inside records, Shadow's two extra bytes, wrist light
+/// off and bytes lost mid-record) replayed through the parser: no record it
+/// returns is one the glove did not send, in order; everything but what a
+/// loss takes with it is recovered; every drop is counted.
+#[test]
+fn a_recorded_byte_stream_replays_to_the_records_sent() {
+    use glovemap::cyberglove::{Event, Parser};
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/glove");
+    let bytes = std::fs::read(dir.join("stream-22.bin")).unwrap();
+    let want: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("stream-22.json")).unwrap())
+            .unwrap();
+    let good: Vec<Vec<u8>> = serde_json::from_value(want["good"].clone()).unwrap();
+    let mut p = Parser::new(22, true);
+    let mut events = Vec::new();
+    // In uneven chunks, as reads return them.
+    for chunk in bytes.chunks(37) {
+        p.feed(chunk, &mut events);
+    }
+    let recs: Vec<_> = events
+        .iter()
+        .filter_map(|e| match e {
+            Event::Record(r) => Some(r),
+            _ => None,
+        })
+        .collect();
+    let lit: Vec<&Vec<u8>> = recs
+        .iter()
+        .filter(|r| r.light_off() == Some(false))
+        .map(|r| &r.sensors)
+        .collect();
+    let dark = recs.iter().filter(|r| r.light_off() == Some(true)).count();
+    // In order, and each one sent.
+    let mut at = 0;
+    for r in &lit {
+        at += good[at..]
+            .iter()
+            .position(|g| g == *r)
+            .unwrap_or_else(|| panic!("{r:?} was not sent (after {at})"))
+            + 1;
+    }
+    // Five losses, each taking at most the record after it.
+    assert!(
+        lit.len() + 5 >= good.len(),
+        "{} of {}",
+        lit.len(),
+        good.len()
+    );
+    assert_eq!(dark as u64, want["light_off"].as_u64().unwrap());
+    let c = p.counts();
+    assert_eq!(c.records as usize, recs.len());
+    assert!(c.short >= want["torn"].as_u64().unwrap(), "{c:?}");
+    assert_eq!(
+        c.error_inside,
+        want["error_inside"].as_u64().unwrap(),
+        "{c:?}"
+    );
+    assert!(c.unterminated >= 1 && c.skipped >= 4, "{c:?}");
+    assert!(c.replies >= want["replies"].as_u64().unwrap(), "{c:?}");
+}
