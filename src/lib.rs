@@ -101,7 +101,7 @@
 pub use glovemap_core as core;
 pub use glovemap_core::{
     assets, calibrate, contact, cyberglove, error, evaluate, files, glove, hand, kinematics,
-    mapping, pinch, pose, shadow, sim, stream, study, urdf, visual, workspace,
+    mapping, pinch, pose, record, shadow, sim, stream, study, urdf, visual, workspace,
 };
 pub use glovemap_io as io;
 pub use glovemap_render as render;

@@ -3,6 +3,7 @@
 pub mod args;
 pub mod calib;
 pub mod error;
+pub mod record;
 pub mod render;
 pub mod shadow;
 pub mod stream;
@@ -56,6 +57,8 @@ enum Command {
     GloveFeed(crate::cli::stream::FeedArgs),
     /// Rerun the paper's whole study on simulated operators; write DIR/report.md and charts.
     Reproduce(ReproduceArgs),
+    /// Record a calibration session live, object by object, from a glove input.
+    Record(crate::cli::record::RecordArgs),
     /// A glove profile from Shadow's cyberglove calibration (YAML).
     GloveFromShadow(crate::cli::shadow::FromShadowArgs),
     /// A calibration as Shadow's GloveToHandMappings matrix (and what it cannot say).
@@ -177,6 +180,7 @@ pub fn run() -> Result<()> {
         Command::Render(a) => crate::cli::render::render(a),
         Command::Stream(a) => crate::cli::stream::stream(a),
         Command::GloveFeed(a) => crate::cli::stream::feed(a),
+        Command::Record(a) => crate::cli::record::record(a),
         Command::GloveFromShadow(a) => crate::cli::shadow::from_shadow(a),
         Command::MappingToShadow(a) => crate::cli::shadow::to_shadow(a),
     }

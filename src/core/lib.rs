@@ -21,6 +21,7 @@ pub mod kinematics;
 pub mod mapping;
 pub mod pinch;
 pub mod pose;
+pub mod record;
 pub mod shadow;
 pub mod sim;
 pub mod stream;

@@ -288,6 +288,80 @@ fn spawn_source(
     Ok(())
 }
 
+/// Glove frames from a source, one at a time, for tools that want the
+/// frames themselves (`glovemap record`): the stream's sources and parser,
+/// without the mapping.
+pub struct FrameStream {
+    rx: Receiver<Msg>,
+    parser: FrameParser,
+    /// Lines or records dropped as bad.
+    pub dropped: u64,
+    serial: Option<Arc<serial::SerialStats>>,
+}
+
+/// What [`FrameStream::next`] gives.
+#[derive(Debug)]
+pub enum NextFrame {
+    /// A valid frame.
+    Frame(GloveFrame),
+    /// Nothing within the wait.
+    Timeout,
+    /// The source ended.
+    End,
+}
+
+impl FrameStream {
+    /// Starts reading `source` (stdin, UDP, a session replay, a serial glove).
+    pub fn open(source: Source, verbose: bool) -> Result<FrameStream, StreamError> {
+        let (tx, rx) = mpsc::sync_channel(QUEUE);
+        let serial =
+            matches!(source, Source::Serial(_)).then(|| Arc::new(serial::SerialStats::default()));
+        spawn_source(
+            source,
+            Instant::now(),
+            tx,
+            Arc::new(AtomicU64::new(0)),
+            serial.clone().map(|s| (s, verbose)),
+        )?;
+        Ok(FrameStream {
+            rx,
+            parser: FrameParser::new(),
+            dropped: 0,
+            serial,
+        })
+    }
+
+    /// The next valid frame, waiting at most `wait`.
+    pub fn next(&mut self, wait: Duration) -> Result<NextFrame, StreamError> {
+        let until = Instant::now() + wait;
+        loop {
+            let left = until.saturating_duration_since(Instant::now());
+            let m = match self.rx.recv_timeout(left) {
+                Ok(m) => m,
+                Err(RecvTimeoutError::Timeout) => return Ok(NextFrame::Timeout),
+                Err(RecvTimeoutError::Disconnected) => return Ok(NextFrame::End),
+            };
+            match m {
+                Msg::Frame(f, _, _) => return Ok(NextFrame::Frame(f)),
+                Msg::Line(l, _) => match self.parser.parse(&l) {
+                    Parsed::Frame(f) => return Ok(NextFrame::Frame(f)),
+                    Parsed::Dropped(_) => self.dropped += 1,
+                    Parsed::Control => {}
+                },
+                Msg::Bad => self.dropped += 1,
+                Msg::Tick => {}
+                Msg::End => return Ok(NextFrame::End),
+                Msg::Failed(e) => return Err(e),
+            }
+        }
+    }
+
+    /// A serial glove's counters, for a serial source.
+    pub fn serial_counts(&self) -> Option<SerialCounts> {
+        self.serial.as_ref().map(|s| s.counts())
+    }
+}
+
 /// The longest gap between two replayed samples, s.
 pub const MAX_REPLAY_GAP_S: f64 = 3600.0;
 

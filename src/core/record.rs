@@ -1,0 +1,323 @@
+//! Recording a calibration session live, pure: the paper's protocol (the
+//! operator pinches each object in turn, 10–90 mm) as a state machine fed
+//! glove readings. A grasp is captured once the readings hold still (every
+//! sensor within [`Protocol::steady_counts`] over [`Protocol::steady_frames`]
+//! frames), then [`Protocol::samples`] more frames that stay within it; the
+//! next object waits until the hand has let go (a sensor
+//! [`Protocol::release_counts`] away from the grasp), so one pose is never
+//! taken for two objects. The result is a session file (docs/FORMATS.md)
+//! that reads back as it was recorded.
+
+use std::collections::VecDeque;
+use std::fmt::Write as _;
+
+use crate::glove::{fmt_num, Readings, SENSORS, SESSION_MAGIC};
+
+/// What to record and when a grasp counts as held.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Protocol {
+    /// The objects, mm, in the order the operator pinches them.
+    pub objects: Vec<f64>,
+    /// Grasps of each object (consecutive).
+    pub trials: u32,
+    /// Samples kept per grasp.
+    pub samples: usize,
+    /// Frames the readings must hold still before a capture starts.
+    pub steady_frames: usize,
+    /// "Still": every sensor's spread over the window, counts.
+    pub steady_counts: f64,
+    /// "Let go": a sensor this far from the last grasp's mean, counts.
+    pub release_counts: f64,
+}
+
+impl Default for Protocol {
+    /// The paper's: nine objects 10–90 mm, one grasp each, 10 samples; still
+    /// for 30 frames (0.3 s at the glove's 100 Hz) within 3 counts; let go
+    /// by 12 counts.
+    fn default() -> Protocol {
+        Protocol {
+            objects: (1..=9).map(|k| 10.0 * k as f64).collect(),
+            trials: 1,
+            samples: 10,
+            steady_frames: 30,
+            steady_counts: 3.0,
+            release_counts: 12.0,
+        }
+    }
+}
+
+impl Protocol {
+    /// Checks the protocol: objects above 0 and at most
+    /// [`crate::glove::MAX_OBJECT_MM`], counts finite and positive.
+    pub fn check(&self) -> Result<(), String> {
+        if self.objects.is_empty() {
+            return Err("no objects".into());
+        }
+        let max = crate::glove::MAX_OBJECT_MM;
+        if let Some(o) = self
+            .objects
+            .iter()
+            .find(|o| !(o.is_finite() && **o > 0.0 && **o <= max))
+        {
+            return Err(format!("object {o} mm: give above 0 and at most {max} mm"));
+        }
+        if self.trials == 0 || self.trials > 100 {
+            return Err(format!("{} trials: give 1 to 100", self.trials));
+        }
+        if self.samples == 0 || self.samples > 10_000 {
+            return Err(format!("{} samples: give 1 to 10 000", self.samples));
+        }
+        if self.steady_frames < 2 || self.steady_frames > 100_000 {
+            return Err(format!(
+                "{} steady frames: give 2 to 100 000",
+                self.steady_frames
+            ));
+        }
+        for (what, v) in [
+            ("steady counts", self.steady_counts),
+            ("release counts", self.release_counts),
+        ] {
+            if !(v.is_finite() && v > 0.0 && v <= 255.0) {
+                return Err(format!("{what} {v}: give above 0 and at most 255"));
+            }
+        }
+        Ok(())
+    }
+
+    /// The grasps in order: (object mm, trial).
+    pub fn grasps(&self) -> Vec<(f64, u32)> {
+        self.objects
+            .iter()
+            .flat_map(|&o| (0..self.trials).map(move |t| (o, t)))
+            .collect()
+    }
+}
+
+/// What a frame did.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Step {
+    /// Nothing new.
+    Waiting,
+    /// The readings hold still: the capture of this grasp began.
+    Capturing,
+    /// The hand moved during the capture: waiting for stillness again.
+    Moved,
+    /// A grasp was captured (its mean readings); now let go.
+    Captured {
+        /// Object, mm.
+        object_mm: f64,
+        /// Trial.
+        trial: u32,
+        /// The mean of its samples.
+        mean: Readings,
+    },
+    /// The hand let go: the next grasp is (object, trial).
+    Next {
+        /// Object, mm.
+        object_mm: f64,
+        /// Trial.
+        trial: u32,
+    },
+    /// Every grasp is captured.
+    Done,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Phase {
+    Waiting,
+    Capturing,
+    Release,
+    Done,
+}
+
+/// The protocol's state, fed one frame at a time.
+#[derive(Debug, Clone)]
+pub struct Recorder {
+    protocol: Protocol,
+    grasps: Vec<(f64, u32)>,
+    at: usize,
+    phase: Phase,
+    window: VecDeque<Readings>,
+    capture: Vec<Readings>,
+    rows: Vec<(f64, u32, Vec<Readings>)>,
+    last_mean: Readings,
+}
+
+fn spread(w: &VecDeque<Readings>) -> f64 {
+    (0..8)
+        .map(|k| {
+            let (lo, hi) = w
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), r| {
+                    (a.min(r[k]), b.max(r[k]))
+                });
+            hi - lo
+        })
+        .fold(0.0, f64::max)
+}
+
+fn mean(rs: &[Readings]) -> Readings {
+    let n = rs.len().max(1) as f64;
+    std::array::from_fn(|k| rs.iter().map(|r| r[k]).sum::<f64>() / n)
+}
+
+impl Recorder {
+    /// A recorder for a checked protocol.
+    pub fn new(protocol: Protocol) -> Result<Recorder, String> {
+        protocol.check()?;
+        Ok(Recorder {
+            grasps: protocol.grasps(),
+            protocol,
+            at: 0,
+            phase: Phase::Waiting,
+            window: VecDeque::new(),
+            capture: Vec::new(),
+            rows: Vec::new(),
+            last_mean: [0.0; 8],
+        })
+    }
+
+    /// The grasp being recorded (object, trial, its number from 1, of how
+    /// many), or `None` when done.
+    pub fn current(&self) -> Option<(f64, u32, usize, usize)> {
+        self.grasps
+            .get(self.at)
+            .map(|&(o, t)| (o, t, self.at + 1, self.grasps.len()))
+    }
+
+    /// Whether every grasp is captured.
+    pub fn done(&self) -> bool {
+        self.phase == Phase::Done
+    }
+
+    /// One frame's readings.
+    pub fn push(&mut self, r: Readings) -> Step {
+        let p = &self.protocol;
+        match self.phase {
+            Phase::Done => Step::Done,
+            Phase::Waiting => {
+                self.window.push_back(r);
+                while self.window.len() > p.steady_frames {
+                    self.window.pop_front();
+                }
+                if self.window.len() == p.steady_frames && spread(&self.window) <= p.steady_counts {
+                    self.phase = Phase::Capturing;
+                    self.capture.clear();
+                    Step::Capturing
+                } else {
+                    Step::Waiting
+                }
+            }
+            Phase::Capturing => {
+                let m = mean(self.window.make_contiguous());
+                if (0..8).any(|k| (r[k] - m[k]).abs() > p.steady_counts) {
+                    self.phase = Phase::Waiting;
+                    self.window.clear();
+                    self.window.push_back(r);
+                    return Step::Moved;
+                }
+                self.capture.push(r);
+                if self.capture.len() < p.samples {
+                    return Step::Capturing;
+                }
+                let (object_mm, trial) = self.grasps[self.at];
+                let mean = mean(&self.capture);
+                self.rows
+                    .push((object_mm, trial, std::mem::take(&mut self.capture)));
+                self.last_mean = mean;
+                self.phase = Phase::Release;
+                self.window.clear();
+                Step::Captured {
+                    object_mm,
+                    trial,
+                    mean,
+                }
+            }
+            Phase::Release => {
+                if (0..8).any(|k| (r[k] - self.last_mean[k]).abs() > p.release_counts) {
+                    self.at += 1;
+                    match self.grasps.get(self.at) {
+                        Some(&(object_mm, trial)) => {
+                            self.phase = Phase::Waiting;
+                            Step::Next { object_mm, trial }
+                        }
+                        None => {
+                            self.phase = Phase::Done;
+                            Step::Done
+                        }
+                    }
+                } else if self.at + 1 == self.grasps.len() {
+                    // The last grasp needs no letting go.
+                    self.at += 1;
+                    self.phase = Phase::Done;
+                    Step::Done
+                } else {
+                    Step::Waiting
+                }
+            }
+        }
+    }
+
+    /// The grasps captured so far.
+    pub fn captured(&self) -> usize {
+        self.rows.len()
+    }
+
+    /// The session file of what was captured, with `comments` as its `#`
+    /// lines after the magic line.
+    pub fn session_text(&self, comments: &[String]) -> String {
+        let mut s = String::new();
+        let _ = writeln!(s, "{SESSION_MAGIC}");
+        for c in comments {
+            for line in c.lines() {
+                let _ = writeln!(s, "# {line}");
+            }
+        }
+        let _ = writeln!(s, "object_mm,trial,sample,{}", SENSORS.join(","));
+        for (o, t, samples) in &self.rows {
+            for (k, r) in samples.iter().enumerate() {
+                let vals: Vec<String> = r.iter().map(|v| fmt_num(*v)).collect();
+                let _ = writeln!(s, "{},{t},{k},{}", fmt_num(*o), vals.join(","));
+            }
+        }
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn steady_grasps_are_captured_once_each() {
+        let proto = Protocol {
+            objects: vec![10.0, 20.0],
+            samples: 5,
+            steady_frames: 4,
+            ..Protocol::default()
+        };
+        let mut r = Recorder::new(proto).unwrap();
+        let hold = |v: f64| [v; 8];
+        let mut steps = Vec::new();
+        // Moving, then still: captured; still again: not captured twice.
+        for v in [
+            50.0, 60.0, 70.0, 80.0, 80.0, 81.0, 80.0, 80.0, 80.0, 80.0, 80.0, 80.0, 80.0,
+        ] {
+            steps.push(r.push(hold(v)));
+        }
+        assert!(steps
+            .iter()
+            .any(|s| matches!(s, Step::Captured { object_mm, .. } if *object_mm == 10.0)));
+        assert_eq!(r.captured(), 1);
+        // Let go, then the next object.
+        assert!(matches!(r.push(hold(120.0)), Step::Next { object_mm, .. } if object_mm == 20.0));
+        for _ in 0..10 {
+            r.push(hold(120.0));
+        }
+        assert!(r.done());
+        let text = r.session_text(&["test".into()]);
+        let s = crate::glove::Session::parse(&text, "rec.csv").unwrap();
+        assert_eq!(s.grasps().len(), 2);
+        assert_eq!(s.rows.len(), 10);
+    }
+}

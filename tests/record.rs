@@ -1,0 +1,126 @@
+#![allow(clippy::unwrap_used)]
+//! `glovemap record`: a session recorded live from glove frames (here on
+//! stdin, as any input gives them), the operator guided object by object;
+//! it reads back with the grasps held, and calibrates as the session whose
+//! poses were played. An input that ends early writes nothing.
+
+use std::io::Write;
+use std::process::{Command, Stdio};
+
+use glovemap::glove::{Session, SENSORS};
+
+fn bin() -> &'static str {
+    env!("CARGO_BIN_EXE_glovemap")
+}
+
+/// Frames of an operator: for each grasp, a move towards it, a still hold
+/// (a ±0.5 count jitter that averages out), a release.
+fn operator(grasps: &[[f64; 8]], hold_frames: usize) -> String {
+    let mut s = format!("{}\n", SENSORS.join(","));
+    let line = |r: [f64; 8]| {
+        r.iter()
+            .map(|v| format!("{v}"))
+            .collect::<Vec<_>>()
+            .join(",")
+            + "\n"
+    };
+    let away = |r: [f64; 8]| r.map(|v| if v > 200.0 { v - 30.0 } else { v + 30.0 });
+    for g in grasps {
+        for k in 0..10 {
+            let f = k as f64 / 10.0;
+            let a = away(*g);
+            s += &line(std::array::from_fn(|i| a[i] + f * (g[i] - a[i])));
+        }
+        for k in 0..hold_frames {
+            let j = if k % 2 == 0 { 0.5 } else { -0.5 };
+            s += &line(g.map(|v| v + j));
+        }
+        for _ in 0..15 {
+            s += &line(away(*g));
+        }
+    }
+    s
+}
+
+fn record(input: &str, out: &std::path::Path) -> std::process::Output {
+    let mut c = Command::new(bin())
+        .args(["record", "--out"])
+        .arg(out)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    c.stdin.take().unwrap().write_all(input.as_bytes()).unwrap();
+    c.wait_with_output().unwrap()
+}
+
+#[test]
+fn a_live_recording_reads_back_and_calibrates_as_the_poses_played() {
+    let (file, text) = glovemap::assets::CALIBRATION_SESSION;
+    let played = Session::parse(text, file).unwrap();
+    let grasps: Vec<[f64; 8]> = played.grasps().iter().map(|g| g.readings()).collect();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("rec.csv");
+    let o = record(&operator(&grasps, 50), &out);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    // Guided: every object asked for in turn, each captured once.
+    for (k, mm) in (10..=90).step_by(10).enumerate() {
+        assert!(
+            err.contains(&format!("grasp {} of 9: pinch the {mm} mm object", k + 1)),
+            "{err}"
+        );
+        assert!(
+            err.contains(&format!("captured the {mm} mm grasp")),
+            "{err}"
+        );
+    }
+    let rec = Session::from_file(&out).unwrap();
+    let got = rec.grasps();
+    assert_eq!(got.len(), 9);
+    for (g, want) in got.iter().zip(&grasps) {
+        assert_eq!(g.samples, 10);
+        let r = g.readings();
+        for k in 0..8 {
+            assert!(
+                (r[k] - want[k]).abs() < 1e-9,
+                "{}: {r:?} vs {want:?}",
+                g.object_mm
+            );
+        }
+    }
+    // It calibrates as the session it played.
+    let cal = |path: &std::path::Path| {
+        let j = dir.path().join("c.json");
+        let o = Command::new(bin())
+            .arg("calibrate")
+            .arg(path)
+            .arg("--out")
+            .arg(&j)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&j).unwrap()).unwrap();
+        v["worst_error_mm"].as_f64().unwrap()
+    };
+    let played_path = dir.path().join("played.csv");
+    std::fs::write(&played_path, text).unwrap();
+    assert!((cal(&out) - cal(&played_path)).abs() < 1e-6);
+}
+
+#[test]
+fn an_input_that_ends_early_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("rec.csv");
+    let g = [[100.0, 90.0, 80.0, 70.0, 120.0, 130.0, 110.0, 100.0]; 3];
+    let o = record(&operator(&g, 50), &out);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("after 3 of 9 grasps; nothing written"));
+    assert!(!out.exists());
+    // A hand that never holds still for the window captures nothing.
+    let o = record(&operator(&g, 20), &out);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("after 0 of 9"));
+}
