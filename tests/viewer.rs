@@ -15,7 +15,7 @@ mod snapshot;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use egui_kittest::kittest::Queryable;
+use egui_kittest::kittest::{NodeT, Queryable};
 use egui_kittest::{Harness, SnapshotOptions};
 use glovemap::viewer::{Startup, ViewerApp};
 
@@ -389,4 +389,114 @@ fn two_calibrations_compare_side_by_side() {
     assert!(h.query_by_label("A (applied)").is_some());
     h.try_snapshot_options("viewer-compare", &snapshot_options())
         .unwrap();
+}
+
+/// Small defects of the station: the playback's grasp slider is numbered as
+/// its "grasp k of n" label; key 4 without a calibration B says why nothing
+/// happened; the robot's joints are shown in degrees with the clamped ones
+/// marked.
+#[test]
+fn grasp_numbers_agree_key_4_explains_and_robot_joints_show() {
+    let Some(mut h) = harness(app()) else { return };
+    h.run();
+    h.get_by_label("session playback").click();
+    h.run();
+    h.key_press(egui::Key::ArrowRight);
+    h.run();
+    assert!(
+        h.state().current().2.contains("grasp 2 of 9"),
+        "{}",
+        h.state().current().2
+    );
+    let slider = h.get_by_role_and_label(egui::accesskit::Role::Slider, "grasp");
+    assert_eq!(slider.accesskit_node().numeric_value(), Some(2.0));
+    h.key_press(egui::Key::Num4);
+    h.run();
+    assert!(h.query_by_label_contains("needs a calibration B").is_some());
+    assert_ne!(h.state().layout, glovemap::viewer::Layout::CompareAB);
+    // THJ5..THJ1, FFJ4..FFJ1, in degrees.
+    for n in [
+        "THJ5", "THJ4", "THJ3", "THJ2", "THJ1", "FFJ4", "FFJ3", "FFJ2", "FFJ1",
+    ] {
+        assert!(h.query_by_label(n).is_some(), "{n}");
+    }
+    let robot =
+        glovemap::RobotHand::new(&glovemap::hand::Hand::load("shadow-e-2013").unwrap()).unwrap();
+    let pose = h.state().robot.as_ref().unwrap().pose.clone();
+    let rows = glovemap::viewer::robot_joint_rows(&robot, &pose);
+    let names: Vec<&str> = rows.iter().map(|r| r.name.as_str()).collect();
+    assert_eq!(
+        names,
+        ["THJ5", "THJ4", "THJ3", "THJ2", "THJ1", "FFJ4", "FFJ3", "FFJ2", "FFJ1"]
+    );
+    for r in &rows {
+        assert!(
+            r.lower - 1e-12 <= r.value && r.value <= r.upper + 1e-12,
+            "{r:?}"
+        );
+        let shown = format!("{:.1}°", r.value.to_degrees());
+        assert!(
+            h.query_all_by_label(&shown).count() >= 1,
+            "{} {shown}",
+            r.name
+        );
+    }
+    // A pose with the thumb driven past its limits reports them clamped.
+    let profile = glovemap::glove::Profile::bundled().unwrap();
+    let map = glovemap::calibrate::Problem::initial_map(&profile);
+    let p = robot.pose(
+        &profile,
+        &map,
+        &[255.0, 0.0, 255.0, 255.0, 255.0, 255.0, 255.0, 255.0],
+    );
+    assert!(glovemap::viewer::robot_joint_rows(&robot, &p)
+        .iter()
+        .any(|r| r.at_limit));
+}
+
+/// A live stream that stops is shown as stale, in the source line and over
+/// the robot's picture, instead of the last pose passing for a live one.
+#[test]
+fn a_stale_live_stream_is_said_to_be_stale() {
+    let port = std::net::UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let addr = format!("udp://127.0.0.1:{port}");
+    let Some(mut h) = harness(
+        ViewerApp::new(&Startup {
+            live: Some(addr),
+            workspace_samples: 20_000,
+            hide_timings: true,
+            ..Startup::default()
+        })
+        .unwrap(),
+    ) else {
+        return;
+    };
+    let tx = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let frame = "{\"thumb_rotation\": 120, \"thumb_abduction\": 90, \"thumb_mpj\": 100, \"thumb_ij\": 110, \"index_abduction\": 130, \"index_mpj\": 140, \"index_pij\": 120, \"index_dij\": 100}";
+    let t0 = Instant::now();
+    while !h.state().current().2.starts_with("live, ") {
+        assert!(t0.elapsed() < Duration::from_secs(5));
+        tx.send_to(frame.as_bytes(), ("127.0.0.1", port)).unwrap();
+        std::thread::sleep(Duration::from_millis(20));
+        h.step();
+    }
+    assert!(h.state().live_stale().is_none());
+    std::thread::sleep(Duration::from_secs_f64(
+        glovemap::viewer::LIVE_STALE_S + 0.3,
+    ));
+    h.step();
+    assert!(
+        h.state().current().2.contains("STALE"),
+        "{}",
+        h.state().current().2
+    );
+    let f = h.state().build_frame();
+    assert!(f.views.iter().any(|v| v
+        .caption
+        .as_deref()
+        .is_some_and(|c| c.contains("STALE: no live frame"))));
 }

@@ -102,6 +102,53 @@ pub struct Startup {
 
 type Job = Receiver<Result<(Calibration, Vec<f64>), String>>;
 
+/// A live frame older than this is stale, s: the pictures say so.
+pub const LIVE_STALE_S: f64 = 1.0;
+
+/// One robot joint as the viewer shows it: the robot's name and value
+/// (radians, its own convention), its limits, and whether it sits at one
+/// (the command is clamped there).
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointRow {
+    /// THJ5 … FFJ1.
+    pub name: String,
+    /// Radians.
+    pub value: f64,
+    /// Lower limit, radians.
+    pub lower: f64,
+    /// Upper limit, radians.
+    pub upper: f64,
+    /// At a limit (to 1e-9 rad).
+    pub at_limit: bool,
+}
+
+/// The thumb's and the first finger's joints of a pose, base to tip
+/// (THJ5..THJ1, FFJ4..FFJ1 on the Shadow Hand), in the robot's convention.
+pub fn robot_joint_rows(robot: &RobotHand, pose: &glovemap_core::pose::RobotPose) -> Vec<JointRow> {
+    let mut out = Vec::new();
+    for (c, q) in [
+        (&robot.thumb, pose.thumb.to_vec()),
+        (&robot.ff, pose.ff.clone()),
+    ] {
+        let hw = c.to_hardware(&q);
+        let names = c.hardware_names();
+        for (k, v) in hw.iter().enumerate() {
+            let (lower, upper) = match c.hardware.as_ref().and_then(|h| h.get(k)) {
+                Some(h) => (h.lower, h.upper),
+                None => (c.chain.joints[k].lower, c.chain.joints[k].upper),
+            };
+            out.push(JointRow {
+                name: names.get(k).cloned().unwrap_or_default(),
+                value: *v,
+                lower,
+                upper,
+                at_limit: (v - lower).abs() < 1e-9 || (v - upper).abs() < 1e-9,
+            });
+        }
+    }
+    out
+}
+
 /// Everything the viewer knows.
 pub struct ViewerApp {
     hand: Hand,
@@ -313,6 +360,16 @@ impl ViewerApp {
         Ok(app)
     }
 
+    /// How old the live input's newest frame is, s, when it is older than
+    /// [`LIVE_STALE_S`] (the pictures then say the pose is stale).
+    pub fn live_stale(&self) -> Option<f64> {
+        if self.input != InputMode::Live {
+            return None;
+        }
+        let (_, age) = self.live.as_ref()?.latest()?;
+        (age > LIVE_STALE_S).then_some(age)
+    }
+
     /// The readings and object of the active input, and where they come from.
     pub fn current(&self) -> ([f64; 8], f64, String) {
         match self.input {
@@ -345,6 +402,11 @@ impl ViewerApp {
                 )
             }
             InputMode::Live => match self.live.as_ref().and_then(|l| l.latest()) {
+                Some((f, age)) if age > LIVE_STALE_S => (
+                    f.readings,
+                    self.object_mm,
+                    format!("live: STALE, no frame for {age:.1} s (a stream would hold the robot)"),
+                ),
                 Some((f, age)) => (
                     f.readings,
                     self.object_mm,
@@ -668,11 +730,14 @@ impl ViewerApp {
             .as_ref()
             .map(|r| r.scene.clone())
             .unwrap_or_default();
-        let caption = self
+        let mut caption = self
             .robot
             .as_ref()
             .map(|r| r.caption.clone())
             .unwrap_or_else(|| "no robot pose".into());
+        if let Some(age) = self.live_stale() {
+            caption = format!("STALE: no live frame for {age:.1} s\n{caption}");
+        }
         if let Some((h, r)) = &self.clouds {
             if self.show_human_ws {
                 human_scene.clouds.push(h.clone());
@@ -792,8 +857,13 @@ impl ViewerApp {
         if pressed(egui::Key::Num3) {
             self.layout = Layout::SideBySide;
         }
-        if pressed(egui::Key::Num4) && self.compare.is_some() {
-            self.layout = Layout::CompareAB;
+        if pressed(egui::Key::Num4) {
+            if self.compare.is_some() {
+                self.layout = Layout::CompareAB;
+            } else {
+                self.status =
+                    "A | B (4) needs a calibration B: load one under \"compare with (B)\"".into();
+            }
         }
         if pressed(egui::Key::C) {
             self.start_calibration();
@@ -902,6 +972,8 @@ impl ViewerApp {
                     self.contact_panel_ui(ui);
                     ui.separator();
                     self.calibration_panel_ui(ui);
+                    ui.separator();
+                    self.joints_panel_ui(ui);
                 });
             });
         egui::CentralPanel::default().show(ui, |ui| self.viewport_ui(ui, rs));
@@ -1015,10 +1087,11 @@ impl ViewerApp {
                 );
                 let n = self.grasps.len();
                 if n > 0 {
-                    let mut g = self.playback.grasp;
-                    ui.add(egui::Slider::new(&mut g, 0..=n - 1).text("grasp"));
-                    if g != self.playback.grasp {
-                        self.playback.grasp = g;
+                    // Numbered from 1, as "grasp k of n" says it.
+                    let mut g = self.playback.grasp + 1;
+                    ui.add(egui::Slider::new(&mut g, 1..=n).text("grasp"));
+                    if g != self.playback.grasp + 1 {
+                        self.playback.grasp = g.clamp(1, n) - 1;
                         self.playback.sample = 0;
                     }
                 }
@@ -1120,6 +1193,45 @@ impl ViewerApp {
             ui.strong(c.outcome.name());
             ui.end_row();
         });
+    }
+
+    /// The robot's joints in degrees, base to tip, each with a bar over its
+    /// range that turns red at a limit (the command is clamped there).
+    fn joints_panel_ui(&mut self, ui: &mut egui::Ui) {
+        ui.heading("Robot joints");
+        let Some(r) = &self.robot else {
+            ui.label("no robot pose");
+            return;
+        };
+        let rows = robot_joint_rows(&self.shadow, &r.pose);
+        egui::Grid::new("robot joints")
+            .num_columns(3)
+            .show(ui, |ui| {
+                for j in &rows {
+                    ui.label(&j.name);
+                    let text = format!("{:.1}°", j.value.to_degrees());
+                    if j.at_limit {
+                        ui.colored_label(egui::Color32::from_rgb(220, 60, 40), text)
+                            .on_hover_text("at its limit: the command is clamped here");
+                    } else {
+                        ui.label(text);
+                    }
+                    let span = (j.upper - j.lower).max(1e-9);
+                    let bar = egui::ProgressBar::new(((j.value - j.lower) / span) as f32)
+                        .desired_width(90.0)
+                        .fill(if j.at_limit {
+                            egui::Color32::from_rgb(220, 60, 40)
+                        } else {
+                            egui::Color32::from_rgb(90, 120, 170)
+                        });
+                    ui.add(bar).on_hover_text(format!(
+                        "{:.1}° … {:.1}°",
+                        j.lower.to_degrees(),
+                        j.upper.to_degrees()
+                    ));
+                    ui.end_row();
+                }
+            });
     }
 
     fn calibration_panel_ui(&mut self, ui: &mut egui::Ui) {

@@ -7,7 +7,10 @@ mod app;
 mod live;
 mod viewport;
 
-pub use app::{InputMode, Layout, Playback, ScreenshotPlan, SessionErrors, Startup, ViewerApp};
+pub use app::{
+    robot_joint_rows, InputMode, JointRow, Layout, Playback, ScreenshotPlan, SessionErrors,
+    Startup, ViewerApp, LIVE_STALE_S,
+};
 pub use live::LiveInput;
 
 /// Why the viewer cannot run.
