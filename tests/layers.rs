@@ -54,9 +54,25 @@ struct Graph {
     deps: BTreeMap<String, Vec<String>>,
 }
 
+/// The host's target triple (`rustc -vV`).
+fn host() -> String {
+    let out = std::process::Command::new("rustc")
+        .arg("-vV")
+        .output()
+        .unwrap();
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .find_map(|l| l.strip_prefix("host: ").map(str::to_string))
+        .unwrap()
+}
+
 fn graph() -> Graph {
+    // The graph this machine builds: other platforms' dependencies (a
+    // serial port's macOS frameworks) are not part of it, and a fresh
+    // machine has not downloaded them.
     let out = std::process::Command::new(env!("CARGO"))
-        .args(["metadata", "--format-version", "1", "--offline"])
+        .args(["metadata", "--format-version", "1", "--filter-platform"])
+        .arg(host())
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
         .unwrap();
