@@ -154,3 +154,16 @@ fn stream_pipeline_on_a_sweep() {
     bytes.extend(text.into_bytes());
     fuzz_checks::stream(&bytes);
 }
+
+/// The case the property test found: an error reply inside a record is a
+/// dropped record and a reply, in the events as in the counters.
+#[test]
+fn glove_error_inside_a_record_counts_once_each_way() {
+    let mut b = vec![1u8, 1, b'S'];
+    b.extend(1..=22u8);
+    b.extend([0b101, b'e', b's', 0]);
+    b.extend(b"S");
+    b.extend(1..=22u8);
+    b.extend([0b101, 0]);
+    fuzz_checks::glove_bytes(&b);
+}

@@ -59,8 +59,8 @@ pub enum Broken {
     /// No 0 within [`MAX_TAIL`] bytes after the record: a long record or
     /// bytes lost.
     Unterminated,
-    /// An error reply inside the record.
-    ErrorInside,
+    /// An error reply inside the record (counted as a reply too).
+    ErrorInside(GloveReply),
 }
 
 /// What the parser found.
@@ -112,7 +112,8 @@ pub struct ParserCounts {
     pub unterminated: u64,
     /// Records dropped for an error reply inside.
     pub error_inside: u64,
-    /// Error replies (`e?`, `eg`, `en`, `es`, `ey`).
+    /// Error replies (`e?`, `eg`, `en`, `es`, `ey`), alone or inside a
+    /// record.
     pub replies: u64,
     /// Bytes outside any record (before a header), skipped.
     pub skipped: u64,
@@ -174,7 +175,7 @@ impl Parser {
         match why {
             Broken::Short => self.counts.short += 1,
             Broken::Unterminated => self.counts.unterminated += 1,
-            Broken::ErrorInside => self.counts.error_inside += 1,
+            Broken::ErrorInside(_) => self.counts.error_inside += 1,
         }
         self.state = State::Idle;
         Some(Event::Broken(why))
@@ -252,10 +253,9 @@ impl Parser {
             State::TailE(n) => match GloveReply::of(b) {
                 Some(r) => {
                     // `es`/`eg` inside a reply: the record is not to be
-                    // trusted; the error is reported, the rest skipped.
+                    // trusted; it is dropped, the reply counted with it.
                     self.counts.replies += 1;
-                    let _ = self.broken(Broken::ErrorInside);
-                    Some(Event::Reply(r))
+                    self.broken(Broken::ErrorInside(r))
                 }
                 None if b == 0 => {
                     // `e` was a tail byte and this the end.

@@ -182,6 +182,7 @@ pub fn glove_bytes(bytes: &[u8]) {
     }
     assert_eq!(out, byte_by_byte);
     let (mut recs, mut broken, mut replies) = (0u64, 0u64, 0u64);
+    use glovemap::cyberglove::Broken;
     for e in &out {
         match e {
             Event::Record(r) => {
@@ -193,7 +194,13 @@ pub fn glove_bytes(bytes: &[u8]) {
                 let v = glovemap::cyberglove::readings(r, &idx).unwrap();
                 assert!(v.iter().all(|x| (1.0..=255.0).contains(x)));
             }
-            Event::Broken(_) => broken += 1,
+            Event::Broken(b) => {
+                broken += 1;
+                // A reply inside a record counts as a reply too.
+                if matches!(b, Broken::ErrorInside(_)) {
+                    replies += 1;
+                }
+            }
             Event::Reply(_) => replies += 1,
         }
     }
