@@ -416,7 +416,10 @@ fn udp_loopback_10k_frames_at_1khz_none_lost_order_kept() {
     let mut seqs = Vec::with_capacity(10_000);
     let mut timeline: Vec<(f64, [f64; N_JOINTS])> = Vec::with_capacity(10_000);
     let c = chains();
-    while seqs.len() < 10_000 {
+    // Held commands keep coming while the input is quiet: a deadline, so that
+    // lost frames fail the test instead of hanging it.
+    let t0 = std::time::Instant::now();
+    while seqs.len() < 10_000 && t0.elapsed() < Duration::from_secs(60) {
         let Ok(n) = rx.recv(&mut buf) else { break };
         let v = parse_command(std::str::from_utf8(&buf[..n]).unwrap());
         let j = joints_of(&v, &c.names);
