@@ -62,3 +62,26 @@ pub fn progress(len: usize, template: &str) -> indicatif::ProgressBar {
     );
     bar
 }
+
+/// A live glove input of `--input`: `-` (stdin), `udp://HOST:PORT` (loopback
+/// unless `allow_remote`) or `serial://DEVICE[?…]`; `None` for anything else
+/// (a command may read it as a file).
+pub fn glove_source(input: &str, allow_remote: bool) -> Result<Option<glovemap::io::Source>> {
+    use glovemap::io::{self, Source};
+    Ok(Some(if input == "-" {
+        Source::Stdin
+    } else if input.starts_with("udp://") {
+        let addr = io::parse_udp("--input", input).map_err(|e| bad(e.to_string()))?;
+        if !addr.ip().is_loopback() && !allow_remote {
+            return Err(bad(format!(
+                "--input: {} (pass --allow-remote)",
+                io::StreamError::NotLoopback(input.to_string())
+            )));
+        }
+        Source::Udp(addr)
+    } else if input.starts_with("serial://") {
+        Source::Serial(io::parse_serial("--input", input).map_err(|e| bad(e.to_string()))?)
+    } else {
+        return Ok(None);
+    }))
+}

@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 use crate::cli::error::{bad, Result};
 
 use glovemap::glove::{fmt_num, Session};
-use glovemap::io::{self, FrameStream, NextFrame, Source};
+use glovemap::io::{FrameStream, NextFrame};
 use glovemap::record::{Protocol, Recorder, Step};
 
 #[derive(clap::Args, Debug)]
@@ -65,20 +65,7 @@ pub fn record(a: RecordArgs) -> Result<()> {
             a.timeout_s
         )));
     }
-    let source = if a.input == "-" {
-        Source::Stdin
-    } else if a.input.starts_with("udp://") {
-        let addr = io::parse_udp("--input", &a.input).map_err(|e| bad(e.to_string()))?;
-        if !addr.ip().is_loopback() && !a.allow_remote {
-            return Err(bad(format!(
-                "--input: {} (pass --allow-remote)",
-                io::StreamError::NotLoopback(a.input.clone())
-            )));
-        }
-        Source::Udp(addr)
-    } else if a.input.starts_with("serial://") {
-        Source::Serial(io::parse_serial("--input", &a.input).map_err(|e| bad(e.to_string()))?)
-    } else {
+    let Some(source) = crate::cli::args::glove_source(&a.input, a.allow_remote)? else {
         return Err(bad(format!(
             "--input {}: expected -, udp://127.0.0.1:PORT or serial://DEVICE",
             a.input

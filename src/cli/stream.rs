@@ -109,19 +109,8 @@ pub fn stream(a: StreamArgs) -> Result<()> {
         timeout,
         "ms (at most --timeout-ms)",
     )?;
-    let source = if a.input == "-" {
-        Source::Stdin
-    } else if a.input.starts_with("udp://") {
-        let addr = io::parse_udp("--input", &a.input).map_err(|e| bad(e.to_string()))?;
-        if !addr.ip().is_loopback() && !a.allow_remote {
-            return Err(bad(format!(
-                "--input: {} (pass --allow-remote)",
-                io::StreamError::NotLoopback(a.input.clone())
-            )));
-        }
-        Source::Udp(addr)
-    } else if a.input.starts_with("serial://") {
-        Source::Serial(io::parse_serial("--input", &a.input).map_err(|e| bad(e.to_string()))?)
+    let source = if let Some(s) = crate::cli::args::glove_source(&a.input, a.allow_remote)? {
+        s
     } else {
         let session = Session::from_file(std::path::Path::new(&a.input))?;
         // Checked here so that a bad time stamp names the file.

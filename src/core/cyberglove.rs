@@ -282,6 +282,12 @@ impl Parser {
     }
 }
 
+/// glovemap's eight sensors' places in a 22-sensor record (also the rows of
+/// Shadow's `GloveToHandMappings`).
+pub const PLACES_22: [usize; 8] = [0, 3, 1, 2, 10, 4, 5, 6];
+/// The same in an 18-sensor record (no DIJ: the PIJ's place twice).
+pub const PLACES_18: [usize; 8] = [0, 3, 1, 2, 8, 4, 5, 5];
+
 /// Where glovemap's eight sensors (`glove::SENSORS` order: thumb rotation,
 /// abduction, MPJ, IJ, index abduction, MPJ, PIJ, DIJ) are in a record, by
 /// the glove's sensor count (docs/HARDWARE.md §A6). An 18-sensor glove has
@@ -289,8 +295,8 @@ impl Parser {
 /// finger, and the Shadow Hand couples FFJ1 to FFJ2), which the driver says.
 pub fn sensor_indices(sensors: usize) -> Option<[usize; 8]> {
     match sensors {
-        22 => Some([0, 3, 1, 2, 10, 4, 5, 6]),
-        18 => Some([0, 3, 1, 2, 8, 4, 5, 5]),
+        22 => Some(PLACES_22),
+        18 => Some(PLACES_18),
         _ => None,
     }
 }

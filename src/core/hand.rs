@@ -520,16 +520,7 @@ impl Hand {
 
     /// Parses and validates the text of a hand file; `file` names it in errors.
     pub fn parse(text: &str, file: &str) -> Result<Hand, HandError> {
-        let raw: RawHand = toml::from_str(text).map_err(|e| {
-            let (line, column, message) = toml_position(text, &e);
-            HandError::Syntax {
-                file: file.to_string(),
-                line,
-                column,
-                message,
-            }
-        })?;
-        build_hand(raw, file)
+        build_hand(from_toml(text, file)?, file)
     }
 
     /// The chain of that name.
@@ -567,6 +558,23 @@ pub(crate) fn invalid(
         field: field.to_string(),
         message: message.into(),
     }
+}
+
+/// A hand or binding file's TOML into its raw form; a syntax error names the
+/// file, line and column.
+pub(crate) fn from_toml<T: serde::de::DeserializeOwned>(
+    text: &str,
+    file: &str,
+) -> Result<T, HandError> {
+    toml::from_str(text).map_err(|e| {
+        let (line, column, message) = toml_position(text, &e);
+        HandError::Syntax {
+            file: file.to_string(),
+            line,
+            column,
+            message,
+        }
+    })
 }
 
 /// The largest angle a hand file may give (limits, offsets, DH angles), rad.

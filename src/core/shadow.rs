@@ -478,10 +478,8 @@ pub fn mapping_for(
     let mut m = [[0.0; 20]; 22];
     let mut constants = [0.0; 20];
     let mut notes = Vec::new();
-    let row = |s: &str| {
-        let shadow_name = SENSOR_NAMES.iter().find(|(o, _)| *o == s).map(|p| p.1)?;
-        SHADOW_SENSORS.iter().position(|n| *n == shadow_name)
-    };
+    // Our eight sensors' rows: their places in a 22-sensor record.
+    let rows = crate::cyberglove::PLACES_22;
     let col = |j: &str| SHADOW_JOINTS.iter().position(|n| *n == j);
     // A raw count in terms of Shadow's calibrated radians σ: c = o + σ / g.
     let line = |s: &str| -> Result<LineFit, ShadowError> {
@@ -520,7 +518,7 @@ pub fn mapping_for(
                 continue;
             }
             let f = line(s)?;
-            let r = row(s).unwrap_or(0);
+            let r = rows[j];
             m[r][c] += a / (sign * f.gain);
             constant += a * (f.offset - cal.map.b[j]) / sign;
         }
@@ -557,7 +555,7 @@ pub fn mapping_for(
             }
             Err(e) => return Err(e),
         };
-        let r = row(s).unwrap_or(0);
+        let r = rows[4 + k];
         // Model angle g (β − o) = g (f.offset − o) + (g / f.gain) σ; the
         // robot joint (model − off) / sign.
         m[r][c] += ours.gain / (f.gain * sign);
@@ -632,5 +630,10 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("x: line 1"), "{e}");
+        // The matrix rows of our sensors are their record places.
+        let rows = crate::cyberglove::PLACES_22;
+        for (k, (_, theirs)) in SENSOR_NAMES.iter().enumerate() {
+            assert_eq!(SHADOW_SENSORS[rows[k]], *theirs);
+        }
     }
 }

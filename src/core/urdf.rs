@@ -21,7 +21,7 @@ use std::path::Path;
 use glam::{DAffine3, DVec3};
 use serde::Deserialize;
 
-use crate::files::{read_text, toml_position};
+use crate::files::read_text;
 use crate::hand::{invalid, Hand, HandError, RawBox, RawCoupling, RawGeometry};
 use crate::visual::{Attach, ChainPart, MeshFormat, VisualRef, VisualRefs};
 
@@ -271,15 +271,7 @@ fn import(
     read_urdf: &ReadUrdf<'_>,
     urdf_dir: Option<&Path>,
 ) -> Result<Hand, HandError> {
-    let raw: RawBinding = toml::from_str(text).map_err(|e| {
-        let (line, column, message) = toml_position(text, &e);
-        HandError::Syntax {
-            file: file.to_string(),
-            line,
-            column,
-            message,
-        }
-    })?;
+    let raw: RawBinding = crate::hand::from_toml(text, file)?;
     if raw.format != BINDING_FORMAT {
         return Err(invalid(
             file,

@@ -182,7 +182,6 @@ mod enabled {
         names: Vec<String>,
         /// `None` between dropping the old publishers and advertising anew.
         pubs: Option<Pubs>,
-        up: Arc<AtomicBool>,
         lost: Arc<AtomicU64>,
         readvertise: Arc<AtomicBool>,
         counts: RosCounts,
@@ -223,15 +222,15 @@ mod enabled {
                 })?;
             }
             let pubs = advertise(&target, names)?;
-            let up = Arc::new(AtomicBool::new(true));
             let lost = Arc::new(AtomicU64::new(0));
             let readvertise = Arc::new(AtomicBool::new(false));
-            let (u, l, r) = (up.clone(), lost.clone(), readvertise.clone());
+            let (l, r) = (lost.clone(), readvertise.clone());
             // The watcher: one XML-RPC call a WATCH, off the command path.
+            let mut up = true;
             std::thread::spawn(move || loop {
                 std::thread::sleep(WATCH);
                 let answers = rosrust::topics().is_ok();
-                let was = u.swap(answers, Ordering::Relaxed);
+                let was = std::mem::replace(&mut up, answers);
                 if was && !answers {
                     l.fetch_add(1, Ordering::Relaxed);
                     eprintln!("stream: ROS master lost; publishing on to connected subscribers");
@@ -244,7 +243,6 @@ mod enabled {
                 target,
                 names: names.to_vec(),
                 pubs: Some(pubs),
-                up,
                 lost,
                 readvertise,
                 counts: RosCounts::default(),
@@ -276,7 +274,6 @@ mod enabled {
                     Err(_) => self.readvertise.store(true, Ordering::Relaxed),
                 }
             }
-            let _ = self.up.load(Ordering::Relaxed);
             let Some(pubs) = &self.pubs else {
                 return Ok(());
             };

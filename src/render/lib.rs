@@ -312,6 +312,25 @@ struct GpuMesh {
     count: u32,
 }
 
+impl GpuMesh {
+    /// A mesh's vertices (position, normal) and indices on the GPU.
+    fn upload(device: &wgpu::Device, (v, i): &(Vec<[f32; 6]>, Vec<u32>), label: &str) -> GpuMesh {
+        GpuMesh {
+            vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(&format!("{label} vertices")),
+                contents: bytemuck::cast_slice(v),
+                usage: wgpu::BufferUsages::VERTEX,
+            }),
+            indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(&format!("{label} indices")),
+                contents: bytemuck::cast_slice(i),
+                usage: wgpu::BufferUsages::INDEX,
+            }),
+            count: i.len() as u32,
+        }
+    }
+}
+
 struct CachedCloud {
     data: Weak<PointData>,
     buffer: wgpu::Buffer,
@@ -416,28 +435,13 @@ impl Renderer {
         );
         let mut meshes = HashMap::new();
         for s in SHAPES {
-            let (v, i) = match s {
+            let unit = match s {
                 Shape::Sphere => mesh::sphere(24, 16),
                 Shape::Cylinder => mesh::cylinder(24),
                 Shape::Cone => mesh::cone(24),
                 Shape::Cube | Shape::Custom(_) => mesh::cube(),
             };
-            meshes.insert(
-                s,
-                GpuMesh {
-                    vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                        label: Some("mesh vertices"),
-                        contents: bytemuck::cast_slice(&v),
-                        usage: wgpu::BufferUsages::VERTEX,
-                    }),
-                    indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                        label: Some("mesh indices"),
-                        contents: bytemuck::cast_slice(&i),
-                        usage: wgpu::BufferUsages::INDEX,
-                    }),
-                    count: i.len() as u32,
-                },
-            );
+            meshes.insert(s, GpuMesh::upload(device, &unit, "mesh"));
         }
         Renderer {
             view_layout,
@@ -465,28 +469,8 @@ impl Renderer {
                 .get(&key)
                 .is_none_or(|(w, _)| w.upgrade().is_none_or(|d| !Arc::ptr_eq(&d, mesh)));
             if fresh {
-                let (v, i) = flat_vertices(mesh);
-                self.custom.insert(
-                    key,
-                    (
-                        Arc::downgrade(mesh),
-                        GpuMesh {
-                            vertices: device.create_buffer_init(
-                                &wgpu::util::BufferInitDescriptor {
-                                    label: Some("scene mesh vertices"),
-                                    contents: bytemuck::cast_slice(&v),
-                                    usage: wgpu::BufferUsages::VERTEX,
-                                },
-                            ),
-                            indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                                label: Some("scene mesh indices"),
-                                contents: bytemuck::cast_slice(&i),
-                                usage: wgpu::BufferUsages::INDEX,
-                            }),
-                            count: i.len() as u32,
-                        },
-                    ),
-                );
+                let gpu = GpuMesh::upload(device, &flat_vertices(mesh), "scene mesh");
+                self.custom.insert(key, (Arc::downgrade(mesh), gpu));
             }
         }
     }

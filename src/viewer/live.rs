@@ -40,16 +40,8 @@ impl LiveInput {
         let sock = UdpSocket::bind(a).map_err(socket)?;
         sock.set_read_timeout(Some(Duration::from_millis(100)))
             .map_err(socket)?;
-        let latest: Latest = Arc::new(Mutex::new(None));
-        let frames = Arc::new(AtomicU64::new(0));
-        let dropped = Arc::new(AtomicU64::new(0));
-        let stop = Arc::new(AtomicBool::new(false));
-        let (l, f, d, s) = (
-            latest.clone(),
-            frames.clone(),
-            dropped.clone(),
-            stop.clone(),
-        );
+        let live = LiveInput::idle();
+        let (l, f, d, s) = live.handles();
         std::thread::spawn(move || {
             let mut parser = FrameParser::new();
             let mut buf = vec![0u8; 65536];
@@ -72,28 +64,15 @@ impl LiveInput {
                 }
             }
         });
-        Ok(LiveInput {
-            latest,
-            frames,
-            dropped,
-            stop,
-        })
+        Ok(live)
     }
 
     /// A glove on its serial port, through the stream's driver (reopened
     /// when it goes away; the age of the newest frame says so meanwhile).
     fn serial(addr: &str) -> Result<LiveInput, ViewError> {
         let spec = glovemap_io::parse_serial("live input", addr)?;
-        let latest: Latest = Arc::new(Mutex::new(None));
-        let frames = Arc::new(AtomicU64::new(0));
-        let dropped = Arc::new(AtomicU64::new(0));
-        let stop = Arc::new(AtomicBool::new(false));
-        let (l, f, d, s) = (
-            latest.clone(),
-            frames.clone(),
-            dropped.clone(),
-            stop.clone(),
-        );
+        let live = LiveInput::idle();
+        let (l, f, d, s) = live.handles();
         glovemap_io::serial::start(
             spec,
             Instant::now(),
@@ -116,12 +95,27 @@ impl LiveInput {
                 !s.load(Ordering::Relaxed)
             },
         );
-        Ok(LiveInput {
-            latest,
-            frames,
-            dropped,
-            stop,
-        })
+        Ok(live)
+    }
+
+    /// A live input with nothing read yet.
+    fn idle() -> LiveInput {
+        LiveInput {
+            latest: Arc::new(Mutex::new(None)),
+            frames: Arc::new(AtomicU64::new(0)),
+            dropped: Arc::new(AtomicU64::new(0)),
+            stop: Arc::new(AtomicBool::new(false)),
+        }
+    }
+
+    /// What a reading thread holds: the newest frame, the counters, the stop flag.
+    fn handles(&self) -> (Latest, Arc<AtomicU64>, Arc<AtomicU64>, Arc<AtomicBool>) {
+        (
+            self.latest.clone(),
+            self.frames.clone(),
+            self.dropped.clone(),
+            self.stop.clone(),
+        )
     }
 
     /// The newest valid frame and its age in seconds.
