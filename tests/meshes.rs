@@ -16,6 +16,10 @@ use glovemap::hand::Hand;
 use glovemap::visual::{self, Attach, ChainPart, TriMesh, Visuals};
 use rand::{Rng, SeedableRng};
 
+#[path = "common/mirror.rs"]
+mod mirror;
+use mirror::mirrored;
+
 fn dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/meshed-hand")
 }
@@ -119,7 +123,7 @@ fn a_mirrored_left_hand_places_its_meshes_the_same_way() {
     let urdf = std::fs::read_to_string(dir().join("gripper.urdf")).unwrap();
     let binding = std::fs::read_to_string(dir().join("gripper.binding.toml")).unwrap();
     let tmp = tempfile::tempdir().unwrap();
-    std::fs::write(tmp.path().join("gripper.urdf"), mirror_urdf(&urdf)).unwrap();
+    std::fs::write(tmp.path().join("gripper.urdf"), mirrored(&urdf)).unwrap();
     std::fs::write(
         tmp.path().join("left.binding.toml"),
         binding.replacen("palm = \"base\"", "mirror = true\npalm = \"base\"", 1),
@@ -130,44 +134,6 @@ fn a_mirrored_left_hand_places_its_meshes_the_same_way() {
     let v = visual::load(&left, Some(&dir())).unwrap();
     assert_eq!(v.meshes.len(), 7);
     check_placement(&left, &v);
-}
-
-/// The test hand mirrored in y as a left hand's URDF is (origins, rpy and
-/// axes; see tests/urdf.rs).
-fn mirror_urdf(urdf: &str) -> String {
-    let fix = |tag: &str, name: &str, f: &dyn Fn(&[f64]) -> [f64; 3]| -> String {
-        let key = format!("{name}=\"");
-        let Some(i) = tag.find(&key) else {
-            return tag.to_string();
-        };
-        let s = i + key.len();
-        let e = s + tag[s..].find('"').unwrap();
-        let v: Vec<f64> = tag[s..e]
-            .split_whitespace()
-            .map(|x| x.parse().unwrap())
-            .collect();
-        let m = f(&v);
-        format!("{}{} {} {}{}", &tag[..s], m[0], m[1], m[2], &tag[e..])
-    };
-    let mut out = String::new();
-    let mut rest = urdf;
-    while let Some(i) = rest.find('<') {
-        out.push_str(&rest[..i]);
-        let end = i + rest[i..].find('>').unwrap() + 1;
-        let tag = &rest[i..end];
-        let t = if tag.starts_with("<origin") {
-            let t = fix(tag, "xyz", &|v| [v[0], -v[1], v[2]]);
-            fix(&t, "rpy", &|v| [-v[0], v[1], -v[2]])
-        } else if tag.starts_with("<axis") {
-            fix(tag, "xyz", &|v| [-v[0], v[1], -v[2]])
-        } else {
-            tag.to_string()
-        };
-        out.push_str(&t);
-        rest = &rest[end..];
-    }
-    out.push_str(rest);
-    out
 }
 
 #[test]

@@ -10,6 +10,10 @@
 //! instead.
 #![cfg(feature = "ros")]
 
+#[path = "common/cli.rs"]
+mod cli;
+use cli::calibration;
+
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdin, Command, Stdio};
@@ -116,18 +120,6 @@ impl Drop for Master {
     fn drop(&mut self) {
         self.stop();
     }
-}
-
-fn calibration(dir: &Path) -> PathBuf {
-    let out = dir.join("cal.json");
-    let st = Command::new(bin())
-        .args(["calibrate", "--out"])
-        .arg(&out)
-        .stdout(Stdio::null())
-        .status()
-        .unwrap();
-    assert!(st.success());
-    out
 }
 
 /// The readings of frame `k` (a sweep over the reading box).

@@ -7,6 +7,10 @@
 //! one counted; an unplugged glove (its pty closed, a new one behind the same
 //! path) is reconnected while the robot holds. One pty test at a time.
 
+#[path = "common/cli.rs"]
+mod cli;
+use cli::calibration;
+
 use std::io::{BufRead, BufReader, Read, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -118,18 +122,6 @@ fn pty_at(link: &Path) -> (TTYPort, TTYPort) {
     let _ = std::fs::remove_file(link);
     std::os::unix::fs::symlink(name, link).unwrap();
     (master, slave)
-}
-
-fn calibration(dir: &Path) -> PathBuf {
-    let out = dir.join("cal.json");
-    let st = Command::new(bin())
-        .args(["calibrate", "--out"])
-        .arg(&out)
-        .stdout(Stdio::null())
-        .status()
-        .unwrap();
-    assert!(st.success());
-    out
 }
 
 fn stream(cal: &Path, link: &Path, stats: &Path, timeout_ms: &str) -> Child {

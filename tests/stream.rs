@@ -3,6 +3,10 @@
 //! the limits with exact drop counts, the watchdog holds, UDP loopback keeps
 //! every frame in order.
 
+#[path = "common/cli.rs"]
+mod cli;
+use cli::calibration;
+
 use std::io::{BufRead, BufReader, Write};
 use std::net::UdpSocket;
 use std::path::{Path, PathBuf};
@@ -22,19 +26,6 @@ fn bin() -> &'static str {
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// A calibration of the bundled session, written once per test into `dir`.
-fn calibration(dir: &Path) -> PathBuf {
-    let out = dir.join("cal.json");
-    let st = Command::new(bin())
-        .args(["calibrate", "--out"])
-        .arg(&out)
-        .stdout(Stdio::null())
-        .status()
-        .unwrap();
-    assert!(st.success());
-    out
 }
 
 fn chains() -> RobotChains {
