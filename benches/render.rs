@@ -26,6 +26,7 @@ fn bench(c: &mut Criterion) {
         &cal.map,
         &readings,
         g.object_mm,
+        &glovemap::contact::ContactOptions::default(),
     )
     .expect("pose");
     let ws = figures::shadow_workspace(ShadowLimits::Hardware, 200_000, 1).expect("workspace");

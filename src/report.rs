@@ -175,7 +175,8 @@ pub fn study_charts(study: &Study) -> Result<Vec<Figure>, ReportError> {
 /// missing.
 pub const WORKSPACE_FIGURES: &str = "Figs. 5 and 7 (the workspaces, rendered on the GPU)";
 
-/// Fig. 5 and Fig. 7 (hardware limits), rendered headless at 1280×720 from
+/// Fig. 5, Fig. 7 as the paper draws it (Table 2's printed ranges) and Fig. 7
+/// within the robot's hardware limits, rendered headless at 1280×720 from
 /// `samples` random poses each; captions name the adapter.
 pub fn workspace_figures(samples: usize) -> Result<Vec<Figure>, ReportError> {
     let gpu = Gpu::headless()?;
@@ -189,7 +190,12 @@ pub fn workspace_figures(samples: usize) -> Result<Vec<Figure>, ReportError> {
         ),
         (
             "fig7-shadow-workspace.png",
-            format!("Fig. 7: the Shadow thumb's tip workspace ({samples} random poses within the hardware limits), coloured by height."),
+            format!("Fig. 7: the Shadow thumb's tip workspace ({samples} random poses within Table 2's printed ranges, as the paper draws it), coloured by height."),
+            figures::shadow_workspace(ShadowLimits::Printed, samples, 1)?,
+        ),
+        (
+            "fig7-shadow-workspace-hardware.png",
+            format!("Fig. 7 within the robot's hardware limits ({samples} random poses; `shadow-e-2013`), the workspace the calibrated maps actually drive."),
             figures::shadow_workspace(ShadowLimits::Hardware, samples, 1)?,
         ),
     ];

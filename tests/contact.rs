@@ -43,8 +43,17 @@ fn names(c: &Chain) -> Vec<String> {
     c.joints.iter().map(|j| j.name.clone()).collect()
 }
 
-#[allow(clippy::too_many_arguments)]
 fn report(t: &Chain, f: &Chain, l: f64, g: &GraspGeometry) -> glovemap::contact::ContactReport {
+    report_with(t, f, l, g, &ContactOptions::default())
+}
+
+fn report_with(
+    t: &Chain,
+    f: &Chain,
+    l: f64,
+    g: &GraspGeometry,
+    o: &ContactOptions,
+) -> glovemap::contact::ContactReport {
     let (nt, nf) = (names(t), names(f));
     grasp_report(
         t,
@@ -54,7 +63,7 @@ fn report(t: &Chain, f: &Chain, l: f64, g: &GraspGeometry) -> glovemap::contact:
         l,
         g,
         (&nt, &nf),
-        &ContactOptions::default(),
+        o,
     )
 }
 
@@ -91,6 +100,17 @@ fn opposed_pads_at_a_known_distance() {
         "{}",
         r.thumb.distance_mm
     );
+    assert_eq!(r.outcome, Outcome::Held);
+    // A 45 mm object is squeezed by 5 mm: deeper than the pad gives, crushing.
+    let r = report(&t, &f, 45.0, &g);
+    assert!((r.thumb.distance_mm + 5.0).abs() < 1e-6);
+    assert_eq!(r.outcome, Outcome::Crushing);
+    // With a compliance of 6 mm, the same grasp is held.
+    let soft = ContactOptions {
+        compliance: 6.0,
+        ..ContactOptions::default()
+    };
+    let r = report_with(&t, &f, 45.0, &g, &soft);
     assert_eq!(r.outcome, Outcome::Held);
 }
 

@@ -84,6 +84,7 @@ fn frames() -> Vec<(&'static str, Frame)> {
                 &cal.map,
                 &test_readings(50.0),
                 50.0,
+                &glovemap::contact::ContactOptions::default(),
             )
             .unwrap(),
         ),
@@ -107,6 +108,7 @@ fn frames() -> Vec<(&'static str, Frame)> {
                 &cal.map,
                 &test_readings(50.0),
                 50.0,
+                &glovemap::contact::ContactOptions::default(),
             )
             .unwrap(),
         ),
@@ -117,6 +119,7 @@ fn frames() -> Vec<(&'static str, Frame)> {
                 &profile,
                 &cal,
                 &session.grasps(),
+                &glovemap::contact::ContactOptions::default(),
             )
             .unwrap(),
         ),
@@ -204,6 +207,7 @@ fn the_thumb_tip_pixel_has_the_tip_colour_in_both_views() {
         &cal.map,
         &readings,
         50.0,
+        &glovemap::contact::ContactOptions::default(),
     )
     .unwrap();
     frame.title = None;
@@ -318,6 +322,7 @@ fn multisampling_renders_the_same_picture_smoother() {
         &cal.map,
         &test_readings(25.0),
         25.0,
+        &glovemap::contact::ContactOptions::default(),
     )
     .unwrap();
     let mut r = Renderer::new(&gpu);

@@ -59,6 +59,8 @@ fn minimax_leads_least_squares_and_both_lead_the_initial_map() {
         "initial",
         "![caption](a.png)",
         "held",
+        "| crushing |",
+        "*crushing*: the same but the thumb commanded more than 3 mm",
     ] {
         assert!(md.contains(needle), "report lacks {needle}");
     }

@@ -173,6 +173,11 @@ pub struct GraspArgs {
     /// Friction coefficient μ (cone half-angle atan μ).
     #[arg(long, default_value_t = ContactOptions::default().friction)]
     pub friction: f64,
+    /// How far the soft pads give, mm: a thumb this far short of the object's
+    /// face or into it holds it; deeper into the rigid object is "crushing",
+    /// further short a "gap" (the paper's tip deformation: 3 mm).
+    #[arg(long, default_value_t = ContactOptions::default().compliance)]
+    pub compliance_mm: f64,
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
@@ -544,8 +549,12 @@ pub fn grasp(a: GraspArgs) -> Result<()> {
         }
     };
     let pose = robot.pose(&profile, &cal.map, &grasp.readings());
+    if !(a.compliance_mm.is_finite() && (0.0..=50.0).contains(&a.compliance_mm)) {
+        return Err(BadInput(format!("--compliance-mm {}: give 0 to 50", a.compliance_mm)).into());
+    }
     let options = ContactOptions {
         friction: a.friction,
+        compliance: a.compliance_mm,
         ..ContactOptions::default()
     };
     let r = robot
@@ -582,7 +591,12 @@ pub fn grasp(a: GraspArgs) -> Result<()> {
             .collect::<Vec<_>>()
             .join("  ")
     );
-    println!("outcome: {}", r.outcome.name());
+    println!(
+        "outcome: {} ({}; the pads give {} mm)",
+        r.outcome.name(),
+        r.thumb_depth(),
+        glove::fmt_num(options.compliance)
+    );
     println!(
         "tip distance {:.2} mm, pad distance {:.2} mm, normals {:.1}° apart",
         r.tip_distance_mm, r.pad_distance_mm, r.normal_angle_deg

@@ -72,6 +72,11 @@ pub struct RenderArgs {
     /// No 4x multisampling (goldens are rendered without).
     #[arg(long)]
     pub no_msaa: bool,
+    /// `pose` and `calibration`: how far the soft pads give, mm. A thumb within
+    /// this of the object's face holds it; deeper is "crushing", further short a
+    /// "gap" (the paper's tip deformation: 3 mm).
+    #[arg(long, default_value_t = glovemap::contact::ContactOptions::default().compliance)]
+    pub compliance_mm: f64,
 }
 
 /// `glovemap render`'s scenes.
@@ -144,6 +149,16 @@ pub fn parse_camera(text: &str) -> Result<(f64, f64, Option<f64>)> {
 /// Builds the frame of a named scene.
 pub fn build_frame(a: &RenderArgs) -> Result<Frame> {
     let profile = Profile::load(a.glove.as_deref())?;
+    if !(a.compliance_mm.is_finite() && (0.0..=50.0).contains(&a.compliance_mm)) {
+        return Err(bad(format!(
+            "--compliance-mm {}: give 0 to 50",
+            a.compliance_mm
+        )));
+    }
+    let contact = glovemap::contact::ContactOptions {
+        compliance: a.compliance_mm,
+        ..glovemap::contact::ContactOptions::default()
+    };
     let frame = match a.scene {
         SceneArg::HumanWorkspace => figures::human_workspace(a.samples, a.seed)?,
         SceneArg::ShadowWorkspace if a.hand == glovemap::hand::SHADOW_E_2013 => {
@@ -200,6 +215,7 @@ pub fn build_frame(a: &RenderArgs) -> Result<Frame> {
                 &cal.map,
                 &readings,
                 a.object_mm,
+                &contact,
             )?
         }
         SceneArg::Calibration => {
@@ -218,6 +234,7 @@ pub fn build_frame(a: &RenderArgs) -> Result<Frame> {
                 &profile,
                 &cal,
                 &session.grasps(),
+                &contact,
             )?
         }
     };

@@ -68,9 +68,13 @@ pub enum Side {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Outcome {
-    /// Both pads on the object (the thumb at most `compliance` short of its face,
-    /// or pressing into it), squeeze line in both friction cones.
+    /// Both pads on the object (the thumb within `compliance` of its face, short
+    /// of it or pressing into it), squeeze line in both friction cones.
     Held,
+    /// Pads on the object, in the cones, but the thumb commanded deeper into the
+    /// rigid object than its pad can deform (`compliance`): the robot would push
+    /// against the object until its controller's error limit, not hold it.
+    Crushing,
     /// Pads on the object but the squeeze line leaves a friction cone.
     Slipping,
     /// The thumb touches with its nail (or side) rather than its pad.
@@ -83,8 +87,9 @@ pub enum Outcome {
 
 impl Outcome {
     /// Every outcome, in report order.
-    pub const ALL: [Outcome; 5] = [
+    pub const ALL: [Outcome; 6] = [
         Outcome::Held,
+        Outcome::Crushing,
         Outcome::Slipping,
         Outcome::NailContact,
         Outcome::Collision,
@@ -95,6 +100,7 @@ impl Outcome {
     pub fn name(self) -> &'static str {
         match self {
             Outcome::Held => "held",
+            Outcome::Crushing => "crushing",
             Outcome::Slipping => "slipping",
             Outcome::NailContact => "nail-contact",
             Outcome::Collision => "collision",
@@ -170,6 +176,24 @@ pub struct ContactReport {
     pub outcome: Outcome,
     /// Where the object is.
     pub object: ObjectPose,
+}
+
+impl ContactReport {
+    /// Where the thumb is against the object's face, in words: "thumb 8.7 mm
+    /// into the object", "thumb 2.4 mm short of the object", "thumb on the
+    /// object" (within 0.05 mm).
+    pub fn thumb_depth(&self) -> String {
+        let d = self.thumb.distance_mm;
+        if !d.is_finite() {
+            "thumb nowhere near the object".into()
+        } else if d.abs() < 0.05 {
+            "thumb on the object".into()
+        } else if d < 0.0 {
+            format!("thumb {:.1} mm into the object", -d)
+        } else {
+            format!("thumb {d:.1} mm short of the object")
+        }
+    }
 }
 
 /// The two chains' geometry and the palm.
@@ -363,6 +387,8 @@ pub fn grasp_report(
         // A thumb commanded past the face squeezes (its depth is `distance_mm`);
         // only a squeeze line outside a friction cone lets the object slip.
         Outcome::Slipping
+    } else if thumb_fc.distance_mm < -o.compliance {
+        Outcome::Crushing
     } else {
         Outcome::Held
     };

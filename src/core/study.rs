@@ -482,7 +482,14 @@ impl Study {
         s.push_str(&self.departures_markdown());
         let _ = writeln!(
             s,
-            "\n## Grasp success on the test objects (contact checks)\n"
+            "\n## Grasp success on the test objects (contact checks)\n\n\
+             *held*: both pads on the object within the {c} mm the soft pads give (short of the \
+             face or pressed into it), the squeeze line inside both friction cones; *crushing*: \
+             the same but the thumb commanded more than {c} mm into the rigid object, so the \
+             robot pushes against it instead of holding it; *gap*: more than {c} mm short; \
+             *slipping*: the squeeze line leaves a cone; *nail-contact*: the thumb touches with \
+             its nail or side; *collision*: a thumb link passes through the finger or the palm.\n",
+            c = crate::glove::fmt_num(crate::contact::ContactOptions::default().compliance)
         );
         let _ = write!(s, "| method | object (mm) |");
         for oc in Outcome::ALL {

@@ -278,6 +278,18 @@ fn expand(p: &Primitive, color: Color, unlit: bool, out: &mut Vec<(Shape, MeshIn
                 apex + a * height * 0.5,
             ));
         }
+        Primitive::Cuboid { pose, size, .. } => {
+            let rot = DMat3::from_cols(
+                pose.matrix3.x_axis,
+                pose.matrix3.y_axis,
+                pose.matrix3.z_axis,
+            );
+            out.push((
+                Shape::Cube,
+                instance(rot, size, pose.translation, c, unlit),
+                pose.translation,
+            ));
+        }
         Primitive::Block {
             center,
             axis,
@@ -751,6 +763,7 @@ impl Renderer {
                 | Primitive::Arrow { role, .. }
                 | Primitive::Cone { role, .. }
                 | Primitive::Mesh { role, .. }
+                | Primitive::Cuboid { role, .. }
                 | Primitive::Block { role, .. } => *role,
             };
             expand(p, role.color(), false, &mut items);

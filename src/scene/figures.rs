@@ -8,8 +8,9 @@ use std::sync::Arc;
 
 use glam::DVec3;
 
+use crate::raster::{nice_ticks, tick_label};
 use crate::{
-    axes, chain_primitives, grasp_primitives, ground_grid, Camera, Color, Colormap, Frame, Label,
+    axes, chain_primitives, grasp_primitives, Camera, Color, Colormap, Frame, Label, LabelStyle,
     Legend, Marker, PointCloud, PointData, Primitive, Role, Scene, View, BACKGROUND, TIP_COLOR,
 };
 use glovemap_core::calibrate::Calibration;
@@ -55,7 +56,7 @@ pub enum ShadowLimits {
 pub const SHADOW_ONLY: Color = Color::rgb(120, 140, 170);
 /// Colour where the mapped human workspace and the Shadow's overlap.
 pub const OVERLAP: Color = Color::rgb(0, 158, 115);
-/// Colour of mapped human points outside the Shadow's own sampled workspace.
+/// Colour of the mapped human workspace where it is drawn alone (the viewer).
 pub const MAPPED_ONLY: Color = Color::rgb(230, 120, 20);
 
 fn thumb_of(hand: &Hand) -> Result<&Chain, SceneError> {
@@ -70,7 +71,129 @@ fn mid(chain: &Chain) -> Vec<f64> {
         .collect()
 }
 
-fn cloud_scene(ws: &Workspace, size_px: f64) -> (Scene, (f64, f64)) {
+/// Grid cell of the workspace figures' floor, mm.
+pub const GRID_MM: f64 = 10.0;
+
+const AXIS_INK: Color = Color::rgb(70, 70, 70);
+
+/// The floor of a workspace figure: a grid of [`GRID_MM`] cells under the box
+/// `lo`–`hi`, mm ticks along its front edges (x0 and y0 of the paper's frame
+/// 0) and a z0 scale at its left corner, as seen from a camera at `azimuth`
+/// (degrees).
+fn floor_axes(lo: DVec3, hi: DVec3, azimuth: f64) -> (Vec<crate::Line>, Vec<Label>) {
+    let g = GRID_MM;
+    let (x0, x1) = ((lo.x / g).floor() * g - g, (hi.x / g).ceil() * g + g);
+    let (y0, y1) = ((lo.y / g).floor() * g - g, (hi.y / g).ceil() * g + g);
+    let zf = (lo.z.min(0.0) / g).floor() * g - g;
+    let span = (x1 - x0).max(y1 - y0);
+    let grid = Color::rgb(215, 215, 215);
+    let edge = Color::rgb(120, 120, 120);
+    let mut lines = Vec::new();
+    let mut x = x0;
+    while x <= x1 + 1e-9 {
+        lines.push(crate::Line {
+            a: DVec3::new(x, y0, zf),
+            b: DVec3::new(x, y1, zf),
+            color: grid,
+        });
+        x += g;
+    }
+    let mut y = y0;
+    while y <= y1 + 1e-9 {
+        lines.push(crate::Line {
+            a: DVec3::new(x0, y, zf),
+            b: DVec3::new(x1, y, zf),
+            color: grid,
+        });
+        y += g;
+    }
+    // The front edges (nearest the eye) carry the x0 and y0 scales, the
+    // corner furthest left the z0 one; ticks point away from the grid.
+    let (ex, ey) = (azimuth.to_radians().cos(), azimuth.to_radians().sin());
+    let (yf, sy_out) = if ey < 0.0 { (y0, -1.0) } else { (y1, 1.0) };
+    let (xf, sx_out) = if ex >= 0.0 { (x1, 1.0) } else { (x0, -1.0) };
+    let corners = [(x0, y0), (x1, y0), (x0, y1), (x1, y1)];
+    let (xc, yc) = corners
+        .into_iter()
+        .min_by(|a, b| (-ey * a.0 + ex * a.1).total_cmp(&(-ey * b.0 + ex * b.1)))
+        .unwrap_or((x0, y0));
+    let (zt0, zt1) = (zf, (hi.z / g).ceil() * g);
+    lines.extend([
+        crate::Line {
+            a: DVec3::new(x0, yf, zf),
+            b: DVec3::new(x1, yf, zf),
+            color: edge,
+        },
+        crate::Line {
+            a: DVec3::new(xf, y0, zf),
+            b: DVec3::new(xf, y1, zf),
+            color: edge,
+        },
+        crate::Line {
+            a: DVec3::new(xc, yc, zt0),
+            b: DVec3::new(xc, yc, zt1),
+            color: edge,
+        },
+    ]);
+    let label = |anchor: DVec3, text: String| Label {
+        anchor,
+        text,
+        color: AXIS_INK,
+        style: LabelStyle::Axis,
+    };
+    let mut labels = Vec::new();
+    let off = 0.07 * span;
+    let (tx, sx) = nice_ticks(x0, x1, 5);
+    for t in tx {
+        lines.push(crate::Line {
+            a: DVec3::new(t, yf, zf),
+            b: DVec3::new(t, yf + sy_out * 0.02 * span, zf),
+            color: edge,
+        });
+        labels.push(label(
+            DVec3::new(t, yf + sy_out * off, zf),
+            tick_label(t, sx),
+        ));
+    }
+    labels.push(label(
+        DVec3::new(0.5 * (x0 + x1), yf + sy_out * 2.6 * off, zf),
+        "x\u{2080} (mm)".into(),
+    ));
+    let (ty, sy) = nice_ticks(y0, y1, 5);
+    for t in ty {
+        lines.push(crate::Line {
+            a: DVec3::new(xf, t, zf),
+            b: DVec3::new(xf + sx_out * 0.02 * span, t, zf),
+            color: edge,
+        });
+        labels.push(label(
+            DVec3::new(xf + sx_out * off, t, zf),
+            tick_label(t, sy),
+        ));
+    }
+    labels.push(label(
+        DVec3::new(xf + sx_out * 2.6 * off, 0.5 * (y0 + y1), zf),
+        "y\u{2080} (mm)".into(),
+    ));
+    // The z0 ticks point out of the grid's corner.
+    let out = DVec3::new(xc - 0.5 * (x0 + x1), yc - 0.5 * (y0 + y1), 0.0).normalize_or(DVec3::X);
+    let (tz, sz) = nice_ticks(zt0, zt1, 4);
+    for t in tz {
+        lines.push(crate::Line {
+            a: DVec3::new(xc, yc, t),
+            b: DVec3::new(xc, yc, t) + out * 0.02 * span,
+            color: edge,
+        });
+        labels.push(label(DVec3::new(xc, yc, t) + out * off, tick_label(t, sz)));
+    }
+    labels.push(label(
+        DVec3::new(xc, yc, zt1 + 0.5 * off),
+        "z\u{2080} (mm)".into(),
+    ));
+    (lines, labels)
+}
+
+fn cloud_scene(ws: &Workspace, size_px: f64, azimuth: f64) -> (Scene, (f64, f64)) {
     let values: Vec<f64> = ws.points.iter().map(|p| p.z).collect();
     let range = (ws.min.z, ws.max.z);
     let cloud = PointCloud {
@@ -86,15 +209,10 @@ fn cloud_scene(ws: &Workspace, size_px: f64) -> (Scene, (f64, f64)) {
         clouds: vec![cloud],
         ..Scene::default()
     };
-    let c = (ws.min + ws.max) * 0.5;
-    let half = ((ws.max - ws.min).max_element() * 0.6).max(20.0);
-    s.lines = ground_grid(
-        DVec3::new(c.x, c.y, 0.0),
-        half,
-        10.0,
-        ws.min.z.min(0.0) - 5.0,
-    );
-    s.colored.extend(axes(DVec3::ZERO, 25.0));
+    let (lines, labels) = floor_axes(ws.min.min(DVec3::ZERO), ws.max.max(DVec3::ZERO), azimuth);
+    s.lines = lines;
+    s.labels = labels;
+    s.colored.extend(axes(DVec3::ZERO, 20.0));
     (s, range)
 }
 
@@ -118,10 +236,17 @@ fn check_samples(samples: usize) -> Result<(), SceneError> {
     Ok(())
 }
 
-fn frame_of(scene: Scene, camera: Camera, title: &str, legend: Option<Legend>) -> Frame {
+/// Share of a single-view figure's width the 3D view takes; the legend has the
+/// strip at the right, so that it never covers the data or the axes.
+pub const VIEW_WIDTH: f64 = 0.82;
+
+/// A single-view figure: the view left of the legend's strip, framed for it.
+fn figure_of(scene: Scene, azimuth: f64, elevation: f64, title: &str, legend: Legend) -> Frame {
+    let camera = fit_scene(&scene, azimuth, elevation, FIGURE_ASPECT * VIEW_WIDTH);
     let mut f = Frame::single(scene, camera);
+    f.views[0].rect = [0.0, 0.0, VIEW_WIDTH, 1.0];
     f.title = Some(title.into());
-    f.legend = legend;
+    f.legend = Some(legend);
     f
 }
 
@@ -138,34 +263,70 @@ fn workspace_figure(
     check_samples(samples)?;
     let thumb = thumb_of(hand)?;
     let ws = Workspace::sample(thumb, Sampling::Random { samples, seed });
-    let (mut s, range) = cloud_scene(&ws, size_for(samples));
+    let (mut s, range) = cloud_scene(&ws, size_for(samples), FIGURE_AZIMUTH);
     let names: Vec<String> = thumb.joints.iter().map(|j| j.name.clone()).collect();
-    s.primitives.extend(chain_primitives(
-        thumb,
-        &mid(thumb),
-        radii,
-        role,
-        &[],
-        &names,
-    ));
-    let cam = Camera::framing(
-        ws.min.min(DVec3::ZERO),
-        ws.max.max(DVec3::ZERO),
-        -55.0,
-        25.0,
-    );
-    Ok(frame_of(
+    let q = mid(thumb);
+    s.primitives.extend(base_link(thumb, radii));
+    s.primitives
+        .extend(chain_primitives(thumb, &q, radii, role, &[], &names));
+    // The representative pose's tip, over the cloud.
+    s.markers.push(Marker {
+        position: thumb.forward(&q).tip,
+        diameter_px: 10.0,
+        color: TIP_COLOR,
+    });
+    let mut f = figure_of(
         s,
-        cam,
+        FIGURE_AZIMUTH,
+        22.0,
         title,
-        Some(Legend {
-            title: "tip z mm".into(),
+        Legend {
+            title: "tip height z\u{2080} (mm)".into(),
             min: range.0,
             max: range.1,
             colormap: Colormap::Viridis,
-            entries: vec![],
-        }),
-    ))
+            entries: vec![("thumb tip, mid-range pose".into(), TIP_COLOR)],
+        },
+    );
+    f.views[0].caption = Some(format!(
+        "{samples} poses sampled uniformly in the joint ranges\nfloor grid {GRID_MM:.0} mm; axes x\u{2080} red, y\u{2080} green, z\u{2080} blue (frame 0)"
+    ));
+    Ok(f)
+}
+
+/// The camera azimuth of Figs. 5 and 7, degrees.
+pub const FIGURE_AZIMUTH: f64 = -55.0;
+
+/// The aspect the figures are framed for (the default 1280 × 720).
+pub const FIGURE_ASPECT: f64 = 16.0 / 9.0;
+
+/// A camera at the given angles framing everything of `s` (labels' anchors
+/// included) tightly.
+fn fit_scene(s: &Scene, azimuth: f64, elevation: f64, aspect: f64) -> Camera {
+    let mut pts: Vec<DVec3> = s.labels.iter().map(|l| l.anchor).collect();
+    if let Some((lo, hi)) = s.bounds() {
+        for k in 0..8 {
+            pts.push(DVec3::new(
+                if k & 1 == 0 { lo.x } else { hi.x },
+                if k & 2 == 0 { lo.y } else { hi.y },
+                if k & 4 == 0 { lo.z } else { hi.z },
+            ));
+        }
+    }
+    Camera::fit(&pts, azimuth, elevation, aspect, 0.14)
+}
+
+/// The link from the chain's frame 0 (the paper's origin) to its first joint:
+/// the offset its base carries (the Shadow thumb's T0 → J1, d = 29, a = 8.5 mm).
+fn base_link(chain: &Chain, radii: &[f64]) -> Option<Primitive> {
+    let b = chain.base.translation;
+    (b.length() >= 0.5).then(|| Primitive::Capsule {
+        a: DVec3::ZERO,
+        b,
+        radius: radii.first().copied().unwrap_or(6.0) * 0.8,
+        role: Role::Joint,
+        label: format!("{} base", chain.name),
+    })
 }
 
 /// Fig. 5: the human-thumb model's tip workspace, coloured by height, with the
@@ -318,71 +479,75 @@ pub fn workspaces(
             (p.z / cell).floor() as i64,
         )
     };
-    let (mut shadow_only, mut in_both, mut mapped_only) = (Vec::new(), Vec::new(), Vec::new());
+    // Every mapped point is a Shadow pose (its joints are clamped into the
+    // hardware limits), so all of them are drawn as reached: a mapped point in
+    // a voxel the Shadow's own sample missed is a sampling gap, not a place
+    // only the human reaches.
+    let (mut shadow_only, mut reached) = (Vec::new(), Vec::new());
     for p in &ws.points {
         if vm.contains_key(&key(p)) {
-            in_both.push(*p);
+            reached.push(*p);
         } else {
             shadow_only.push(*p);
         }
     }
-    for p in &mapped {
-        if vs.contains_key(&key(p)) {
-            in_both.push(*p);
-        } else {
-            mapped_only.push(*p);
-        }
-    }
+    reached.extend(mapped.iter().copied());
     let size = size_for(samples);
-    let solid = |pts: Vec<DVec3>, c: Color| PointCloud {
+    let solid = |pts: Vec<DVec3>, c: Color, size_px: f64| PointCloud {
         data: Arc::new(PointData {
             values: vec![0.0; pts.len()],
             positions: pts,
         }),
         range: (0.0, 1.0),
         colormap: Colormap::Solid(c),
-        size_px: size,
+        size_px,
     };
     let all: Vec<DVec3> = ws.points.iter().chain(&mapped).copied().collect();
     let (lo, hi) = glovemap_core::workspace::bounds(&all);
     let mut s = Scene {
         clouds: vec![
-            solid(shadow_only, SHADOW_ONLY),
-            solid(mapped_only, MAPPED_ONLY),
-            solid(in_both, OVERLAP),
+            solid(reached, OVERLAP, size),
+            // The rest of the Shadow's workspace thinner, so that the reached
+            // part shows through it.
+            solid(shadow_only, SHADOW_ONLY, (size * 0.6).max(1.5)),
         ],
         ..Scene::default()
     };
-    let c = (lo + hi) * 0.5;
-    s.lines = ground_grid(
-        DVec3::new(c.x, c.y, 0.0),
-        ((hi - lo).max_element() * 0.6).max(20.0),
-        10.0,
-        lo.z.min(0.0) - 5.0,
-    );
-    s.colored.extend(axes(DVec3::ZERO, 25.0));
-    let mut f = frame_of(
+    let (lines, labels) = floor_axes(lo.min(DVec3::ZERO), hi.max(DVec3::ZERO), WORKSPACES_AZIMUTH);
+    s.lines = lines;
+    s.labels = labels;
+    s.colored.extend(axes(DVec3::ZERO, 20.0));
+    // From the side the mapped workspace faces (azimuth 90°): the reached
+    // part in front of the rest rather than behind it.
+    let mut f = figure_of(
         s,
-        Camera::framing(lo.min(DVec3::ZERO), hi.max(DVec3::ZERO), -55.0, 25.0),
+        WORKSPACES_AZIMUTH,
+        20.0,
         &format!(
-            "Workspaces through the map: {:.0}% of the Shadow workspace reached",
+            "Workspaces through the map: {:.0} % of the Shadow thumb-tip workspace reached",
             overlap.shadow_covered() * 100.0
         ),
-        Some(Legend {
-            title: "5 mm voxels".into(),
+        Legend {
+            title: format!("{cell:.0} mm voxels"),
             min: 0.0,
             max: 1.0,
             colormap: Colormap::Solid(OVERLAP),
             entries: vec![
-                ("Shadow only".into(), SHADOW_ONLY),
-                ("both".into(), OVERLAP),
-                ("mapped human only".into(), MAPPED_ONLY),
+                ("reached through the map".into(), OVERLAP),
+                ("not reached".into(), SHADOW_ONLY),
             ],
-        }),
+        },
     );
+    f.views[0].caption = Some(format!(
+        "{} of {} Shadow voxels hold a mapped human pose\nhuman joints sampled in the model's ranges, read by an ideal glove, mapped, clamped to the Shadow's limits",
+        overlap.both, overlap.shadow
+    ));
     f.background = BACKGROUND;
     Ok((f, overlap))
 }
+
+/// The camera azimuth of the `workspaces` figure, degrees.
+pub const WORKSPACES_AZIMUTH: f64 = 90.0;
 
 /// A robot grasp as drawn: the scene, a caption and the numbers behind them.
 #[derive(Debug, Clone)]
@@ -405,8 +570,9 @@ pub fn robot_grasp_scene(
     map: &ThumbMap,
     readings: &Readings,
     object_mm: f64,
+    o: &ContactOptions,
 ) -> Result<(Scene, String), SceneError> {
-    let g = robot_grasp(robot, profile, map, readings, object_mm)?;
+    let g = robot_grasp(robot, profile, map, readings, object_mm, o)?;
     Ok((g.scene, g.caption))
 }
 
@@ -417,15 +583,15 @@ pub fn robot_grasp(
     map: &ThumbMap,
     readings: &Readings,
     object_mm: f64,
+    o: &ContactOptions,
 ) -> Result<RobotGrasp, SceneError> {
     let geo = robot.geometry.as_ref().ok_or_else(|| SceneError::Missing {
         hand: robot.name.clone(),
         what: "no collision geometry (geometry = {...} on its chains)".into(),
     })?;
     let pose = robot.pose(profile, map, readings);
-    let o = ContactOptions::default();
     let r = robot
-        .contact(&pose, object_mm, &o)
+        .contact(&pose, object_mm, o)
         .ok_or_else(|| SceneError::Missing {
             hand: robot.name.clone(),
             what: "no collision geometry".into(),
@@ -439,31 +605,90 @@ pub fn robot_grasp(
             geo,
             robot.names(),
             &r,
-            &o,
+            o,
             robot.visuals.as_deref(),
         ),
         ..Scene::default()
     };
+    if let Some(palm) = &geo.palm {
+        s.primitives.push(Primitive::Cuboid {
+            pose: palm.pose,
+            size: palm.half_extents * 2.0,
+            role: Role::Palm,
+        });
+    }
+    s.lines.extend(block_edges(&r.object));
+    // The squeeze line between the contacts, green when it stays inside both
+    // friction cones.
+    let (pt, pf) = (
+        DVec3::from_array(r.thumb.point),
+        DVec3::from_array(r.finger.point),
+    );
+    let both = r.thumb.in_cone && r.finger.in_cone;
+    s.colored.push((
+        Primitive::Capsule {
+            a: pt,
+            b: pf,
+            radius: 0.7,
+            role: Role::Normal,
+            label: "squeeze line".into(),
+        },
+        if both {
+            Role::ConeInside.color().with_alpha(255)
+        } else {
+            Role::ConeOutside.color().with_alpha(255)
+        },
+    ));
     let tip = pose.thumb_tip;
     s.markers.push(Marker {
         position: tip,
         diameter_px: 9.0,
         color: TIP_COLOR,
     });
-    for c in &r.collisions {
-        let a = DVec3::from_array(c.point);
-        s.labels.push(Label {
-            anchor: a,
-            text: format!("{} x {}", c.thumb_link, c.other),
+    if r.thumb.side != glovemap_core::contact::Side::Pad {
+        let what = match r.thumb.side {
+            glovemap_core::contact::Side::Nail => "nail",
+            _ => "side of the tip",
+        };
+        s.markers.push(Marker {
+            position: pt,
+            diameter_px: 12.0,
             color: Role::Colliding.color(),
+        });
+        s.labels.push(Label {
+            anchor: pt,
+            text: format!(
+                "thumb touches with its {what} ({:.0}° from the pad)",
+                r.thumb.pad_angle_deg
+            ),
+            color: Role::Colliding.color(),
+            style: LabelStyle::Callout,
+        });
+    }
+    let mut seen: Vec<(String, String)> = Vec::new();
+    for c in &r.collisions {
+        if seen.contains(&(c.thumb_link.clone(), c.other.clone())) {
+            continue;
+        }
+        seen.push((c.thumb_link.clone(), c.other.clone()));
+        s.labels.push(Label {
+            anchor: DVec3::from_array(c.point),
+            text: format!(
+                "{} \u{d7} {}: {:.1} mm deep",
+                c.thumb_link, c.other, c.depth_mm
+            ),
+            color: Role::Colliding.color(),
+            style: LabelStyle::Callout,
         });
     }
     let mut caption = format!(
-        "{} mm: {:.1} mm apart, {:.0} deg, {}",
+        "{} mm object: tips {:.1} mm apart (\u{394}d {:.1} mm), normals {:.0}\u{b0}\n{}: {}",
         glovemap_core::glove::fmt_num(object_mm),
         r.tip_distance_mm,
+        pose.error_mm(object_mm),
         r.normal_angle_deg,
-        r.outcome.name()
+        r.thumb_depth(),
+        outcome_phrase(&r, o),
     );
     if let Some(note) = robot.visuals.as_ref().and_then(|v| v.note()) {
         caption.push('\n');
@@ -475,6 +700,50 @@ pub fn robot_grasp(
         pose,
         report: r,
     })
+}
+
+/// The outcome as a reader needs it: with the reason when it is not held.
+fn outcome_phrase(r: &ContactReport, o: &ContactOptions) -> String {
+    use glovemap_core::contact::Outcome;
+    let give = glovemap_core::glove::fmt_num(o.compliance);
+    match r.outcome {
+        Outcome::Held => format!("held (pads give {give} mm)"),
+        Outcome::Crushing => format!("crushing (deeper than the {give} mm the pads give)"),
+        Outcome::Gap => format!("gap (beyond the {give} mm the pads give)"),
+        Outcome::Slipping => "slipping (squeeze line outside a friction cone)".into(),
+        Outcome::NailContact => "nail contact".into(),
+        Outcome::Collision => "collision".into(),
+    }
+}
+
+/// The twelve edges of the object, drawn over its translucent faces.
+fn block_edges(o: &glovemap_core::contact::ObjectPose) -> Vec<crate::Line> {
+    let axis = DVec3::from_array(o.axis).normalize_or(DVec3::Z);
+    let rot = glam::DQuat::from_rotation_arc(DVec3::Z, axis);
+    let c = DVec3::from_array(o.center);
+    let h = DVec3::new(0.5 * o.width_mm, 0.5 * o.width_mm, 0.5 * o.length_mm);
+    let corner = |k: usize| {
+        c + rot
+            * DVec3::new(
+                if k & 1 == 0 { -h.x } else { h.x },
+                if k & 2 == 0 { -h.y } else { h.y },
+                if k & 4 == 0 { -h.z } else { h.z },
+            )
+    };
+    let edge = Color::rgb(150, 115, 0);
+    let mut out = Vec::new();
+    for a in 0..8usize {
+        for bit in [1usize, 2, 4] {
+            if a & bit == 0 {
+                out.push(crate::Line {
+                    a: corner(a),
+                    b: corner(a | bit),
+                    color: edge,
+                });
+            }
+        }
+    }
+    out
 }
 
 /// The human hand for glove readings as the profile reads them (the average
@@ -524,20 +793,28 @@ pub fn human_hand_scene(profile: &Profile, readings: &[f64; 8]) -> Scene {
     s
 }
 
-/// Frames both views on the union of their bounds, at the same angles (linked).
-fn linked_camera(scenes: &[&Scene], azimuth: f64, elevation: f64) -> Camera {
-    let mut lo = DVec3::splat(f64::INFINITY);
-    let mut hi = DVec3::splat(f64::NEG_INFINITY);
-    for s in scenes {
-        if let Some((a, b)) = s.bounds() {
-            lo = lo.min(a);
-            hi = hi.max(b);
-        }
-    }
-    if !lo.is_finite() {
-        return Camera::default();
-    }
-    Camera::framing(lo, hi, azimuth, elevation)
+/// [`human_hand_scene`] holding an object of `object_mm`: the block from the
+/// index pad along its normal (as the robot's is placed), translucent, edged.
+pub fn human_grasp_scene(profile: &Profile, readings: &[f64; 8], object_mm: f64) -> Scene {
+    let mut s = human_hand_scene(profile, readings);
+    let (_, index) = glovemap_core::sim::average_hand();
+    let ia = profile.index_angles(&[readings[4], readings[5], readings[6], readings[7]]);
+    let (f, nf) = index.tip_and_normal(&index.clamp(&ia));
+    let object = glovemap_core::contact::ObjectPose {
+        center: (f + 0.5 * object_mm * nf).to_array(),
+        axis: nf.to_array(),
+        length_mm: object_mm,
+        width_mm: ContactOptions::default().object_width,
+    };
+    s.primitives.push(Primitive::Block {
+        center: DVec3::from_array(object.center),
+        axis: nf,
+        length: object_mm,
+        width: object.width_mm,
+        role: Role::Object,
+    });
+    s.lines.extend(block_edges(&object));
+    s
 }
 
 /// The human hand and the Shadow hand side by side for the given readings and
@@ -548,6 +825,7 @@ pub fn pose(
     map: &ThumbMap,
     readings: &Readings,
     object_mm: f64,
+    o: &ContactOptions,
 ) -> Result<Frame, SceneError> {
     let max = glovemap_core::glove::MAX_OBJECT_MM;
     if !(object_mm.is_finite() && object_mm > 0.0 && object_mm <= max) {
@@ -558,42 +836,76 @@ pub fn pose(
     if let Some(k) = readings.iter().position(|v| !v.is_finite()) {
         return Err(SceneError::Invalid(format!("reading {k} is not finite")));
     }
-    let human = human_hand_scene(profile, readings);
-    let (shadow, caption) = robot_grasp_scene(robot, profile, map, readings, object_mm)?;
-    let cam_h = linked_camera(&[&human], -40.0, 20.0);
-    let cam_r = linked_camera(&[&shadow], -40.0, 20.0);
+    let human = human_grasp_scene(profile, readings, object_mm);
+    let (shadow, caption) = robot_grasp_scene(robot, profile, map, readings, object_mm, o)?;
+    // One scale for both: each view centred on its hand, both at the
+    // distance the larger needs.
+    let aspect = FIGURE_ASPECT / 2.0;
+    let mut cam_h = fit_scene(&human, -40.0, 20.0, aspect);
+    let mut cam_r = fit_scene(&shadow, -40.0, 20.0, aspect);
+    let d = cam_h.distance.max(cam_r.distance) * 1.1;
+    cam_h.distance = d;
+    cam_r.distance = d;
     Ok(Frame {
         views: vec![
             View {
                 rect: [0.0, 0.0, 0.5, 1.0],
                 camera: cam_h,
                 scene: human,
-                caption: Some("human hand (glove)".into()),
+                caption: Some(format!(
+                    "Human hand (glove, as the profile reads it)\n{} mm object on the index pad",
+                    glovemap_core::glove::fmt_num(object_mm)
+                )),
+                scale_bar_mm: Some(SCALE_BAR_MM),
+                border: None,
             },
             View {
                 rect: [0.5, 0.0, 0.5, 1.0],
                 camera: cam_r,
                 scene: shadow,
-                caption: Some(format!("Shadow: {caption}")),
+                caption: Some(format!("{}: {caption}", robot.name)),
+                scale_bar_mm: Some(SCALE_BAR_MM),
+                border: None,
             },
         ],
         title: Some(format!(
-            "Pose: {} mm object",
+            "Pose: {} mm object, both hands at one scale",
             glovemap_core::glove::fmt_num(object_mm)
         )),
         legend: Some(Legend {
-            title: "friction cone".into(),
+            title: "contact".into(),
             min: 0.0,
             max: 1.0,
             colormap: Colormap::Solid(Role::ConeInside.color()),
             entries: vec![
-                ("in cone".into(), Role::ConeInside.color().with_alpha(255)),
-                ("outside".into(), Role::ConeOutside.color().with_alpha(255)),
+                (
+                    "friction cone, squeeze line inside".into(),
+                    Role::ConeInside.color().with_alpha(255),
+                ),
+                (
+                    "outside the cone".into(),
+                    Role::ConeOutside.color().with_alpha(255),
+                ),
                 ("thumb tip".into(), TIP_COLOR),
+                (
+                    "colliding link, nail contact".into(),
+                    Role::Colliding.color(),
+                ),
             ],
         }),
         background: BACKGROUND,
     })
+}
+
+/// The scale bar of the pose and calibration pictures, mm.
+pub const SCALE_BAR_MM: f64 = 10.0;
+
+/// Where the thumb tip should be for a grasp: on the line from the finger's
+/// tip through the thumb's, the object's length from the finger's tip (the
+/// nearest point where Δd is 0).
+pub fn tip_target(pose: &RobotPose, object_mm: f64) -> DVec3 {
+    let d = pose.thumb_tip - pose.ff_tip;
+    pose.ff_tip + d.normalize_or(DVec3::Z) * object_mm
 }
 
 /// The grasps of a calibration session under a calibration: a grid of small
@@ -603,6 +915,7 @@ pub fn calibration(
     profile: &Profile,
     cal: &Calibration,
     grasps: &[Grasp],
+    o: &ContactOptions,
 ) -> Result<Frame, SceneError> {
     if grasps.is_empty() {
         return Err(SceneError::Invalid("the session has no grasps".into()));
@@ -610,12 +923,47 @@ pub fn calibration(
     let n = grasps.len();
     let cols = (n as f64).sqrt().ceil() as usize;
     let rows = n.div_ceil(cols);
+    let aspect = FIGURE_ASPECT * rows as f64 / cols as f64;
     let mut views = Vec::with_capacity(n);
+    let mut errors = Vec::with_capacity(n);
     for (k, g) in grasps.iter().enumerate() {
-        let grasp = robot_grasp(robot, profile, &cal.map, &g.readings(), g.object_mm)?;
-        let scene = grasp.scene;
+        let grasp = robot_grasp(robot, profile, &cal.map, &g.readings(), g.object_mm, o)?;
+        let mut scene = grasp.scene;
+        // The palm would take most of a small tile: the pose picture has it.
+        scene.primitives.retain(|p| {
+            !matches!(
+                p,
+                Primitive::Cuboid {
+                    role: Role::Palm,
+                    ..
+                }
+            )
+        });
         let err = grasp.pose.error_mm(g.object_mm);
-        let camera = linked_camera(&[&scene], -40.0, 20.0);
+        errors.push(err);
+        // The target ghost and the error vector from the tip to it.
+        let target = tip_target(&grasp.pose, g.object_mm);
+        scene.colored.push((
+            Primitive::Sphere {
+                center: target,
+                radius: 3.0,
+                role: Role::Contact,
+            },
+            TIP_COLOR.with_alpha(90),
+        ));
+        if err > 0.05 {
+            scene.colored.push((
+                Primitive::Capsule {
+                    a: grasp.pose.thumb_tip,
+                    b: target,
+                    radius: 0.6,
+                    role: Role::Contact,
+                    label: "error vector".into(),
+                },
+                TIP_COLOR,
+            ));
+        }
+        let camera = fit_scene(&scene, -40.0, 20.0, aspect);
         let (c, r) = (k % cols, k / cols);
         views.push(View {
             rect: [
@@ -627,18 +975,36 @@ pub fn calibration(
             camera,
             scene,
             caption: Some(format!(
-                "{} mm: err {:.1} mm, {:.0} deg{}",
+                "{} mm: \u{394}d {:.2} mm, {:.0}\u{b0}{}\n{}",
                 glovemap_core::glove::fmt_num(g.object_mm),
                 err,
                 grasp.pose.normal_angle_deg(),
-                if grasp.pose.in_cone() { "" } else { " (cone!)" }
+                if grasp.pose.in_cone() {
+                    ""
+                } else {
+                    ", outside the cone"
+                },
+                grasp.report.outcome.name()
             )),
+            scale_bar_mm: (k == 0).then_some(SCALE_BAR_MM),
+            border: None,
         });
+    }
+    // One scale for every tile; the worst grasp framed in red.
+    let d = views.iter().map(|v| v.camera.distance).fold(0.0, f64::max);
+    for v in &mut views {
+        v.camera.distance = d;
+    }
+    if let Some(w) = (0..n).max_by(|&a, &b| errors[a].total_cmp(&errors[b]).then(b.cmp(&a))) {
+        views[w].border = Some(Role::Colliding.color());
+        if let Some(c) = views[w].caption.as_mut() {
+            c.push_str(" (worst)");
+        }
     }
     Ok(Frame {
         views,
         title: Some(format!(
-            "Calibration ({}): worst {:.2} mm, rms {:.2} mm{}",
+            "Calibration ({}): worst \u{394}d {:.2} mm, RMS {:.2} mm; tip target ghosted, one scale{}",
             cal.metric.name(),
             cal.worst_error_mm,
             cal.rms_error_mm,

@@ -37,6 +37,8 @@ pub enum Role {
     Contact,
     /// Joints.
     Joint,
+    /// The palm (translucent, so that the thumb's base shows through).
+    Palm,
 }
 
 /// One thing to draw.
@@ -98,6 +100,16 @@ pub enum Primitive {
         role: Role,
         /// What it is (`thumb THJ2: thmiddle`).
         label: String,
+    },
+    /// A box of any proportions: `pose` places its centre and axes, `size` is
+    /// its full extent along them.
+    Cuboid {
+        /// Centre and axes (a rigid motion).
+        pose: DAffine3,
+        /// Full extents along the box's x, y, z.
+        size: DVec3,
+        /// Colour role.
+        role: Role,
     },
     /// A box: centre, unit axis of its length, length and square width.
     Block {
@@ -310,7 +322,9 @@ impl Role {
             Role::Normal => Color::rgb(20, 20, 20),
             Role::ConeInside => Color::rgb(0, 170, 90).with_alpha(90),
             Role::ConeOutside => Color::rgb(230, 60, 20).with_alpha(110),
-            Role::Object => Color::rgb(240, 200, 40),
+            // Translucent, so that the pads, contacts and cones inside show.
+            Role::Object => Color::rgb(240, 200, 40).with_alpha(110),
+            Role::Palm => Color::rgb(150, 160, 175).with_alpha(70),
             Role::Contact => Color::rgb(200, 0, 200),
             Role::Joint => Color::rgb(150, 150, 155),
         }
@@ -470,6 +484,60 @@ impl Camera {
         }
     }
 
+    /// A camera at the given angles that frames `points` tightly in a view of
+    /// aspect `aspect` (width / height), leaving `margin` (a share of each
+    /// half-extent) free: the box's projection is centred and scaled to fit,
+    /// a few rounds since perspective moves both.
+    pub fn fit(
+        points: &[DVec3],
+        azimuth_deg: f64,
+        elevation_deg: f64,
+        aspect: f64,
+        margin: f64,
+    ) -> Camera {
+        let (Some(lo), Some(hi)) = (
+            points.iter().copied().reduce(DVec3::min),
+            points.iter().copied().reduce(DVec3::max),
+        ) else {
+            return Camera::default();
+        };
+        let mut cam = Camera::framing(lo, hi, azimuth_deg, elevation_deg);
+        let aspect = aspect.clamp(0.05, 20.0);
+        for _ in 0..6 {
+            let vp = cam.view_projection(aspect);
+            let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+            for p in points {
+                let c = vp * p.extend(1.0);
+                if c.w <= 1e-9 {
+                    continue;
+                }
+                let (x, y) = (c.x / c.w, c.y / c.w);
+                x0 = x0.min(x);
+                x1 = x1.max(x);
+                y0 = y0.min(y);
+                y1 = y1.max(y);
+            }
+            if x0 > x1 {
+                break;
+            }
+            // World mm per NDC unit at the target's depth (see `projection`).
+            let half = cam.fov_y_deg.to_radians() * 0.5;
+            let ty = if aspect >= 1.0 {
+                half.tan()
+            } else {
+                half.tan() / aspect
+            } * cam.distance;
+            let fwd = (cam.target - cam.eye()).normalize_or(DVec3::X);
+            let right = fwd.cross(cam.up()).normalize_or(DVec3::Y);
+            let up = right.cross(fwd);
+            let (cx, cy) = ((x0 + x1) * 0.5, (y0 + y1) * 0.5);
+            cam.target += right * cx * ty * aspect + up * cy * ty;
+            let extent = ((x1 - x0) * 0.5).max((y1 - y0) * 0.5);
+            cam.distance *= (extent / (1.0 - margin).max(0.1)).clamp(0.2, 5.0);
+        }
+        cam
+    }
+
     /// Orbits by mouse-like deltas (degrees).
     pub fn orbit(&mut self, d_azimuth: f64, d_elevation: f64) {
         self.azimuth_deg = (self.azimuth_deg + d_azimuth).rem_euclid(360.0);
@@ -547,6 +615,20 @@ pub struct Label {
     pub text: String,
     /// Colour.
     pub color: Color,
+    /// How it is placed.
+    pub style: LabelStyle,
+}
+
+/// How a label is placed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LabelStyle {
+    /// Listed in the view's bottom-left corner, one under the other, with a
+    /// leader line to its anchor: callouts never overlap, however close their
+    /// anchors are (colliding links, contacts).
+    #[default]
+    Callout,
+    /// Centred on its anchor, small, no box: axis ticks and axis names.
+    Axis,
 }
 
 /// A colour bar: what a cloud's colours mean.
@@ -638,6 +720,17 @@ impl Scene {
                     let r = DVec3::splat(length.max(*width) * 0.5);
                     pts.extend([*center - r, *center + r]);
                 }
+                Primitive::Cuboid { pose, size, .. } => {
+                    for k in 0..8 {
+                        let c = 0.5
+                            * DVec3::new(
+                                if k & 1 == 0 { -size.x } else { size.x },
+                                if k & 2 == 0 { -size.y } else { size.y },
+                                if k & 4 == 0 { -size.z } else { size.z },
+                            );
+                        pts.push(pose.transform_point3(c));
+                    }
+                }
                 Primitive::Mesh { mesh, pose, .. } => {
                     let (lo, hi) = mesh.bounds();
                     for k in 0..8 {
@@ -678,8 +771,13 @@ pub struct View {
     pub camera: Camera,
     /// What it shows.
     pub scene: Scene,
-    /// A line of text at the view's top left.
+    /// Lines of text at the view's top left.
     pub caption: Option<String>,
+    /// A scale bar of this length (mm, at the camera's target distance) at the
+    /// view's bottom right.
+    pub scale_bar_mm: Option<f64>,
+    /// A border of this colour round the view (the worst grasp of a grid).
+    pub border: Option<Color>,
 }
 
 /// One picture: views, a title, a legend.
@@ -704,6 +802,8 @@ impl Frame {
                 camera,
                 scene,
                 caption: None,
+                scale_bar_mm: None,
+                border: None,
             }],
             title: None,
             legend: None,

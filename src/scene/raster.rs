@@ -1,6 +1,10 @@
-//! Small raster charts for reports, written as PNG with no font file: a 5×7
-//! bitmap font (upper case, digits and the symbols labels use), bar charts with
-//! error bars and reference marks, line charts with error bars.
+//! Small raster charts for reports, written as PNG: text in a real typeface
+//! (the Ubuntu font egui ships, rasterised with ab_glyph, anti-aliased), bar
+//! charts with error bars and reference marks, line charts with error bars.
+
+use std::sync::OnceLock;
+
+use ab_glyph::{Font, FontRef, PxScale, ScaleFont};
 
 /// An RGBA image.
 #[derive(Debug, Clone, PartialEq)]
@@ -25,62 +29,72 @@ pub const PALETTE: [Rgb; 5] = [
     [120, 120, 120],
 ];
 const BLACK: Rgb = [30, 30, 30];
+/// Chart text sizes, px (ascent to descent) on the 900 × 520 chart canvas.
+const TITLE_PX: f64 = 22.0;
+const LABEL_PX: f64 = 18.0;
+const TICK_PX: f64 = 16.0;
 const GRID: Rgb = [225, 225, 225];
 
-fn glyph(c: char) -> [u8; 7] {
-    match c.to_ascii_uppercase() {
-        '0' => [0x0E, 0x11, 0x13, 0x15, 0x19, 0x11, 0x0E],
-        '1' => [0x04, 0x0C, 0x04, 0x04, 0x04, 0x04, 0x0E],
-        '2' => [0x0E, 0x11, 0x01, 0x02, 0x04, 0x08, 0x1F],
-        '3' => [0x1F, 0x02, 0x04, 0x02, 0x01, 0x11, 0x0E],
-        '4' => [0x02, 0x06, 0x0A, 0x12, 0x1F, 0x02, 0x02],
-        '5' => [0x1F, 0x10, 0x1E, 0x01, 0x01, 0x11, 0x0E],
-        '6' => [0x06, 0x08, 0x10, 0x1E, 0x11, 0x11, 0x0E],
-        '7' => [0x1F, 0x01, 0x02, 0x04, 0x08, 0x08, 0x08],
-        '8' => [0x0E, 0x11, 0x11, 0x0E, 0x11, 0x11, 0x0E],
-        '9' => [0x0E, 0x11, 0x11, 0x0F, 0x01, 0x02, 0x0C],
-        'A' => [0x0E, 0x11, 0x11, 0x1F, 0x11, 0x11, 0x11],
-        'B' => [0x1E, 0x11, 0x11, 0x1E, 0x11, 0x11, 0x1E],
-        'C' => [0x0E, 0x11, 0x10, 0x10, 0x10, 0x11, 0x0E],
-        'D' => [0x1C, 0x12, 0x11, 0x11, 0x11, 0x12, 0x1C],
-        'E' => [0x1F, 0x10, 0x10, 0x1E, 0x10, 0x10, 0x1F],
-        'F' => [0x1F, 0x10, 0x10, 0x1E, 0x10, 0x10, 0x10],
-        'G' => [0x0E, 0x11, 0x10, 0x17, 0x11, 0x11, 0x0F],
-        'H' => [0x11, 0x11, 0x11, 0x1F, 0x11, 0x11, 0x11],
-        'I' => [0x0E, 0x04, 0x04, 0x04, 0x04, 0x04, 0x0E],
-        'J' => [0x07, 0x02, 0x02, 0x02, 0x02, 0x12, 0x0C],
-        'K' => [0x11, 0x12, 0x14, 0x18, 0x14, 0x12, 0x11],
-        'L' => [0x10, 0x10, 0x10, 0x10, 0x10, 0x10, 0x1F],
-        'M' => [0x11, 0x1B, 0x15, 0x15, 0x11, 0x11, 0x11],
-        'N' => [0x11, 0x11, 0x19, 0x15, 0x13, 0x11, 0x11],
-        'O' => [0x0E, 0x11, 0x11, 0x11, 0x11, 0x11, 0x0E],
-        'P' => [0x1E, 0x11, 0x11, 0x1E, 0x10, 0x10, 0x10],
-        'Q' => [0x0E, 0x11, 0x11, 0x11, 0x15, 0x12, 0x0D],
-        'R' => [0x1E, 0x11, 0x11, 0x1E, 0x14, 0x12, 0x11],
-        'S' => [0x0F, 0x10, 0x10, 0x0E, 0x01, 0x01, 0x1E],
-        'T' => [0x1F, 0x04, 0x04, 0x04, 0x04, 0x04, 0x04],
-        'U' => [0x11, 0x11, 0x11, 0x11, 0x11, 0x11, 0x0E],
-        'V' => [0x11, 0x11, 0x11, 0x11, 0x11, 0x0A, 0x04],
-        'W' => [0x11, 0x11, 0x11, 0x15, 0x15, 0x15, 0x0A],
-        'X' => [0x11, 0x11, 0x0A, 0x04, 0x0A, 0x11, 0x11],
-        'Y' => [0x11, 0x11, 0x11, 0x0A, 0x04, 0x04, 0x04],
-        'Z' => [0x1F, 0x01, 0x02, 0x04, 0x08, 0x10, 0x1F],
-        '.' => [0, 0, 0, 0, 0, 0x0C, 0x0C],
-        ',' => [0, 0, 0, 0, 0x0C, 0x04, 0x08],
-        '-' => [0, 0, 0, 0x1F, 0, 0, 0],
-        '+' => [0, 0x04, 0x04, 0x1F, 0x04, 0x04, 0],
-        '=' => [0, 0, 0x1F, 0, 0x1F, 0, 0],
-        '(' => [0x02, 0x04, 0x08, 0x08, 0x08, 0x04, 0x02],
-        ')' => [0x08, 0x04, 0x02, 0x02, 0x02, 0x04, 0x08],
-        '/' => [0, 0x01, 0x02, 0x04, 0x08, 0x10, 0],
-        ':' => [0, 0x0C, 0x0C, 0, 0x0C, 0x0C, 0],
-        '%' => [0x18, 0x19, 0x02, 0x04, 0x08, 0x13, 0x03],
-        '±' => [0x04, 0x04, 0x1F, 0x04, 0x04, 0, 0x1F],
-        '°' => [0x0C, 0x12, 0x12, 0x0C, 0, 0, 0],
-        '<' => [0x02, 0x04, 0x08, 0x10, 0x08, 0x04, 0x02],
-        '>' => [0x08, 0x04, 0x02, 0x01, 0x02, 0x04, 0x08],
-        _ => [0; 7],
+/// The typeface of every picture: Ubuntu (Light), the proportional font egui
+/// ships, compiled in from `epaint_default_fonts`, so text looks the same on
+/// every machine and needs no font file.
+fn font() -> &'static FontRef<'static> {
+    static FONT: OnceLock<FontRef<'static>> = OnceLock::new();
+    FONT.get_or_init(|| {
+        // The bytes are compiled in and a test parses them: not an input.
+        #[allow(clippy::expect_used)]
+        FontRef::try_from_slice(epaint_default_fonts::UBUNTU_LIGHT)
+            .expect("the bundled Ubuntu font parses")
+    })
+}
+
+/// Text rasterised to coverage: `width` × `height` values 0–1, row-major; the
+/// box is the line's (ascent to descent) and the advance's.
+struct Coverage {
+    width: usize,
+    height: usize,
+    alpha: Vec<f32>,
+}
+
+/// Lays out one line of `s` at `size` px (ascent + descent) and rasterises it.
+fn coverage(s: &str, size: f64) -> Coverage {
+    let f = font().as_scaled(PxScale::from(size.max(1.0) as f32));
+    let width = Canvas::text_width(s, size).max(0) as usize + 2;
+    let height = (f.ascent() - f.descent()).ceil().max(1.0) as usize + 1;
+    let mut alpha = vec![0.0f32; width * height];
+    let mut x = 0.0f32;
+    let mut prev = None;
+    for ch in s.chars() {
+        let id = f.glyph_id(ch);
+        if let Some(p) = prev {
+            x += f.kern(p, id);
+        }
+        let g = id.with_scale_and_position(f.scale, ab_glyph::point(x, f.ascent()));
+        if let Some(o) = f.outline_glyph(g) {
+            let b = o.px_bounds();
+            o.draw(|gx, gy, c| {
+                let px = b.min.x as i64 + gx as i64;
+                let py = b.min.y as i64 + gy as i64;
+                if px >= 0 && py >= 0 && (px as usize) < width && (py as usize) < height {
+                    let a = &mut alpha[py as usize * width + px as usize];
+                    *a = (*a + c).min(1.0);
+                }
+            });
+        }
+        x += f.h_advance(id);
+        prev = Some(id);
     }
+    Coverage {
+        width,
+        height,
+        alpha,
+    }
+}
+
+/// Ink of a coverage value: the Light face, darkened a little so that small
+/// text on a picture reads as regular weight.
+fn ink(c: f32) -> f32 {
+    c.clamp(0.0, 1.0).powf(0.6)
 }
 
 impl Canvas {
@@ -134,41 +148,65 @@ impl Canvas {
         }
     }
 
-    /// Text at (x, y) top-left, `scale` pixels per font pixel.
-    pub fn text(&mut self, x: i64, y: i64, s: &str, scale: i64, c: Rgb) {
-        for (k, ch) in s.chars().enumerate() {
-            let g = glyph(ch);
-            let ox = x + k as i64 * 6 * scale;
-            for (row, bits) in g.iter().enumerate() {
-                for col in 0..5 {
-                    if bits & (0x10 >> col) != 0 {
-                        let px = ox + col * scale;
-                        let py = y + row as i64 * scale;
-                        self.rect(px, py, px + scale - 1, py + scale - 1, c);
-                    }
+    /// Blends `c` over a pixel with opacity `a` (0–1; outside is ignored).
+    pub fn blend(&mut self, x: i64, y: i64, c: Rgb, a: f32) {
+        if a <= 0.0 || x < 0 || y < 0 || x as usize >= self.width || y as usize >= self.height {
+            return;
+        }
+        let a = a.min(1.0);
+        let i = (y as usize * self.width + x as usize) * 4;
+        for k in 0..3 {
+            let d = self.pixels[i + k] as f32;
+            self.pixels[i + k] = (d + (c[k] as f32 - d) * a).round() as u8;
+        }
+        self.pixels[i + 3] = 255;
+    }
+
+    /// One line of text with its box's top-left at (x, y), `size` px tall
+    /// (ascent to descent), anti-aliased.
+    pub fn text(&mut self, x: i64, y: i64, s: &str, size: f64, c: Rgb) {
+        let cov = coverage(s, size);
+        for row in 0..cov.height {
+            for col in 0..cov.width {
+                let a = cov.alpha[row * cov.width + col];
+                if a > 0.0 {
+                    self.blend(x + col as i64, y + row as i64, c, ink(a));
                 }
             }
         }
     }
 
-    /// Width of text in pixels.
-    pub fn text_width(s: &str, scale: i64) -> i64 {
-        (s.chars().count() as i64 * 6 - 1).max(0) * scale
+    /// Width of one line of text, px.
+    pub fn text_width(s: &str, size: f64) -> i64 {
+        let f = font().as_scaled(PxScale::from(size.max(1.0) as f32));
+        let mut w = 0.0f32;
+        let mut prev = None;
+        for ch in s.chars() {
+            let id = f.glyph_id(ch);
+            if let Some(p) = prev {
+                w += f.kern(p, id);
+            }
+            w += f.h_advance(id);
+            prev = Some(id);
+        }
+        w.ceil() as i64
     }
 
-    /// Text rotated a quarter turn anticlockwise, reading bottom to top, with its
-    /// baseline ending at (x, y).
-    pub fn text_vertical(&mut self, x: i64, y: i64, s: &str, scale: i64, c: Rgb) {
-        for (k, ch) in s.chars().enumerate() {
-            let g = glyph(ch);
-            let oy = y - k as i64 * 6 * scale;
-            for (row, bits) in g.iter().enumerate() {
-                for col in 0..5 {
-                    if bits & (0x10 >> col) != 0 {
-                        let px = x + row as i64 * scale;
-                        let py = oy - col * scale;
-                        self.rect(px, py, px + scale - 1, py + scale - 1, c);
-                    }
+    /// Height of a line of text's box, px (what [`Canvas::text`] covers).
+    pub fn text_height(size: f64) -> i64 {
+        let f = font().as_scaled(PxScale::from(size.max(1.0) as f32));
+        (f.ascent() - f.descent()).ceil() as i64
+    }
+
+    /// Text rotated a quarter turn anticlockwise, reading bottom to top, its
+    /// box's bottom-left (the start of the text) at (x, y).
+    pub fn text_vertical(&mut self, x: i64, y: i64, s: &str, size: f64, c: Rgb) {
+        let cov = coverage(s, size);
+        for row in 0..cov.height {
+            for col in 0..cov.width {
+                let a = cov.alpha[row * cov.width + col];
+                if a > 0.0 {
+                    self.blend(x + row as i64, y - col as i64, c, ink(a));
                 }
             }
         }
@@ -223,8 +261,59 @@ impl Frame {
     }
 }
 
+/// A tick's label: as many decimals as the step needs, the same for every
+/// tick of an axis, a true minus sign.
+pub fn tick_label(v: f64, step: f64) -> String {
+    let decimals = (0..6)
+        .find(|&d| {
+            let x = step * 10f64.powi(d as i32);
+            (x - x.round()).abs() < 1e-6 * x.max(1.0)
+        })
+        .unwrap_or(6);
+    let v = if v.abs() < step * 1e-6 { 0.0 } else { v };
+    format!("{v:.decimals$}").replace('-', "\u{2212}")
+}
+
+/// The ticks of a range: `count` or so at a step of 1, 2, 2.5 or 5 × 10ⁿ,
+/// and the step.
+pub fn nice_ticks(lo: f64, hi: f64, count: usize) -> (Vec<f64>, f64) {
+    if !(lo.is_finite() && hi.is_finite()) || hi <= lo {
+        return (vec![lo], 1.0);
+    }
+    let within = |step: f64| {
+        let mut out = Vec::new();
+        let mut k = (lo / step).ceil();
+        while k * step <= hi + 1e-9 * step {
+            out.push(k * step);
+            k += 1.0;
+        }
+        out
+    };
+    // The candidate step whose tick count is nearest `count` (ties: the
+    // coarser).
+    let raw = (hi - lo) / count.max(2) as f64;
+    let mag = 10f64.powf(raw.log10().floor());
+    let mut best: Option<(usize, f64)> = None;
+    for e in [0.1, 1.0, 10.0] {
+        for m in [1.0, 2.0, 2.5, 5.0] {
+            let step = m * mag * e;
+            let n = within(step).len();
+            let miss = n.abs_diff(count);
+            if best.is_none_or(|(b, bs)| miss < b || (miss == b && step > bs)) {
+                best = Some((miss, step));
+            }
+        }
+    }
+    let step = best.map_or(raw, |b| b.1);
+    (within(step), step)
+}
+
 fn nice_step(span: f64) -> f64 {
-    let raw = span / 6.0;
+    nice_step_n(span, 6.0)
+}
+
+fn nice_step_n(span: f64, n: f64) -> f64 {
+    let raw = span / n;
     let mag = 10f64.powf(raw.log10().floor());
     for m in [1.0, 2.0, 2.5, 5.0, 10.0] {
         if m * mag >= raw {
@@ -244,10 +333,10 @@ fn axes(c: &mut Canvas, title: &str, x_label: &str, y_label: &str, y0: f64, y1: 
         y1,
     };
     c.text(
-        ((c.width as i64) - Canvas::text_width(title, 2)) / 2,
-        18,
+        ((c.width as i64) - Canvas::text_width(title, TITLE_PX)) / 2,
+        12,
         title,
-        2,
+        TITLE_PX,
         BLACK,
     );
     let step = nice_step(y1 - y0);
@@ -255,36 +344,32 @@ fn axes(c: &mut Canvas, title: &str, x_label: &str, y_label: &str, y0: f64, y1: 
     while v <= y1 + 1e-9 {
         let y = f.y(v);
         c.line(f.left, y, f.right, y, 1, GRID, 0);
-        let label = if step >= 1.0 {
-            format!("{v:.0}")
-        } else {
-            format!("{v:.1}")
-        };
+        let label = tick_label(v, step);
         c.text(
-            f.left as i64 - 8 - Canvas::text_width(&label, 2),
-            y as i64 - 7,
+            f.left as i64 - 8 - Canvas::text_width(&label, TICK_PX),
+            y as i64 - Canvas::text_height(TICK_PX) / 2,
             &label,
-            2,
+            TICK_PX,
             BLACK,
         );
         v += step;
     }
     c.line(f.left, f.top, f.left, f.bottom, 2, BLACK, 0);
     c.line(f.left, f.bottom, f.right, f.bottom, 2, BLACK, 0);
-    let xl = Canvas::text_width(x_label, 2);
+    let xl = Canvas::text_width(x_label, LABEL_PX);
     c.text(
         ((f.left + f.right) / 2.0) as i64 - xl / 2,
-        c.height as i64 - 28,
+        c.height as i64 - 8 - Canvas::text_height(LABEL_PX),
         x_label,
-        2,
+        LABEL_PX,
         BLACK,
     );
-    let yl = Canvas::text_width(y_label, 2);
+    let yl = Canvas::text_width(y_label, LABEL_PX);
     c.text_vertical(
-        14,
+        10,
         ((f.top + f.bottom) / 2.0) as i64 + yl / 2,
         y_label,
-        2,
+        LABEL_PX,
         BLACK,
     );
     f
@@ -295,9 +380,9 @@ fn legend(c: &mut Canvas, f: &Frame, series: &[Series]) {
     let y = f.top as i64 - 22;
     for (k, s) in series.iter().enumerate() {
         let (n, col) = (s.name.as_str(), s.color_at(k));
-        c.rect(x, y, x + 14, y + 12, col);
-        c.text(x + 20, y, n, 2, BLACK);
-        x += 20 + Canvas::text_width(n, 2) + 24;
+        c.rect(x, y + 3, x + 14, y + 15, col);
+        c.text(x + 20, y, n, TICK_PX, BLACK);
+        x += 20 + Canvas::text_width(n, TICK_PX) + 24;
     }
 }
 
@@ -371,12 +456,12 @@ pub fn bar_chart(
         if let Some(r) = reference.and_then(|r| r.get(g)) {
             c.line(gx - 4.0, f.y(*r), gx + gw * 0.8 + 4.0, f.y(*r), 3, BLACK, 6);
         }
-        let lw = Canvas::text_width(name, 2);
+        let lw = Canvas::text_width(name, TICK_PX);
         c.text(
             (gx + gw * 0.4) as i64 - lw / 2,
-            f.bottom as i64 + 10,
+            f.bottom as i64 + 8,
             name,
-            2,
+            TICK_PX,
             BLACK,
         );
     }
@@ -404,12 +489,12 @@ pub fn line_chart(
     let px = |x: f64| f.left + 30.0 + (x - xmin) / span * (f.right - f.left - 60.0);
     for x in xs {
         let label = format!("{x:.0}");
-        let lw = Canvas::text_width(&label, 2);
+        let lw = Canvas::text_width(&label, TICK_PX);
         c.text(
             px(*x) as i64 - lw / 2,
-            f.bottom as i64 + 10,
+            f.bottom as i64 + 8,
             &label,
-            2,
+            TICK_PX,
             BLACK,
         );
     }
@@ -474,11 +559,71 @@ mod tests {
         assert_eq!(&png[1..4], b"PNG");
     }
 
+    fn ink_box(c: &Canvas) -> Option<(usize, usize, usize, usize)> {
+        let mut b: Option<(usize, usize, usize, usize)> = None;
+        for y in 0..c.height {
+            for x in 0..c.width {
+                if c.get(x, y)[0] < 128 {
+                    b = Some(b.map_or((x, y, x, y), |(x0, y0, x1, y1)| {
+                        (x0.min(x), y0.min(y), x1.max(x), y1.max(y))
+                    }));
+                }
+            }
+        }
+        b
+    }
+
     #[test]
-    fn text_draws_ink() {
-        let mut c = Canvas::new(40, 12);
-        c.text(1, 1, "A1", 1, BLACK);
-        let ink = c.pixels.chunks(4).filter(|p| p[0] == BLACK[0]).count();
-        assert!(ink > 10);
+    fn text_is_a_real_proportional_mixed_case_font() {
+        // Every symbol the labels use has a glyph of its own.
+        for ch in "AaΔd°μ±×−–mm0123456789%()".chars() {
+            assert_ne!(font().glyph_id(ch).0, 0, "{ch:?} has no glyph");
+        }
+        // Proportional: narrow letters are narrower than wide ones.
+        assert!(Canvas::text_width("iiii", 20.0) * 2 < Canvas::text_width("WWWW", 20.0));
+        // Lower case is not upper case: "x" is shorter than "X".
+        let height = |t: &str| {
+            let mut c = Canvas::new(60, 40);
+            c.text(4, 4, t, 30.0, BLACK);
+            let (_, y0, _, y1) = ink_box(&c).unwrap_or_default();
+            y1 - y0
+        };
+        assert!(
+            height("x") * 10 < height("X") * 8,
+            "{} {}",
+            height("x"),
+            height("X")
+        );
+        // The size is the line's height: text scales with it.
+        assert!(
+            Canvas::text_width("Tip z, mm", 40.0) > Canvas::text_width("Tip z, mm", 20.0) * 19 / 10
+        );
+        assert!((Canvas::text_height(20.0) - 20).abs() <= 1);
+        // Ink lands inside the text's box, from the given top-left.
+        let mut c = Canvas::new(200, 60);
+        c.text(10, 10, "Δd 2.5 mm", 24.0, BLACK);
+        let (x0, y0, x1, y1) = ink_box(&c).unwrap_or_default();
+        assert!(x0 >= 10 && y0 >= 10, "{x0} {y0}");
+        assert!(x1 <= 10 + Canvas::text_width("Δd 2.5 mm", 24.0) as usize + 1);
+        assert!(y1 <= 10 + Canvas::text_height(24.0) as usize);
+        // Vertical text reads bottom to top: its box is tall, not wide.
+        let mut c = Canvas::new(60, 200);
+        c.text_vertical(10, 190, "Worst Δd, mm", 20.0, BLACK);
+        let (x0, y0, x1, y1) = ink_box(&c).unwrap_or_default();
+        assert!(y1 - y0 > 3 * (x1 - x0), "{x0} {y0} {x1} {y1}");
+    }
+
+    #[test]
+    fn ticks_are_nice_and_labelled_alike() {
+        let (t, step) = nice_ticks(-25.4, 124.0, 5);
+        assert_eq!(step, 25.0);
+        assert_eq!(t, vec![-25.0, 0.0, 25.0, 50.0, 75.0, 100.0]);
+        let (t, step) = nice_ticks(0.0, 1.0, 5);
+        assert_eq!((step, t.len()), (0.25, 5));
+        let (t, step) = nice_ticks(3.0, 57.0, 4);
+        assert_eq!((step, t.len()), (10.0, 5));
+        assert_eq!(tick_label(-25.0, 25.0), "\u{2212}25");
+        assert_eq!(tick_label(0.5, 0.25), "0.50");
+        assert_eq!(tick_label(1e-12, 0.5), "0.0");
     }
 }

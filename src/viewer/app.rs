@@ -14,6 +14,7 @@ use super::live::LiveInput;
 use super::viewport::{interact, overlay, Viewport3d};
 use crate::ViewError;
 use glovemap_core::calibrate::{self, Calibration, Metric, Options, Problem};
+use glovemap_core::contact::ContactOptions;
 use glovemap_core::glove::{fmt_num, Grasp, Profile, Session, SENSORS};
 use glovemap_core::hand::Hand;
 use glovemap_core::mapping::ThumbMap;
@@ -698,10 +699,25 @@ impl ViewerApp {
     /// derived state, so no panel is a frame behind.
     pub fn update(&mut self) {
         let (readings, object_mm, _) = self.current();
-        self.robot =
-            figures::robot_grasp(&self.shadow, &self.profile, &self.map, &readings, object_mm).ok();
+        self.robot = figures::robot_grasp(
+            &self.shadow,
+            &self.profile,
+            &self.map,
+            &readings,
+            object_mm,
+            &ContactOptions::default(),
+        )
+        .ok();
         self.robot_b = self.compare.as_ref().and_then(|(_, b, _)| {
-            figures::robot_grasp(&self.shadow, &self.profile, &b.map, &readings, object_mm).ok()
+            figures::robot_grasp(
+                &self.shadow,
+                &self.profile,
+                &b.map,
+                &readings,
+                object_mm,
+                &ContactOptions::default(),
+            )
+            .ok()
         });
         if self.show_human_ws || self.show_shadow_ws {
             self.clouds();
@@ -758,12 +774,16 @@ impl ViewerApp {
             camera: hcam,
             scene: human_scene.clone(),
             caption: Some("human hand (glove, as the profile reads it)".into()),
+            scale_bar_mm: None,
+            border: None,
         };
         let rv = |rect| View {
             rect,
             camera: self.camera,
             scene: robot_scene.clone(),
             caption: Some(format!("Shadow: {caption}")),
+            scale_bar_mm: None,
+            border: None,
         };
         let views = match (self.layout, &self.compare) {
             (Layout::Shadow, _) | (Layout::CompareAB, None) => vec![rv([0.0, 0.0, 1.0, 1.0])],
@@ -785,6 +805,8 @@ impl ViewerApp {
                         camera: self.camera,
                         scene: scene_b,
                         caption: Some(format!("B ({}): {cap_b}", b.metric.name())),
+                        scale_bar_mm: None,
+                        border: None,
                     },
                 ]
             }

@@ -192,9 +192,15 @@ pub fn overlay(painter: &egui::Painter, rect: egui::Rect, frame: &Frame) {
                 let p = r.min + egui::vec2(x as f32, y as f32);
                 if r.contains(p) {
                     let [cr, cg, cb] = l.color.rgb_bytes();
+                    let (at, align) = match l.style {
+                        glovemap_scene::LabelStyle::Callout => {
+                            (p + egui::vec2(6.0, -6.0), egui::Align2::LEFT_BOTTOM)
+                        }
+                        glovemap_scene::LabelStyle::Axis => (p, egui::Align2::CENTER_CENTER),
+                    };
                     painter.text(
-                        p + egui::vec2(6.0, -6.0),
-                        egui::Align2::LEFT_BOTTOM,
+                        at,
+                        align,
                         &l.text,
                         font.clone(),
                         egui::Color32::from_rgb(cr, cg, cb),
