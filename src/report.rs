@@ -8,7 +8,7 @@ use glovemap_core::evaluate::{ObjectSummary, PAPER_TABLE3};
 use glovemap_core::study::{Study, METHODS};
 use glovemap_render::{Gpu, RenderError, Renderer};
 use glovemap_scene::figures::{self, SceneError, ShadowLimits};
-use glovemap_scene::raster::{bar_chart, line_chart, Series};
+use glovemap_scene::raster::{bar_chart, line_chart, metric_color, Series, YScale, PAPER_COLOR};
 
 /// One figure of the report.
 #[derive(Debug, Clone)]
@@ -61,31 +61,20 @@ fn png(file: &'static str, c: &glovemap_scene::raster::Canvas) -> Result<Vec<u8>
         .map_err(|source| ReportError::Encode { file, source })
 }
 
-/// Each series' colour, the same in every chart (Okabe–Ito): the paper grey,
-/// minimax orange, least squares blue, the initial map green.
-pub fn series_color(name: &str) -> glovemap_scene::raster::Rgb {
-    match name {
-        "PAPER" => [120, 120, 120],
-        "MINIMAX" => [213, 94, 0],
-        "LEAST-SQUARES" => [0, 114, 178],
-        _ => [0, 158, 115],
-    }
-}
-
 /// The three charts: robot fingertip distance and pad-normal angle per test
 /// object against the paper's Table 3, and the error per calibration grasp.
 pub fn study_charts(study: &Study) -> Result<Vec<Figure>, ReportError> {
     let paper = PAPER_TABLE3;
-    let groups: Vec<String> = paper.iter().map(|p| format!("{:.0} MM", p.0)).collect();
+    let groups: Vec<String> = paper.iter().map(|p| format!("{:.0} mm", p.0)).collect();
     let mut dist = vec![Series {
-        name: "PAPER".into(),
+        name: "paper".into(),
         values: paper.iter().map(|p| (p.1.mean, p.1.std)).collect(),
-        color: Some(series_color("PAPER")),
+        color: Some(PAPER_COLOR),
     }];
     let mut ang = vec![Series {
-        name: "PAPER".into(),
+        name: "paper".into(),
         values: paper.iter().map(|p| (p.2.mean, p.2.std)).collect(),
-        color: Some(series_color("PAPER")),
+        color: Some(PAPER_COLOR),
     }];
     for m in METHODS {
         let t = study.table3(m);
@@ -95,27 +84,27 @@ pub fn study_charts(study: &Study) -> Result<Vec<Figure>, ReportError> {
                 .map_or((f64::NAN, 0.0), f)
         };
         dist.push(Series {
-            name: m.name().to_uppercase(),
+            name: m.name().into(),
             values: paper
                 .iter()
                 .map(|p| pick(p.0, &|r| (r.distance_mm.mean, r.distance_mm.std)))
                 .collect(),
-            color: Some(series_color(&m.name().to_uppercase())),
+            color: Some(metric_color(m)),
         });
         ang.push(Series {
-            name: m.name().to_uppercase(),
+            name: m.name().into(),
             values: paper
                 .iter()
                 .map(|p| pick(p.0, &|r| (r.angle_deg.mean, r.angle_deg.std)))
                 .collect(),
-            color: Some(series_color(&m.name().to_uppercase())),
+            color: Some(metric_color(m)),
         });
     }
     let lengths: Vec<f64> = paper.iter().map(|p| p.0).collect();
     let c1 = bar_chart(
-        "ROBOT FINGERTIP DISTANCE (DASHES: OBJECT LENGTH)",
-        "OBJECT",
-        "DISTANCE (MM)",
+        "Robot fingertip distance (dashes: object length)",
+        "Test object",
+        "Distance (mm)",
         &groups,
         &dist,
         Some(&lengths),
@@ -123,9 +112,9 @@ pub fn study_charts(study: &Study) -> Result<Vec<Figure>, ReportError> {
         true,
     );
     let c2 = bar_chart(
-        "ANGLE BETWEEN PAD NORMALS (DASHES: 150 AND 120 DEG)",
-        "OBJECT",
-        "ANGLE (DEG)",
+        "Angle between the pad normals (dashes: 150° and 120°)",
+        "Test object",
+        "Angle (°)",
         &groups,
         &ang,
         None,
@@ -136,21 +125,22 @@ pub fn study_charts(study: &Study) -> Result<Vec<Figure>, ReportError> {
     let cal_series: Vec<Series> = METHODS
         .iter()
         .map(|m| Series {
-            name: m.name().to_uppercase(),
+            name: m.name().into(),
             values: study
                 .calibration_grasp_errors(*m)
                 .iter()
                 .map(|(_, e)| (e.mean, e.std))
                 .collect(),
-            color: Some(series_color(&m.name().to_uppercase())),
+            color: Some(metric_color(*m)),
         })
         .collect();
     let c3 = line_chart(
-        "ERROR PER CALIBRATION GRASP (MEAN ± STD OVER SUBJECTS)",
-        "OBJECT (MM)",
-        "ERROR (MM)",
+        "Error per calibration grasp (mean ± std over subjects; log scale)",
+        "Calibration object (mm)",
+        "Δd (mm)",
         &xs,
         &cal_series,
+        YScale::Log,
     );
     Ok(vec![
         Figure {

@@ -1,6 +1,7 @@
 //! The command line end to end: outputs, exit codes, files written whole.
 #![allow(clippy::unwrap_used)]
 
+use glovemap::calibrate::Metric;
 use std::process::Command;
 
 fn glovemap(args: &[&str], dir: &std::path::Path) -> (i32, String, String) {
@@ -260,13 +261,13 @@ fn reproduce_writes_the_report_and_charts() {
         let mut buf = vec![0; r.output_buffer_size().unwrap()];
         let info = r.next_frame(&mut buf).unwrap();
         let px = &buf[..info.buffer_size()];
-        for method in ["MINIMAX", "LEAST-SQUARES", "INITIAL"] {
-            let c = glovemap::report::series_color(method);
+        for method in [Metric::Minimax, Metric::LeastSquares, Metric::Initial] {
+            let c = glovemap::scene::raster::metric_color(method);
             let n = px
                 .chunks(4)
                 .filter(|p| p[0] == c[0] && p[1] == c[1] && p[2] == c[2])
                 .count();
-            assert!(n > 50, "{png}: {method}'s colour {c:?} on {n} pixels");
+            assert!(n > 50, "{png}: {method:?}'s colour {c:?} on {n} pixels");
         }
         let count = |c: [u8; 3]| {
             px.chunks(4)
@@ -275,7 +276,7 @@ fn reproduce_writes_the_report_and_charts() {
         };
         // The paper's grey is in the Table 3 charts only; no series is drawn
         // in a colour of the palette left to position.
-        let grey = count(glovemap::report::series_color("PAPER"));
+        let grey = count(glovemap::scene::raster::PAPER_COLOR);
         assert_eq!(
             grey > 50,
             png.starts_with("table3"),

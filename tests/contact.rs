@@ -279,7 +279,19 @@ fn the_scene_shows_contacts_cones_and_colliding_links() {
             _ => None,
         })
         .collect();
-    assert_eq!(colliding, vec!["T T2"], "{colliding:?}");
+    // Both links of every colliding pair are coloured: the thumb's and the
+    // finger's it passes through.
+    let mut want: Vec<String> = vec!["T T2".to_string()];
+    for c in &r.collisions {
+        assert_eq!(c.thumb_link, "T2");
+        want.push(c.other.clone());
+    }
+    want.dedup();
+    assert!(want.len() >= 2, "{:?}", r.collisions);
+    let mut got: Vec<String> = colliding.iter().map(|s| s.to_string()).collect();
+    got.sort();
+    want.sort();
+    assert_eq!(got, want);
     assert_eq!(
         prims
             .iter()

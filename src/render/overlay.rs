@@ -81,6 +81,68 @@ pub fn draw(canvas: &mut Canvas, frame: &Frame) {
     }
 }
 
+/// Where a callout goes: its anchor's pixel, its text's top-left and the box
+/// drawn behind the text (x0, y0, x1, y1), px in the picture.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Callout<'a> {
+    /// The anchor's pixel.
+    pub anchor: (f64, f64),
+    /// The text's top-left.
+    pub text_at: (i64, i64),
+    /// The shaded box behind the text.
+    pub bounds: (i64, i64, i64, i64),
+    /// The text.
+    pub text: &'a str,
+    /// Its colour.
+    pub color: [u8; 3],
+}
+
+/// The callouts of a view in a `width` × `height` picture at text size `s`:
+/// listed down the view's right edge under its caption, one line each, so that they never
+/// overlap however close their anchors are; a callout whose anchor is off
+/// the view is left out.
+pub fn callouts(v: &View, s: f64, width: usize, height: usize) -> Vec<Callout<'_>> {
+    let (w, h) = (width as f64, height as f64);
+    let [fx, fy, fw, fh] = v.rect;
+    let (x0, y0) = ((fx * w).round(), (fy * h).round());
+    let (vw, vh) = ((fw * w).round(), (fh * h).round());
+    let margin = (s * 0.5) as i64;
+    let lh = Canvas::text_height(s) + (s * 0.45) as i64;
+    // Below the caption's lines (as wrapped), so that the two never meet.
+    let caption_lines = v.caption.as_deref().map_or(0, |c| {
+        c.lines()
+            .map(|l| wrap(l, s, vw as i64 - 2 * margin).len())
+            .sum::<usize>()
+    });
+    let mut cy = y0 as i64 + margin + lh * caption_lines as i64 + (s * 0.5) as i64;
+    let mut out = Vec::new();
+    for l in v
+        .scene
+        .labels
+        .iter()
+        .filter(|l| l.style == LabelStyle::Callout)
+    {
+        let Some((px, py)) = v
+            .camera
+            .project(l.anchor, vw, vh)
+            .map(|(px, py)| (x0 + px, y0 + py))
+            .filter(|&(px, py)| px >= x0 && py >= y0 && px < x0 + vw && py < y0 + vh)
+        else {
+            continue;
+        };
+        let tx = (x0 + vw) as i64 - margin - Canvas::text_width(&l.text, s);
+        out.push(Callout {
+            anchor: (px, py),
+            text_at: (tx, cy),
+            bounds: text_box(tx, cy, &l.text, s),
+            text: &l.text,
+            color: l.color.rgb_bytes(),
+        });
+        cy += lh;
+    }
+    out
+}
+
 fn draw_view(canvas: &mut Canvas, v: &View, s: f64) {
     let (w, h) = (canvas.width as f64, canvas.height as f64);
     let [fx, fy, fw, fh] = v.rect;
@@ -115,32 +177,21 @@ fn draw_view(canvas: &mut Canvas, v: &View, s: f64) {
             );
         }
     }
-    // Callouts: a column at the view's top right, each joined to its anchor.
     let margin = (s * 0.5) as i64;
-    let mut cy = y0 as i64 + margin + (s * 0.2) as i64;
-    for l in v
-        .scene
-        .labels
-        .iter()
-        .filter(|l| l.style == LabelStyle::Callout)
-    {
-        let Some((px, py)) = project(l.anchor) else {
-            continue;
-        };
-        let tw = Canvas::text_width(&l.text, s);
-        let tx = (x0 + vw) as i64 - margin - tw;
-        let color = l.color.rgb_bytes();
-        let (bx0, _, _, by1) = text_box(tx, cy, &l.text, s);
-        canvas.line(px, py, bx0 as f64, (cy + by1) as f64 * 0.5, lw, color, 0);
+    // Callouts: a column at the view's right under the caption, each joined
+    // to its anchor.
+    for c in callouts(v, s, canvas.width, canvas.height) {
+        let (px, py) = c.anchor;
+        let (bx0, by0, _, by1) = c.bounds;
+        canvas.line(px, py, bx0 as f64, (by0 + by1) as f64 * 0.5, lw, c.color, 0);
         canvas.rect(
             px as i64 - 2 * lw,
             py as i64 - 2 * lw,
             px as i64 + 2 * lw,
             py as i64 + 2 * lw,
-            color,
+            c.color,
         );
-        boxed_text(canvas, tx, cy, &l.text, s, color);
-        cy += lh;
+        boxed_text(canvas, c.text_at.0, c.text_at.1, c.text, s, c.color);
     }
     if let Some(cap) = &v.caption {
         let room = vw as i64 - 2 * margin;

@@ -900,12 +900,10 @@ pub fn pose(
 /// The scale bar of the pose and calibration pictures, mm.
 pub const SCALE_BAR_MM: f64 = 10.0;
 
-/// Where the thumb tip should be for a grasp: on the line from the finger's
-/// tip through the thumb's, the object's length from the finger's tip (the
-/// nearest point where Δd is 0).
+/// Where the thumb tip should be for a grasp: the object's length from the
+/// finger's tip along its pad normal (paper Eq. 10; Δd is the distance to it).
 pub fn tip_target(pose: &RobotPose, object_mm: f64) -> DVec3 {
-    let d = pose.thumb_tip - pose.ff_tip;
-    pose.ff_tip + d.normalize_or(DVec3::Z) * object_mm
+    pose.ff_tip + object_mm * pose.ff_normal
 }
 
 /// The grasps of a calibration session under a calibration: a grid of small

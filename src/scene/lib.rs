@@ -230,12 +230,20 @@ pub fn grasp_primitives(
         names.0,
         visuals.map(|v| (v, ChainPart::Thumb)),
     );
+    // The finger's links a thumb link passes through are coloured too: both
+    // of a colliding pair.
+    let prefix = format!("{} ", finger.name);
+    let hit_finger: Vec<String> = report
+        .collisions
+        .iter()
+        .filter_map(|c| c.other.strip_prefix(&prefix).map(str::to_string))
+        .collect();
     out.extend(meshed_chain_primitives(
         finger,
         qf,
         &geo.finger.link_radius,
         Role::Robot,
-        &[],
+        &hit_finger,
         names.1,
         visuals.map(|v| (v, ChainPart::Ff)),
     ));

@@ -28,6 +28,20 @@ pub const PALETTE: [Rgb; 5] = [
     [204, 121, 167],
     [120, 120, 120],
 ];
+/// The colour of a method in every chart and picture (Okabe–Ito): minimax
+/// vermilion, least squares blue, the initial map green.
+pub fn metric_color(m: glovemap_core::calibrate::Metric) -> Rgb {
+    use glovemap_core::calibrate::Metric;
+    match m {
+        Metric::Minimax => PALETTE[1],
+        Metric::LeastSquares => PALETTE[0],
+        Metric::Initial => PALETTE[2],
+    }
+}
+
+/// The colour of the paper's own values beside ours.
+pub const PAPER_COLOR: Rgb = [120, 120, 120];
+
 const BLACK: Rgb = [30, 30, 30];
 /// Chart text sizes, px (ascent to descent) on the 900 × 520 chart canvas.
 const TITLE_PX: f64 = 22.0;
@@ -323,7 +337,59 @@ fn nice_step_n(span: f64, n: f64) -> f64 {
     10.0 * mag
 }
 
-fn axes(c: &mut Canvas, title: &str, x_label: &str, y_label: &str, y0: f64, y1: f64) -> Frame {
+/// The y axis of a chart: linear, or logarithmic (base 10) for values that
+/// span decades (errors of 2 mm beside 100 mm).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum YScale {
+    /// Linear.
+    Linear,
+    /// Logarithmic: positive values only; error bars are clipped at the axis.
+    Log,
+}
+
+fn linear_ticks(y0: f64, y1: f64) -> Vec<(f64, String)> {
+    let step = nice_step(y1 - y0);
+    let mut out = Vec::new();
+    let mut v = (y0 / step).ceil() * step;
+    while v <= y1 + 1e-9 {
+        out.push((v, tick_label(v, step)));
+        v += step;
+    }
+    out
+}
+
+/// Ticks of a log axis over log10 values `l0`–`l1`: 1, 2 and 5 × 10ⁿ
+/// (only the decades when the range spans more than three).
+fn log_ticks(l0: f64, l1: f64) -> Vec<(f64, String)> {
+    let mut out = Vec::new();
+    let mults: &[f64] = if l1 - l0 > 3.0 {
+        &[1.0]
+    } else {
+        &[1.0, 2.0, 5.0]
+    };
+    let mut e = l0.floor() as i32;
+    while (e as f64) <= l1 {
+        for m in mults {
+            let v = m * 10f64.powi(e);
+            let l = v.log10();
+            if l >= l0 - 1e-9 && l <= l1 + 1e-9 {
+                let decimals = (-e).max(0) as usize;
+                out.push((l, format!("{v:.decimals$}")));
+            }
+        }
+        e += 1;
+    }
+    out
+}
+
+fn axes(
+    c: &mut Canvas,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    (y0, y1): (f64, f64),
+    ticks: &[(f64, String)],
+) -> Frame {
     let f = Frame {
         left: 90.0,
         right: c.width as f64 - 30.0,
@@ -339,20 +405,16 @@ fn axes(c: &mut Canvas, title: &str, x_label: &str, y_label: &str, y0: f64, y1: 
         TITLE_PX,
         BLACK,
     );
-    let step = nice_step(y1 - y0);
-    let mut v = (y0 / step).ceil() * step;
-    while v <= y1 + 1e-9 {
-        let y = f.y(v);
+    for (v, label) in ticks {
+        let y = f.y(*v);
         c.line(f.left, y, f.right, y, 1, GRID, 0);
-        let label = tick_label(v, step);
         c.text(
-            f.left as i64 - 8 - Canvas::text_width(&label, TICK_PX),
+            f.left as i64 - 8 - Canvas::text_width(label, TICK_PX),
             y as i64 - Canvas::text_height(TICK_PX) / 2,
-            &label,
+            label,
             TICK_PX,
             BLACK,
         );
-        v += step;
     }
     c.line(f.left, f.top, f.left, f.bottom, 2, BLACK, 0);
     c.line(f.left, f.bottom, f.right, f.bottom, 2, BLACK, 0);
@@ -428,7 +490,14 @@ pub fn bar_chart(
     let mut extra: Vec<f64> = reference.map(|r| r.to_vec()).unwrap_or_default();
     extra.extend_from_slice(hlines);
     let (y0, y1) = range(series, &extra, y_floor_zero);
-    let f = axes(&mut c, title, x_label, y_label, y0, y1);
+    let f = axes(
+        &mut c,
+        title,
+        x_label,
+        y_label,
+        (y0, y1),
+        &linear_ticks(y0, y1),
+    );
     let gw = (f.right - f.left) / groups.len().max(1) as f64;
     let bw = gw * 0.8 / series.len().max(1) as f64;
     for h in hlines {
@@ -469,6 +538,9 @@ pub fn bar_chart(
     c
 }
 
+/// A point of a line chart in axis units: (centre, whisker low, whisker high).
+type Whisker = (f64, f64, f64);
+
 /// Lines through (x, mean) with ±std whiskers, one per series.
 pub fn line_chart(
     title: &str,
@@ -476,10 +548,54 @@ pub fn line_chart(
     y_label: &str,
     xs: &[f64],
     series: &[Series],
+    scale: YScale,
 ) -> Canvas {
     let mut c = Canvas::new(900, 520);
-    let (y0, y1) = range(series, &[], true);
-    let f = axes(&mut c, title, x_label, y_label, y0, y1);
+    // Per series and point: (centre, whisker low, whisker high) in axis units.
+    // On a log axis every value is drawn by its log10; a whisker below the
+    // axis's floor is clipped there.
+    let (points, ticks, range_y): (Vec<Vec<Whisker>>, _, _) = match scale {
+        YScale::Linear => {
+            let r = range(series, &[], true);
+            let pts = series
+                .iter()
+                .map(|s| {
+                    s.values
+                        .iter()
+                        .map(|(m, sd)| (*m, m - sd, m + sd))
+                        .collect()
+                })
+                .collect();
+            (pts, linear_ticks(r.0, r.1), r)
+        }
+        YScale::Log => {
+            let (lo, hi) = series
+                .iter()
+                .flat_map(|s| s.values.iter())
+                .flat_map(|(m, sd)| [*m, m - sd, m + sd])
+                .filter(|v| v.is_finite() && *v > 0.0)
+                .fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(v), b.max(v)));
+            let (lo, hi) = if lo.is_finite() && hi > 0.0 {
+                (lo.max(hi * 1e-6), hi)
+            } else {
+                (0.1, 1.0)
+            };
+            let (l0, l1) = ((lo.log10() - 0.05).floor(), hi.log10() + 0.1);
+            let floor = 10f64.powf(l0);
+            let lg = |v: f64| v.max(floor).log10();
+            let pts = series
+                .iter()
+                .map(|s| {
+                    s.values
+                        .iter()
+                        .map(|(m, sd)| (lg(*m), lg(m - sd), lg(m + sd)))
+                        .collect()
+                })
+                .collect();
+            (pts, log_ticks(l0, l1), (l0, l1))
+        }
+    };
+    let f = axes(&mut c, title, x_label, y_label, range_y, &ticks);
     let (xmin, xmax) = xs
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
@@ -498,13 +614,17 @@ pub fn line_chart(
             BLACK,
         );
     }
-    for (k, s) in series.iter().enumerate() {
+    for (k, (s, pts)) in series.iter().zip(&points).enumerate() {
         let col = s.color_at(k);
         let off = (k as f64 - (series.len() as f64 - 1.0) / 2.0) * 6.0;
         let mut prev: Option<(f64, f64)> = None;
-        for (x, &(m, sd)) in xs.iter().zip(&s.values) {
+        for (x, &(m, lo, hi)) in xs.iter().zip(pts) {
+            if !m.is_finite() {
+                prev = None;
+                continue;
+            }
             let (xx, yy) = (px(*x) + off, f.y(m));
-            c.line(xx, f.y(m - sd), xx, f.y(m + sd), 2, col, 0);
+            c.line(xx, f.y(lo), xx, f.y(hi), 2, col, 0);
             c.rect(
                 xx as i64 - 4,
                 yy as i64 - 4,
@@ -611,6 +731,39 @@ mod tests {
         c.text_vertical(10, 190, "Worst Δd, mm", 20.0, BLACK);
         let (x0, y0, x1, y1) = ink_box(&c).unwrap_or_default();
         assert!(y1 - y0 > 3 * (x1 - x0), "{x0} {y0} {x1} {y1}");
+    }
+
+    #[test]
+    fn a_log_axis_puts_values_at_their_logarithms() {
+        let s = vec![Series {
+            name: "a".into(),
+            values: vec![(2.0, 0.0), (20.0, 0.0), (200.0, 0.0)],
+            color: None,
+        }];
+        let c = line_chart("T", "X", "Y", &[1.0, 2.0, 3.0], &s, YScale::Log);
+        // The three markers are equally spaced in height: find each marker's
+        // centre row in its column.
+        let f_bottom = c.height - 70;
+        let rows: Vec<f64> = [0.0, 0.5, 1.0]
+            .iter()
+            .map(|t| {
+                let x = (90.0 + 30.0 + t * (c.width as f64 - 30.0 - 90.0 - 60.0)) as usize;
+                let ys: Vec<usize> = (60..f_bottom)
+                    .filter(|&y| c.get(x, y) == PALETTE[0])
+                    .collect();
+                ys.iter().sum::<usize>() as f64 / ys.len().max(1) as f64
+            })
+            .collect();
+        let (d1, d2) = (rows[0] - rows[1], rows[1] - rows[2]);
+        assert!(d1 > 50.0 && (d1 - d2).abs() < 4.0, "{rows:?}");
+        assert_eq!(
+            log_ticks(0.0, 2.0)
+                .iter()
+                .map(|t| t.1.as_str())
+                .collect::<Vec<_>>(),
+            ["1", "2", "5", "10", "20", "50", "100"]
+        );
+        assert_eq!(log_ticks(-1.0, 0.0)[0].1, "0.1");
     }
 
     #[test]

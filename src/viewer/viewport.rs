@@ -176,11 +176,16 @@ pub fn overlay(painter: &egui::Painter, rect: egui::Rect, frame: &Frame) {
             egui::vec2(fw as f32 * rect.width(), fh as f32 * rect.height()),
         );
         if let Some(c) = &v.caption {
-            painter.text(
-                r.min + egui::vec2(6.0, 4.0),
-                egui::Align2::LEFT_TOP,
-                c,
+            // Wrapped to the view, as the headless overlay does.
+            let galley = painter.layout(
+                c.clone(),
                 font.clone(),
+                egui::Color32::from_gray(30),
+                (r.width() - 12.0).max(40.0),
+            );
+            painter.galley(
+                r.min + egui::vec2(6.0, 4.0),
+                galley,
                 egui::Color32::from_gray(30),
             );
         }
