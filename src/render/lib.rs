@@ -119,9 +119,15 @@ struct MarkerInstance {
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
 struct LineVertex {
-    position: [f32; 3],
+    a: [f32; 3],
+    b: [f32; 3],
     color: [f32; 4],
+    corner: [f32; 3],
 }
+
+/// Width of the scene's lines, px at a 720-px-high view (wider in larger
+/// pictures, never under 1 px).
+const LINE_WIDTH_PX: f32 = 1.2;
 
 fn v3(p: DVec3) -> [f32; 3] {
     [p.x as f32, p.y as f32, p.z as f32]
@@ -226,10 +232,17 @@ fn expand(p: &Primitive, color: Color, unlit: bool, out: &mut Vec<(Shape, MeshIn
                     (a + b) * 0.5,
                 ));
             }
+            // The end caps turned with the cylinder, so that their equator
+            // and meridians meet its rim vertex for vertex: no jagged seam.
+            let rot = if len > 1e-9 {
+                basis_z(d / len)
+            } else {
+                DMat3::IDENTITY
+            };
             for e in [a, b] {
                 out.push((
                     Shape::Sphere,
-                    instance(DMat3::IDENTITY, DVec3::splat(radius), e, c, unlit),
+                    instance(rot, DVec3::splat(radius), e, c, unlit),
                     e,
                 ));
             }
@@ -448,9 +461,9 @@ impl Renderer {
         let mut meshes = HashMap::new();
         for s in SHAPES {
             let unit = match s {
-                Shape::Sphere => mesh::sphere(24, 16),
-                Shape::Cylinder => mesh::cylinder(24),
-                Shape::Cone => mesh::cone(24),
+                Shape::Sphere => mesh::sphere(40, 20),
+                Shape::Cylinder => mesh::cylinder(40),
+                Shape::Cone => mesh::cone(40),
                 Shape::Cube | Shape::Custom(_) => mesh::cube(),
             };
             meshes.insert(s, GpuMesh::upload(device, &unit, "mesh"));
@@ -878,17 +891,22 @@ impl Renderer {
                 .lines
                 .iter()
                 .flat_map(|l| {
-                    let c = linear(l.color);
+                    let (a, b, color) = (v3(l.a), v3(l.b), linear(l.color));
+                    // Two triangles: (a−, b−, b+) and (a−, b+, a+).
                     [
-                        LineVertex {
-                            position: v3(l.a),
-                            color: c,
-                        },
-                        LineVertex {
-                            position: v3(l.b),
-                            color: c,
-                        },
+                        (0.0, -1.0),
+                        (1.0, -1.0),
+                        (1.0, 1.0),
+                        (0.0, -1.0),
+                        (1.0, 1.0),
+                        (0.0, 1.0),
                     ]
+                    .map(|(t, side)| LineVertex {
+                        a,
+                        b,
+                        color,
+                        corner: [t, side, LINE_WIDTH_PX],
+                    })
                 })
                 .collect();
             (buf("lines", bytemuck::cast_slice(&l)), l.len() as u32)
@@ -937,7 +955,7 @@ fn make_pipelines(
     let line_vertex = wgpu::VertexBufferLayout {
         array_stride: std::mem::size_of::<LineVertex>() as u64,
         step_mode: wgpu::VertexStepMode::Vertex,
-        attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x4],
+        attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4, 3 => Float32x3],
     };
     let depth = |write: bool, compare: wgpu::CompareFunction| {
         Some(wgpu::DepthStencilState {
@@ -1039,7 +1057,7 @@ fn make_pipelines(
             &modules.2,
             ("vs_main", "fs_main"),
             &[Some(line_vertex)],
-            wgpu::PrimitiveTopology::LineList,
+            tri,
             None,
             depth(true, LessEqual),
         ),

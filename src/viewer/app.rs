@@ -1303,8 +1303,8 @@ impl ViewerApp {
                 ui,
                 &labels,
                 &[
-                    ("initial", before, egui::Color32::from_rgb(150, 150, 150)),
-                    ("calibrated", &after, egui::Color32::from_rgb(0, 114, 178)),
+                    ("initial", before, method_color32(Metric::Initial)),
+                    ("calibrated", &after, method_color32(cand.metric)),
                 ],
             );
             search_section(ui, cand);
@@ -1367,8 +1367,9 @@ impl ViewerApp {
                 ui,
                 &labels,
                 &[
-                    ("A", &a_err, egui::Color32::from_rgb(0, 114, 178)),
-                    ("B", b_err, egui::Color32::from_rgb(213, 94, 0)),
+                    // A and B in two colours of the palette, B's its method's.
+                    ("A", &a_err, egui::Color32::from_gray(150)),
+                    ("B", b_err, method_color32(b.metric)),
                 ],
             );
         }
@@ -1418,6 +1419,13 @@ impl ViewerApp {
         );
         overlay(ui.painter(), rect, &frame);
     }
+}
+
+/// A method's colour, the one every chart and picture uses
+/// (`scene::raster::metric_color`).
+fn method_color32(m: Metric) -> egui::Color32 {
+    let [r, g, b] = glovemap_scene::raster::metric_color(m);
+    egui::Color32::from_rgb(r, g, b)
 }
 
 /// A labelled one-line text field (the label names it for screen readers too).
