@@ -845,6 +845,11 @@ impl ViewerApp {
         (mean * 1e3, 1.0 / mean)
     }
 
+    /// How many times the 3D viewport was drawn (frames whose scene changed).
+    pub fn renders_3d(&self) -> u64 {
+        self.viewport.as_ref().map_or(0, |v| v.renders)
+    }
+
     /// Mean frame time over the last frames, ms.
     pub fn mean_frame_ms(&self) -> f64 {
         self.frame_stats().0

@@ -93,8 +93,9 @@ impl eframe::App for Host {
 
     fn on_exit(&mut self) {
         eprintln!(
-            "view: {} frames, mean frame time over the last 120: {:.1} ms",
+            "view: {} frames ({} with a 3D render), mean frame time over the last 120: {:.1} ms",
             self.app.frames,
+            self.app.renders_3d(),
             self.app.mean_frame_ms()
         );
     }
