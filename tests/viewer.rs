@@ -183,6 +183,57 @@ fn xvfb_run() -> Option<PathBuf> {
 }
 
 #[test]
+fn the_window_benchmark_reports_frame_times_as_json() {
+    if needs::adapter().is_none() {
+        return;
+    }
+    let bin = env!("CARGO_BIN_EXE_glovemap");
+    let args = [
+        "view",
+        "--bench-frames",
+        "12",
+        "--width",
+        "800",
+        "--height",
+        "500",
+    ];
+    let out = match xvfb_run() {
+        Some(x) => std::process::Command::new(x)
+            .args(["-a", "-s", "-screen 0 1280x1024x24", bin])
+            .args(args)
+            .output()
+            .unwrap(),
+        None if std::env::var_os("DISPLAY").is_none() => {
+            needs::skip::<()>("no display and no xvfb-run");
+            return;
+        }
+        None => std::process::Command::new(bin).args(args).output().unwrap(),
+    };
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    let line = text.lines().last().unwrap_or_default();
+    let j: serde_json::Value = serde_json::from_str(line).unwrap();
+    // Every frame after the first has an interval; playback at 100 samples a
+    // second changes the pose, so the 3D view is re-rendered, not reused.
+    assert!(j["frames"].as_u64().unwrap() >= 11, "{j}");
+    assert!(j["renders_3d"].as_u64().unwrap() >= 6, "{j}");
+    for key in ["interval_ms", "work_ms"] {
+        let p: Vec<f64> = j[key]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        assert_eq!(p.len(), 3, "{j}");
+        assert!(p[0] > 0.0 && p[0] <= p[1] && p[1] <= p[2], "{key}: {p:?}");
+    }
+}
+
+#[test]
 fn the_real_window_under_xvfb_saves_a_screenshot_of_the_hands() {
     if needs::adapter().is_none() {
         return;

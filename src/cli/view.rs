@@ -49,6 +49,12 @@ pub struct ViewArgs {
     /// Start with both workspace clouds (Figs. 5 and 7) shown.
     #[arg(long)]
     pub workspaces: bool,
+    /// Benchmark: play the session's samples at 100 a second (the pose changes
+    /// every frame, as under a 100 Hz live stream), redraw without pause for N
+    /// frames, print the interval and CPU work per frame (p50, p90, p99, ms) and
+    /// the 3D re-renders as JSON on stdout, and close.
+    #[arg(long)]
+    pub bench_frames: Option<u64>,
 }
 
 pub fn view(a: ViewArgs) -> Result<()> {
@@ -56,6 +62,13 @@ pub fn view(a: ViewArgs) -> Result<()> {
         return Err(BadInput(format!(
             "--width/--height {}x{}: must be 320x200 to 8192x8192",
             a.width, a.height
+        ))
+        .into());
+    }
+    if a.bench_frames.is_some_and(|n| n == 0 || n > 1_000_000) {
+        return Err(BadInput(format!(
+            "--bench-frames {}: give 1 to 1e6",
+            a.bench_frames.unwrap_or(0)
         ))
         .into());
     }
@@ -91,6 +104,7 @@ pub fn view(a: ViewArgs) -> Result<()> {
         hide_timings: false,
         hand: Some(a.hand),
         mesh_dir: a.mesh_dir,
+        bench_frames: a.bench_frames,
     };
     viewer::run(startup, [a.width, a.height])?;
     Ok(())

@@ -99,6 +99,36 @@ pub struct Startup {
     /// Where the URDF's visual meshes are (`None`: beside the URDF, absent
     /// ones drawn as capsules).
     pub mesh_dir: Option<PathBuf>,
+    /// Benchmark: play the session at 100 grasps a second (the robot pose
+    /// changes every frame, as under a 100 Hz live stream), redraw without
+    /// pause, and after this many frames print the frame times as JSON on
+    /// stdout and close.
+    pub bench_frames: Option<u64>,
+}
+
+/// Frame times of a run, ms: the interval between frames (what a user sees)
+/// and the work of each frame on the CPU (our `ui`: inputs, domain updates,
+/// the 3D encode, the panels), as percentiles.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct FrameTimes {
+    /// Frames measured.
+    pub frames: usize,
+    /// Frames whose 3D viewport was re-rendered.
+    pub renders_3d: u64,
+    /// Interval between frames: p50, p90, p99, ms.
+    pub interval_ms: [f64; 3],
+    /// CPU work per frame: p50, p90, p99, ms.
+    pub work_ms: [f64; 3],
+}
+
+fn percentiles(v: &[f64]) -> [f64; 3] {
+    if v.is_empty() {
+        return [f64::NAN; 3];
+    }
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let at = |q: f64| s[((q * (s.len() - 1) as f64).round() as usize).min(s.len() - 1)];
+    [at(0.5), at(0.9), at(0.99)]
 }
 
 type Job = Receiver<Result<(Calibration, Vec<f64>), String>>;
@@ -211,6 +241,12 @@ pub struct ViewerApp {
     /// The robot grasp of the current input under calibration B.
     robot_b: Option<figures::RobotGrasp>,
     frame_times: VecDeque<f64>,
+    /// CPU work of the last frames, s.
+    work_times: VecDeque<f64>,
+    /// Every interval and work time of a benchmark run, s.
+    bench: Option<(u64, Vec<f64>, Vec<f64>)>,
+    /// Whether frames are being drawn without pause (playback, live, jobs).
+    busy: bool,
     last_frame: Option<Instant>,
     /// Frames drawn.
     pub frames: u64,
@@ -303,15 +339,19 @@ impl ViewerApp {
             session,
             session_name,
             grasps,
-            input: InputMode::Sliders,
+            input: if s.bench_frames.is_some() {
+                InputMode::Playback
+            } else {
+                InputMode::Sliders
+            },
             sliders,
             object_mm,
             playback: Playback {
                 grasp: 0,
                 sample: 0,
-                playing: false,
-                per_sample: false,
-                rate_hz: 2.0,
+                playing: s.bench_frames.is_some(),
+                per_sample: s.bench_frames.is_some(),
+                rate_hz: if s.bench_frames.is_some() { 100.0 } else { 2.0 },
                 accumulator: 0.0,
             },
             live: None,
@@ -346,6 +386,9 @@ impl ViewerApp {
             robot: None,
             robot_b: None,
             frame_times: VecDeque::new(),
+            work_times: VecDeque::new(),
+            bench: s.bench_frames.map(|n| (n, Vec::new(), Vec::new())),
+            busy: false,
             last_frame: None,
             frames: 0,
             show_help: false,
@@ -936,6 +979,9 @@ impl ViewerApp {
         let now = Instant::now();
         if let Some(t) = self.last_frame {
             let dt = (now - t).as_secs_f64();
+            if let Some((_, iv, _)) = &mut self.bench {
+                iv.push(dt);
+            }
             self.frame_times.push_back(dt);
             if self.frame_times.len() > 120 {
                 self.frame_times.pop_front();
@@ -966,10 +1012,26 @@ impl ViewerApp {
             self.close_requested = true;
             ui.ctx().send_viewport_cmd(egui::ViewportCommand::Close);
         }
+        if let Some((n, iv, work)) = &self.bench {
+            if self.frames > *n {
+                let t = FrameTimes {
+                    frames: iv.len(),
+                    renders_3d: self.renders_3d(),
+                    interval_ms: percentiles(iv).map(|x| x * 1e3),
+                    work_ms: percentiles(work).map(|x| x * 1e3),
+                };
+                println!("{}", serde_json::to_string(&t).unwrap_or_default());
+                self.bench = None;
+                self.close_requested = true;
+                ui.ctx().send_viewport_cmd(egui::ViewportCommand::Close);
+            }
+        }
         let busy = self.job.is_some()
             || (self.input == InputMode::Playback && self.playback.playing)
             || self.input == InputMode::Live
-            || self.plan.is_some();
+            || self.plan.is_some()
+            || self.bench.is_some();
+        self.busy = busy;
         if busy {
             ui.ctx().request_repaint();
         }
@@ -978,6 +1040,31 @@ impl ViewerApp {
     /// Draws the whole viewer into `ui`; `rs` is egui's wgpu state (None draws
     /// the panels without the 3D viewport).
     pub fn ui(&mut self, ui: &mut egui::Ui, rs: Option<&egui_wgpu::RenderState>) {
+        let t0 = Instant::now();
+        self.draw(ui, rs);
+        let work = t0.elapsed().as_secs_f64();
+        if let Some((_, _, w)) = &mut self.bench {
+            w.push(work);
+        }
+        self.work_times.push_back(work);
+        if self.work_times.len() > 120 {
+            self.work_times.pop_front();
+        }
+    }
+
+    /// The frame times of the last frames (up to 120).
+    pub fn frame_times(&self) -> FrameTimes {
+        let iv: Vec<f64> = self.frame_times.iter().copied().collect();
+        let work: Vec<f64> = self.work_times.iter().copied().collect();
+        FrameTimes {
+            frames: iv.len(),
+            renders_3d: self.renders_3d(),
+            interval_ms: percentiles(&iv).map(|x| x * 1e3),
+            work_ms: percentiles(&work).map(|x| x * 1e3),
+        }
+    }
+
+    fn draw(&mut self, ui: &mut egui::Ui, rs: Option<&egui_wgpu::RenderState>) {
         self.tick(ui);
         self.keys(ui);
         egui::Panel::top("menu").show(ui, |ui| self.top_bar_ui(ui));
@@ -1042,14 +1129,30 @@ impl ViewerApp {
 
     fn status_bar_ui(&mut self, ui: &mut egui::Ui) {
         ui.horizontal(|ui| {
-            let (ms, fps) = self.frame_stats();
+            let t = self.frame_times();
             let render = self.viewport.as_ref().map_or(0.0, |v| v.last_render_ms);
-            ui.label(format!(
-                "frame {} ms ({} fps), 3D {} ms",
-                self.timing(ms, 1),
-                self.timing(fps, 0),
-                self.timing(render, 1)
-            ));
+            if self.busy {
+                // Work, not the interval: what this program spends per frame
+                // (the rest is the window system and the GPU driver).
+                ui.label(format!(
+                    "work {} ms/frame (p99 {}), 3D {} ms; {} fps",
+                    self.timing(t.work_ms[0], 1),
+                    self.timing(t.work_ms[2], 1),
+                    self.timing(render, 1),
+                    self.timing(1e3 / t.interval_ms[0], 0)
+                ))
+                .on_hover_text(
+                    "CPU time of each frame in glovemap (inputs, contact checks, panels, the 3D \
+                     encode), median and 99th percentile of the last 120 frames; fps from the \
+                     median interval between frames",
+                );
+            } else {
+                ui.label(format!(
+                    "idle: redraws on input (last frame's work {} ms)",
+                    self.timing(t.work_ms[0], 1)
+                ))
+                .on_hover_text("Nothing moves, so nothing is redrawn until you act.");
+            }
             ui.separator();
             if let Some(v) = &self.viewport {
                 ui.label(v.describe());

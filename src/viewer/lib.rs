@@ -8,8 +8,8 @@ mod live;
 mod viewport;
 
 pub use app::{
-    robot_joint_rows, InputMode, JointRow, Layout, Playback, ScreenshotPlan, SessionErrors,
-    Startup, ViewerApp, LIVE_STALE_S,
+    robot_joint_rows, FrameTimes, InputMode, JointRow, Layout, Playback, ScreenshotPlan,
+    SessionErrors, Startup, ViewerApp, LIVE_STALE_S,
 };
 pub use live::LiveInput;
 

@@ -175,14 +175,18 @@ pub fn overlay(painter: &egui::Painter, rect: egui::Rect, frame: &Frame) {
             rect.min + egui::vec2(fx as f32 * rect.width(), fy as f32 * rect.height()),
             egui::vec2(fw as f32 * rect.width(), fh as f32 * rect.height()),
         );
+        // Captions wrapped to the view; callouts listed down its right edge
+        // under the caption, each with a leader line to its anchor, as the
+        // headless overlay lays them out (they never overlap).
+        let mut y = r.min.y + 4.0;
         if let Some(c) = &v.caption {
-            // Wrapped to the view, as the headless overlay does.
             let galley = painter.layout(
                 c.clone(),
                 font.clone(),
                 egui::Color32::from_gray(30),
                 (r.width() - 12.0).max(40.0),
             );
+            y += galley.size().y + 6.0;
             painter.galley(
                 r.min + egui::vec2(6.0, 4.0),
                 galley,
@@ -190,26 +194,35 @@ pub fn overlay(painter: &egui::Painter, rect: egui::Rect, frame: &Frame) {
             );
         }
         for l in &v.scene.labels {
-            if let Some((x, y)) = v
+            let Some((x, yy)) = v
                 .camera
                 .project(l.anchor, r.width() as f64, r.height() as f64)
-            {
-                let p = r.min + egui::vec2(x as f32, y as f32);
-                if r.contains(p) {
-                    let [cr, cg, cb] = l.color.rgb_bytes();
-                    let (at, align) = match l.style {
-                        glovemap_scene::LabelStyle::Callout => {
-                            (p + egui::vec2(6.0, -6.0), egui::Align2::LEFT_BOTTOM)
-                        }
-                        glovemap_scene::LabelStyle::Axis => (p, egui::Align2::CENTER_CENTER),
-                    };
-                    painter.text(
-                        at,
-                        align,
-                        &l.text,
-                        font.clone(),
-                        egui::Color32::from_rgb(cr, cg, cb),
+            else {
+                continue;
+            };
+            let p = r.min + egui::vec2(x as f32, yy as f32);
+            if !r.contains(p) {
+                continue;
+            }
+            let [cr, cg, cb] = l.color.rgb_bytes();
+            let color = egui::Color32::from_rgb(cr, cg, cb);
+            match l.style {
+                glovemap_scene::LabelStyle::Callout => {
+                    let galley = painter.layout_no_wrap(l.text.clone(), font.clone(), color);
+                    let at = egui::pos2(r.max.x - 6.0 - galley.size().x, y);
+                    let mid = egui::pos2(at.x - 3.0, y + galley.size().y * 0.5);
+                    painter.line_segment([p, mid], egui::Stroke::new(1.0, color));
+                    painter.circle_filled(p, 2.5, color);
+                    painter.rect_filled(
+                        egui::Rect::from_min_size(at, galley.size()).expand(2.0),
+                        2.0,
+                        egui::Color32::from_white_alpha(190),
                     );
+                    y += galley.size().y + 4.0;
+                    painter.galley(at, galley, color);
+                }
+                glovemap_scene::LabelStyle::Axis => {
+                    painter.text(p, egui::Align2::CENTER_CENTER, &l.text, font.clone(), color);
                 }
             }
         }

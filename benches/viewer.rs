@@ -1,0 +1,36 @@
+//! The viewer's frame times in a real window: `glovemap view --bench-frames`
+//! with the session played at 100 samples a second (the pose changes every
+//! frame, as under a 100 Hz live stream), without and with a workspace cloud.
+//! Prints one JSON line per case (interval and CPU work per frame, p50 / p90 /
+//! p99 ms). Needs a display: run under `xvfb-run -a cargo bench --bench viewer`.
+//! A benchmark, not a test: it measures, it asserts nothing.
+
+use std::process::Command;
+
+fn main() {
+    if std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none() {
+        eprintln!("viewer bench: no display (run under xvfb-run -a); skipped");
+        return;
+    }
+    let exe = env!("CARGO_BIN_EXE_glovemap");
+    for (name, extra) in [
+        ("no cloud", vec![]),
+        ("two clouds (Figs. 5 and 7)", vec!["--workspaces"]),
+    ] {
+        let out = Command::new(exe)
+            .args(["view", "--bench-frames", "300"])
+            .args(&extra)
+            .output();
+        match out {
+            Ok(o) if o.status.success() => {
+                let json = String::from_utf8_lossy(&o.stdout);
+                println!("viewer 1280x720, {name}: {}", json.trim());
+            }
+            Ok(o) => eprintln!(
+                "viewer bench ({name}) failed: {}",
+                String::from_utf8_lossy(&o.stderr)
+            ),
+            Err(e) => eprintln!("viewer bench ({name}): {e}"),
+        }
+    }
+}
