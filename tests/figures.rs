@@ -276,6 +276,15 @@ fn calibration_tiles_share_a_scale_ghost_the_target_and_frame_the_worst() {
         assert!((ghost - (pose.ff_tip + g.object_mm * pose.ff_normal)).length() < 1e-9);
         let err = pose.error_mm(g.object_mm);
         assert!(((ghost - pose.thumb_tip).length() - err).abs() < 1e-9);
+        // The error vector starts at the tip, points at the ghost, and is the
+        // error magnified as the title says.
+        let k = figures::error_magnification(worst);
+        assert!(f.title.as_deref().unwrap().contains(&format!("\u{d7}{k}")));
+        let p = v.scene.pointers.first().unwrap();
+        assert!((p.from - pose.thumb_tip).length() < 1e-9);
+        let along = p.to - p.from;
+        assert!((along.normalize() - (ghost - pose.thumb_tip) / err).length() < 1e-9);
+        assert!((along.length() - k * err).abs() < 1e-9 && k * worst >= 25.0);
         let cap = v.caption.as_deref().unwrap();
         assert!(cap.contains(&format!("\u{394}d {err:.2} mm")), "{cap}");
     }

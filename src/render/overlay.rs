@@ -178,6 +178,27 @@ fn draw_view(canvas: &mut Canvas, v: &View, s: f64) {
         }
     }
     let margin = (s * 0.5) as i64;
+    // Annotation arrows over everything: a shaft and a two-stroke head.
+    for p in &v.scene.pointers {
+        let (Some(a), Some(b)) = (project(p.from), project(p.to)) else {
+            continue;
+        };
+        let c = p.color.rgb_bytes();
+        canvas.line(a.0, a.1, b.0, b.1, 2 * lw, c, 0);
+        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+        let len = (dx * dx + dy * dy).sqrt();
+        if len > 1.0 {
+            let (ux, uy) = (dx / len, dy / len);
+            let head = (s * 0.6).min(len * 0.5);
+            for side in [-1.0, 1.0] {
+                let (hx, hy) = (
+                    b.0 - head * (ux * 0.87 - side * uy * 0.5),
+                    b.1 - head * (uy * 0.87 + side * ux * 0.5),
+                );
+                canvas.line(b.0, b.1, hx, hy, 2 * lw, c, 0);
+            }
+        }
+    }
     // Callouts: a column at the view's right under the caption, each joined
     // to its anchor.
     for c in callouts(v, s, canvas.width, canvas.height) {

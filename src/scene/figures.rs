@@ -897,6 +897,18 @@ pub fn pose(
     })
 }
 
+/// The colour of the calibration picture's error vectors.
+pub const ERROR_VECTOR: Color = Color::rgb(200, 0, 120);
+
+/// How much the calibration picture magnifies its error vectors: 1, 2, 5, 10
+/// or 20 ×, the least that draws the worst error at least 25 mm long.
+pub fn error_magnification(worst_mm: f64) -> f64 {
+    [1.0, 2.0, 5.0, 10.0, 20.0]
+        .into_iter()
+        .find(|k| k * worst_mm >= 25.0)
+        .unwrap_or(20.0)
+}
+
 /// The scale bar of the pose and calibration pictures, mm.
 pub const SCALE_BAR_MM: f64 = 10.0;
 
@@ -924,6 +936,16 @@ pub fn calibration(
     let aspect = FIGURE_ASPECT * rows as f64 / cols as f64;
     let mut views = Vec::with_capacity(n);
     let mut errors = Vec::with_capacity(n);
+    let magnify = error_magnification(
+        grasps
+            .iter()
+            .map(|g| {
+                robot
+                    .pose(profile, &cal.map, &g.readings())
+                    .error_mm(g.object_mm)
+            })
+            .fold(0.0, f64::max),
+    );
     for (k, g) in grasps.iter().enumerate() {
         let grasp = robot_grasp(robot, profile, &cal.map, &g.readings(), g.object_mm, o)?;
         let mut scene = grasp.scene;
@@ -939,27 +961,23 @@ pub fn calibration(
         });
         let err = grasp.pose.error_mm(g.object_mm);
         errors.push(err);
-        // The target ghost and the error vector from the tip to it.
+        // The target ghost, and the error vector from the tip towards it,
+        // magnified so that millimetres show at the scale of a hand.
         let target = tip_target(&grasp.pose, g.object_mm);
         scene.colored.push((
             Primitive::Sphere {
                 center: target,
-                radius: 3.0,
+                radius: 2.0,
                 role: Role::Contact,
             },
-            TIP_COLOR.with_alpha(90),
+            TIP_COLOR.with_alpha(110),
         ));
         if err > 0.05 {
-            scene.colored.push((
-                Primitive::Capsule {
-                    a: grasp.pose.thumb_tip,
-                    b: target,
-                    radius: 0.6,
-                    role: Role::Contact,
-                    label: "error vector".into(),
-                },
-                TIP_COLOR,
-            ));
+            scene.pointers.push(crate::Pointer {
+                from: grasp.pose.thumb_tip,
+                to: grasp.pose.thumb_tip + (target - grasp.pose.thumb_tip) * magnify,
+                color: ERROR_VECTOR,
+            });
         }
         let camera = fit_scene(&scene, -40.0, 20.0, aspect);
         let (c, r) = (k % cols, k / cols);
@@ -1002,10 +1020,11 @@ pub fn calibration(
     Ok(Frame {
         views,
         title: Some(format!(
-            "Calibration ({}): worst \u{394}d {:.2} mm, RMS {:.2} mm; tip target ghosted, one scale{}",
+            "Calibration ({}): worst \u{394}d {:.2} mm, RMS {:.2} mm; tip target ghosted, error vectors \u{d7}{}, one scale{}",
             cal.metric.name(),
             cal.worst_error_mm,
             cal.rms_error_mm,
+            magnify,
             robot
                 .visuals
                 .as_ref()

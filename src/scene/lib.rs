@@ -669,6 +669,20 @@ pub struct Scene {
     pub labels: Vec<Label>,
     /// Flat discs drawn over everything (the tip markers).
     pub markers: Vec<Marker>,
+    /// Annotation arrows drawn over everything by the overlay (magnified
+    /// error vectors): never hidden inside a link.
+    pub pointers: Vec<Pointer>,
+}
+
+/// An arrow drawn over the picture from one 3D point to another.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pointer {
+    /// Start, mm.
+    pub from: DVec3,
+    /// Head, mm.
+    pub to: DVec3,
+    /// Colour.
+    pub color: Color,
 }
 
 /// A flat disc of a fixed size in pixels, never hidden: where a point is.
@@ -691,6 +705,7 @@ impl Scene {
             && self.lines.is_empty()
             && self.labels.is_empty()
             && self.markers.is_empty()
+            && self.pointers.is_empty()
     }
 
     /// Bounding box of everything but labels; None if empty.
@@ -764,6 +779,7 @@ impl Scene {
             pts.extend([l.a, l.b]);
         }
         pts.extend(self.markers.iter().map(|m| m.position));
+        pts.extend(self.pointers.iter().flat_map(|p| [p.from, p.to]));
         let lo = pts.iter().copied().reduce(DVec3::min)?;
         let hi = pts.iter().copied().reduce(DVec3::max)?;
         Some((lo, hi))

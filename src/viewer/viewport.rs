@@ -193,6 +193,21 @@ pub fn overlay(painter: &egui::Painter, rect: egui::Rect, frame: &Frame) {
                 egui::Color32::from_gray(30),
             );
         }
+        for p in &v.scene.pointers {
+            let at = |q: glam::DVec3| {
+                v.camera
+                    .project(q, r.width() as f64, r.height() as f64)
+                    .map(|(x, y)| r.min + egui::vec2(x as f32, y as f32))
+            };
+            if let (Some(a), Some(b)) = (at(p.from), at(p.to)) {
+                let [cr, cg, cb] = p.color.rgb_bytes();
+                painter.arrow(
+                    a,
+                    b - a,
+                    egui::Stroke::new(2.0, egui::Color32::from_rgb(cr, cg, cb)),
+                );
+            }
+        }
         for l in &v.scene.labels {
             let Some((x, yy)) = v
                 .camera
