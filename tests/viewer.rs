@@ -119,6 +119,73 @@ fn a_session_without_a_calibration_says_why() {
 }
 
 #[test]
+fn the_grasp_table_compares_stays_after_accept_and_jumps_to_a_grasp() {
+    let Some(mut h) = harness(app()) else { return };
+    h.run();
+    let applied = h.state().session_errors.clone().unwrap();
+    // The applied map's per-grasp Δd are in the table before any calibration.
+    let worst_k = (0..applied.grasps.len())
+        .max_by(|&a, &b| {
+            applied.grasps[a]
+                .error_mm
+                .total_cmp(&applied.grasps[b].error_mm)
+        })
+        .unwrap();
+    for g in &applied.grasps {
+        assert!(h
+            .query_all_by_label(&format!("{:.2}", g.error_mm))
+            .next()
+            .is_some());
+    }
+    h.state_mut().start_calibration();
+    let t0 = Instant::now();
+    while h.state().calibrating() {
+        h.step();
+        assert!(t0.elapsed() < Duration::from_secs(60));
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    h.run();
+    // Before (the applied map) beside after, per grasp.
+    let (cand, before) = h.state().candidate.clone().unwrap();
+    assert_eq!(before, applied.grasps, "'before' is the applied map");
+    assert!(h.query_by_label("Δd before").is_some() && h.query_by_label("Δd after").is_some());
+    for g in &cand.grasps {
+        assert!(h
+            .query_all_by_label(&format!("{:.2}", g.error_mm))
+            .next()
+            .is_some());
+    }
+    h.get_by_label("accept").click();
+    h.run();
+    // After accept the table stays, now of the accepted map.
+    let now = h.state().session_errors.clone().unwrap();
+    assert!(h.query_by_label("Δd before").is_none());
+    for g in &now.grasps {
+        assert!(h
+            .query_all_by_label(&format!("{:.2}", g.error_mm))
+            .next()
+            .is_some());
+    }
+    // A row click shows that grasp (playback, paused there).
+    let label = format!(
+        "{} mm",
+        glovemap::glove::fmt_num(now.grasps[worst_k].object_mm)
+    );
+    // (The table is below the panel's fold: scroll to the row first.)
+    h.get_by_label(&label).scroll_to_me();
+    h.run();
+    h.get_by_label(&label).click();
+    h.run();
+    assert_eq!(h.state().input, glovemap::viewer::InputMode::Playback);
+    assert_eq!(h.state().playback.grasp, worst_k);
+    assert!(!h.state().playback.playing);
+    assert_eq!(
+        h.state().robot.as_ref().unwrap().report.object_mm,
+        now.grasps[worst_k].object_mm
+    );
+}
+
+#[test]
 fn running_the_calibration_lowers_the_shown_worst_error() {
     let Some(mut h) = harness(app()) else { return };
     h.run();

@@ -131,7 +131,7 @@ fn percentiles(v: &[f64]) -> [f64; 3] {
     [at(0.5), at(0.9), at(0.99)]
 }
 
-type Job = Receiver<Result<(Calibration, Vec<f64>), String>>;
+type Job = Receiver<Result<(Calibration, Vec<calibrate::GraspReport>), String>>;
 
 /// A live frame older than this is stale, s: the pictures say so.
 pub const LIVE_STALE_S: f64 = 1.0;
@@ -209,7 +209,9 @@ pub struct ViewerApp {
     /// The accepted calibration, if any.
     pub calibration: Option<Calibration>,
     /// A finished calibration not yet accepted, with the errors before it.
-    pub candidate: Option<(Calibration, Vec<f64>)>,
+    /// A finished calibration not yet accepted, with the grasps' reports
+    /// under the map applied when it was asked for ("before").
+    pub candidate: Option<(Calibration, Vec<calibrate::GraspReport>)>,
     /// Calibration B: its file, itself, its per-grasp errors on the session.
     compare: Option<(String, Calibration, Vec<f64>)>,
     compare_path: String,
@@ -268,6 +270,8 @@ pub struct SessionErrors {
     pub rms: f64,
     /// Δd per grasp, in the session's order.
     pub per_grasp: Vec<f64>,
+    /// Each grasp's report (Δd, normal angle, cone, joints at a limit).
+    pub grasps: Vec<calibrate::GraspReport>,
 }
 
 /// A map's errors on a session, or the parser's reason it has none.
@@ -283,6 +287,7 @@ fn session_errors(
         worst: c.worst_error_mm,
         rms: c.rms_error_mm,
         per_grasp: c.grasps.iter().map(|g| g.error_mm).collect(),
+        grasps: c.grasps,
     })
 }
 
@@ -571,18 +576,19 @@ impl ViewerApp {
             return;
         }
         let (tx, rx) = std::sync::mpsc::channel();
-        let (hand, profile, session, metric) = (
+        let (hand, profile, session, metric, applied) = (
             self.hand.clone(),
             self.profile.clone(),
             self.session.clone(),
             self.metric,
+            self.map,
         );
         std::thread::spawn(move || {
             let r = Problem::from_session(&hand, &profile, &session, "session")
                 .map_err(|e| e.to_string())
                 .map(|p| {
-                    let initial = Problem::initial_map(&profile);
-                    let before: Vec<f64> = p.report(&initial).iter().map(|g| g.error_mm).collect();
+                    // "Before" is the map applied now, not always the initial one.
+                    let before = p.report(&applied);
                     (
                         calibrate::calibrate(&p, &profile, metric, &Options::default()),
                         before,
@@ -633,6 +639,67 @@ impl ViewerApp {
                 self.status = "calibration thread ended without a result".into();
                 self.job = None;
             }
+        }
+    }
+
+    /// Per grasp of the session: the chart and the table, of the candidate
+    /// against the applied map while one waits for accept, else of the applied
+    /// map (so they stay after accept). A row click shows that grasp.
+    fn grasps_panel_ui(&mut self, ui: &mut egui::Ui) {
+        let Ok(applied) = &self.session_errors else {
+            return;
+        };
+        let shown = self.playback_grasp();
+        let mut jump = None;
+        egui::CollapsingHeader::new("Grasps")
+            .default_open(true)
+            .show(ui, |ui| {
+                let before: Vec<f64> = applied.grasps.iter().map(|g| g.error_mm).collect();
+                let labels: Vec<String> = applied
+                    .grasps
+                    .iter()
+                    .map(|g| fmt_num(g.object_mm))
+                    .collect();
+                if let Some((cand, before_g)) = &self.candidate {
+                    let after: Vec<f64> = cand.grasps.iter().map(|g| g.error_mm).collect();
+                    let b: Vec<f64> = before_g.iter().map(|g| g.error_mm).collect();
+                    bar_chart(
+                        ui,
+                        &labels,
+                        &[
+                            ("before (applied)", &b, egui::Color32::from_gray(150)),
+                            (cand.metric.name(), &after, method_color32(cand.metric)),
+                        ],
+                    );
+                    jump = grasp_table(ui, "candidate", before_g, Some(&cand.grasps), shown);
+                } else {
+                    let color = self
+                        .calibration
+                        .as_ref()
+                        .map_or(method_color32(Metric::Initial), |c| {
+                            method_color32(c.metric)
+                        });
+                    bar_chart(ui, &labels, &[("applied", &before, color)]);
+                    jump = grasp_table(ui, "applied", &applied.grasps, None, shown);
+                }
+            });
+        if let Some(k) = jump {
+            self.jump_to_grasp(k);
+        }
+    }
+
+    /// The grasp shown when playing the session back, if that is the input.
+    fn playback_grasp(&self) -> Option<usize> {
+        (self.input == InputMode::Playback).then_some(self.playback.grasp)
+    }
+
+    /// Shows grasp `k` of the session (playback, paused there).
+    pub fn jump_to_grasp(&mut self, k: usize) {
+        if k < self.grasps.len() {
+            self.input = InputMode::Playback;
+            self.playback.playing = false;
+            self.playback.grasp = k;
+            self.playback.sample = 0;
         }
     }
 
@@ -1087,6 +1154,8 @@ impl ViewerApp {
                     ui.separator();
                     self.calibration_panel_ui(ui);
                     ui.separator();
+                    self.grasps_panel_ui(ui);
+                    ui.separator();
                     self.joints_panel_ui(ui);
                 });
             });
@@ -1384,39 +1453,39 @@ impl ViewerApp {
             search_section(ui, cal);
         }
         ui.horizontal(|ui| {
-            ui.selectable_value(&mut self.metric, Metric::Minimax, "minimax");
-            ui.selectable_value(&mut self.metric, Metric::LeastSquares, "least squares");
+            ui.selectable_value(&mut self.metric, Metric::Minimax, "minimax")
+                .on_hover_text("Minimise the worst grasp's Δd (the paper's method)");
+            ui.selectable_value(&mut self.metric, Metric::LeastSquares, "least squares")
+                .on_hover_text("Minimise the sum of squared Δd (for comparison)");
         });
         if self.calibrating() {
             ui.horizontal(|ui| {
                 ui.spinner();
                 ui.label("calibrating…");
             });
-        } else if ui.button("run calibration (C)").clicked() {
+        } else if ui
+            .button("run calibration (C)")
+            .on_hover_text("Calibrate the thumb map from the loaded session's grasps")
+            .clicked()
+        {
             self.start_calibration();
         }
         let mut accept = false;
         if let Some((cand, before)) = &self.candidate {
+            let worst_before = before.iter().map(|g| g.error_mm).fold(0.0, f64::max);
             ui.label(format!(
-                "result: {} worst {:.2} mm (initial {:.2} mm), rms {:.2} mm, {} ms",
+                "result: {} worst {:.2} mm (applied map {:.2} mm), rms {:.2} mm, {} ms",
                 cand.metric.name(),
                 cand.worst_error_mm,
-                before.iter().copied().fold(0.0, f64::max),
+                worst_before,
                 cand.rms_error_mm,
                 self.timing(cand.solve_ms, 1)
             ));
-            let after: Vec<f64> = cand.grasps.iter().map(|g| g.error_mm).collect();
-            let labels: Vec<String> = cand.grasps.iter().map(|g| fmt_num(g.object_mm)).collect();
-            bar_chart(
-                ui,
-                &labels,
-                &[
-                    ("initial", before, method_color32(Metric::Initial)),
-                    ("calibrated", &after, method_color32(cand.metric)),
-                ],
-            );
+            accept = ui
+                .button("accept")
+                .on_hover_text("Apply this map to the robot view (save writes it to the file)")
+                .clicked();
             search_section(ui, cand);
-            accept = ui.button("accept").clicked();
         }
         if accept {
             self.accept_candidate();
@@ -1574,16 +1643,105 @@ fn help(ui: &mut egui::Ui) {
 }
 
 /// A grouped bar chart of per-grasp values, drawn with egui's painter.
+/// The per-grasp table: Δd before (and after), the normals' angle, in the
+/// cone, a thumb joint at its limit; the worst grasp in red, the shown one
+/// marked; a click on a row returns its index (to jump to that grasp).
+fn grasp_table(
+    ui: &mut egui::Ui,
+    id: &str,
+    before: &[calibrate::GraspReport],
+    after: Option<&[calibrate::GraspReport]>,
+    shown: Option<usize>,
+) -> Option<usize> {
+    let main = after.unwrap_or(before);
+    let worst = (0..main.len()).max_by(|&a, &b| main[a].error_mm.total_cmp(&main[b].error_mm));
+    let mut clicked = None;
+    egui::Grid::new(format!("grasps-{id}"))
+        .num_columns(if after.is_some() { 6 } else { 5 })
+        .striped(true)
+        .show(ui, |ui| {
+            ui.strong("grasp");
+            if after.is_some() {
+                ui.strong("Δd before");
+                ui.strong("Δd after");
+            } else {
+                ui.strong("Δd");
+            }
+            ui.strong("normals")
+                .on_hover_text("Angle between the pad normals (120°–180°: in the cone)");
+            ui.strong("cone");
+            ui.strong("at limit")
+                .on_hover_text("Some thumb joint clamped at its hardware limit");
+            ui.end_row();
+            for (k, g) in main.iter().enumerate() {
+                let red = egui::Color32::from_rgb(200, 40, 40);
+                let mut name = egui::RichText::new(format!("{} mm", fmt_num(g.object_mm)));
+                if Some(k) == worst {
+                    name = name.color(red).strong();
+                }
+                let row = ui
+                    .selectable_label(Some(k) == shown, name)
+                    .on_hover_text("Show this grasp (playback, paused)");
+                if row.clicked() {
+                    clicked = Some(k);
+                }
+                if let Some(a) = after {
+                    ui.label(format!(
+                        "{:.2}",
+                        before.get(k).map_or(f64::NAN, |b| b.error_mm)
+                    ));
+                    let t = egui::RichText::new(format!("{:.2}", a[k].error_mm));
+                    ui.label(if Some(k) == worst {
+                        t.color(red).strong()
+                    } else {
+                        t
+                    });
+                } else {
+                    let t = egui::RichText::new(format!("{:.2}", g.error_mm));
+                    ui.label(if Some(k) == worst {
+                        t.color(red).strong()
+                    } else {
+                        t
+                    });
+                }
+                ui.label(format!("{:.0}°", g.normal_angle_deg));
+                if g.in_friction_cone {
+                    ui.label("yes");
+                } else {
+                    ui.colored_label(red, "NO");
+                }
+                if g.at_joint_limit {
+                    ui.colored_label(egui::Color32::from_rgb(200, 120, 0), "yes");
+                } else {
+                    ui.label("no");
+                }
+                ui.end_row();
+            }
+        });
+    clicked
+}
+
+/// Grouped bars of Δd per grasp on a log axis (2 mm beside 50 mm both
+/// readable), ticks at 1-2-5 decades; hovering a group shows its values.
 fn bar_chart(ui: &mut egui::Ui, labels: &[String], series: &[(&str, &[f64], egui::Color32)]) {
     let width = ui.available_width().clamp(120.0, 600.0);
-    let (rect, _) = ui.allocate_exact_size(egui::vec2(width, 140.0), egui::Sense::hover());
+    let (rect, response) = ui.allocate_exact_size(egui::vec2(width, 140.0), egui::Sense::hover());
     let p = ui.painter_at(rect);
     p.rect_filled(rect, 2.0, egui::Color32::from_gray(248));
-    let max = series
+    let (lo, hi) = series
         .iter()
         .flat_map(|s| s.1.iter().copied())
-        .filter(|v| v.is_finite())
-        .fold(1e-9, f64::max);
+        .filter(|v| v.is_finite() && *v > 0.0)
+        .fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(v), b.max(v)));
+    let (l0, l1) = if hi > 0.0 {
+        (
+            (lo.log10() - 0.05).floor(),
+            (hi.log10() + 0.05).max(lo.log10() + 0.5),
+        )
+    } else {
+        (-1.0, 1.0)
+    };
+    let height_of = |v: f64| ((v.max(10f64.powf(l0)).log10() - l0) / (l1 - l0)).clamp(0.0, 1.0);
     let plot = egui::Rect::from_min_max(
         rect.min + egui::vec2(30.0, 18.0),
         rect.max - egui::vec2(4.0, 16.0),
@@ -1596,7 +1754,7 @@ fn bar_chart(ui: &mut egui::Ui, labels: &[String], series: &[(&str, &[f64], egui
         let x0 = plot.min.x + k as f32 * group + group * 0.1;
         for (j, (_, vals, col)) in series.iter().enumerate() {
             if let Some(v) = vals.get(k).filter(|v| v.is_finite()) {
-                let h = (*v / max) as f32 * plot.height();
+                let h = height_of(*v) as f32 * plot.height();
                 let r = egui::Rect::from_min_max(
                     egui::pos2(x0 + j as f32 * bw, plot.max.y - h),
                     egui::pos2(x0 + (j as f32 + 1.0) * bw - 1.0, plot.max.y),
@@ -1612,13 +1770,52 @@ fn bar_chart(ui: &mut egui::Ui, labels: &[String], series: &[(&str, &[f64], egui
             egui::Color32::from_gray(60),
         );
     }
+    // 1-2-5 ticks of the log axis, in mm.
+    let mut e = l0 as i32;
+    while (e as f64) <= l1 {
+        for m in [1.0, 2.0, 5.0] {
+            let v = m * 10f64.powi(e);
+            let t = (v.log10() - l0) / (l1 - l0);
+            if (0.0..=1.0).contains(&t) {
+                let y = plot.max.y - t as f32 * plot.height();
+                p.line_segment(
+                    [egui::pos2(plot.min.x, y), egui::pos2(plot.max.x, y)],
+                    egui::Stroke::new(0.5, egui::Color32::from_gray(215)),
+                );
+                let digits = (-e).max(0) as usize;
+                p.text(
+                    egui::pos2(plot.min.x - 3.0, y),
+                    egui::Align2::RIGHT_CENTER,
+                    format!("{v:.digits$}"),
+                    small.clone(),
+                    egui::Color32::from_gray(60),
+                );
+            }
+        }
+        e += 1;
+    }
     p.text(
-        plot.min - egui::vec2(26.0, 14.0),
+        plot.min - egui::vec2(26.0, 16.0),
         egui::Align2::LEFT_TOP,
-        format!("{max:.1} mm"),
+        "Δd mm (log)",
         small.clone(),
         egui::Color32::from_gray(60),
     );
+    if let Some(pos) = response.hover_pos() {
+        let k = (((pos.x - plot.min.x) / group).floor().max(0.0) as usize).min(n - 1);
+        if let Some(l) = labels.get(k) {
+            let text = series
+                .iter()
+                .map(|(name, vals, _)| {
+                    format!("{name}: {:.2} mm", vals.get(k).copied().unwrap_or(f64::NAN))
+                })
+                .collect::<Vec<_>>()
+                .join("\n");
+            response
+                .clone()
+                .on_hover_text_at_pointer(format!("{l} mm\n{text}"));
+        }
+    }
     let mut x = plot.min.x + 40.0;
     for (name, _, col) in series {
         p.rect_filled(
