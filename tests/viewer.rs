@@ -618,3 +618,61 @@ fn a_stale_live_stream_is_said_to_be_stale() {
         .as_deref()
         .is_some_and(|c| c.contains("STALE: no live frame"))));
 }
+
+#[test]
+fn the_time_plot_follows_a_playback_with_commanded_and_sent_joints() {
+    let Some(mut h) = harness(app()) else { return };
+    h.run();
+    assert!(h.state().history.samples.is_empty(), "nothing moves yet");
+    // Play the session back and show the plot (key T).
+    h.state_mut().input = glovemap::viewer::InputMode::Playback;
+    h.state_mut().playback.playing = true;
+    h.state_mut().playback.rate_hz = 50.0;
+    h.key_press(egui::Key::T);
+    for _ in 0..15 {
+        h.step();
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert!(h.state().show_plot);
+    let hist = h.state().history.samples.clone();
+    assert!(hist.len() >= 10, "{} samples", hist.len());
+    assert!(hist
+        .iter()
+        .zip(hist.iter().skip(1))
+        .all(|(a, b)| a.t <= b.t));
+    // The last sample is the robot's current pose: sent joints are the
+    // clamped ones, commanded the map's raw prediction.
+    let last = hist.back().unwrap();
+    let robot = h.state().robot.as_ref().unwrap();
+    assert!((last.distance_mm - robot.pose.distance_mm()).abs() < 1e-9);
+    assert!((last.normal_deg - robot.pose.normal_angle_deg()).abs() < 1e-9);
+    let hand = glovemap::hand::Hand::load("shadow-e-2013").unwrap();
+    let rows = glovemap::viewer::robot_joint_rows(
+        &glovemap::pose::RobotHand::new(&hand).unwrap(),
+        &robot.pose,
+    );
+    for k in 0..5 {
+        assert!((last.clamped[k] - rows[k].value).abs() < 1e-9, "joint {k}");
+    }
+    // Somewhere in the session a joint is commanded past its limit and sent at it.
+    let clamped_somewhere = hist.iter().any(|s| {
+        s.commanded
+            .iter()
+            .zip(&s.clamped)
+            .any(|(c, k)| (c - k).abs() > 1e-6)
+    });
+    assert!(clamped_somewhere, "the plot shows commanded and sent apart");
+    assert!(h
+        .query_by_label_contains("thumb joints commanded (dashed)")
+        .is_some());
+    // Paused, nothing more is added.
+    h.state_mut().playback.playing = false;
+    h.run();
+    h.try_snapshot_options("viewer-timeplot", &snapshot_options())
+        .unwrap();
+    h.state_mut().playback.playing = false;
+    h.run();
+    let n = h.state().history.samples.len();
+    h.run();
+    assert_eq!(h.state().history.samples.len(), n);
+}

@@ -253,6 +253,14 @@ pub struct ViewerApp {
     /// Frames drawn.
     pub frames: u64,
     show_help: bool,
+    /// The time plot's samples (live or playback).
+    pub history: crate::history::History,
+    history_t0: Instant,
+    /// The time plot is shown.
+    pub show_plot: bool,
+    /// What the robot grasps were last computed from: readings, object, map
+    /// and calibration B's map. Unchanged input, no recomputation.
+    computed_for: Option<([f64; 8], f64, ThumbMap, Option<ThumbMap>)>,
     screenshot_path: String,
     plan: Option<ScreenshotPlan>,
     screenshot_done: Arc<AtomicBool>,
@@ -397,6 +405,10 @@ impl ViewerApp {
             last_frame: None,
             frames: 0,
             show_help: false,
+            history: crate::history::History::default(),
+            history_t0: Instant::now(),
+            show_plot: false,
+            computed_for: None,
             screenshot_path: "glovemap-view.png".into(),
             plan: s.screenshot.clone(),
             screenshot_done: Arc::new(AtomicBool::new(false)),
@@ -563,6 +575,8 @@ impl ViewerApp {
         match r {
             Ok(p) => {
                 self.profile = p;
+                // The robot grasps depend on the profile too.
+                self.computed_for = None;
                 self.refresh_errors();
                 self.status = format!("profile {}", self.profile.name);
             }
@@ -809,6 +823,50 @@ impl ViewerApp {
     /// derived state, so no panel is a frame behind.
     pub fn update(&mut self) {
         let (readings, object_mm, _) = self.current();
+        let key = (
+            readings,
+            object_mm,
+            self.map,
+            self.compare.as_ref().map(|(_, b, _)| b.map),
+        );
+        if self.computed_for.as_ref() != Some(&key) {
+            self.update_robot(readings, object_mm);
+            self.computed_for = Some(key);
+        }
+        // The time plot follows a stream or a playback, one sample a frame.
+        let moving = self.input == InputMode::Live
+            || (self.input == InputMode::Playback && self.playback.playing);
+        if moving {
+            if let Some(r) = &self.robot {
+                let beta = [readings[0], readings[1], readings[2], readings[3]];
+                let s = crate::history::sample(
+                    &self.shadow,
+                    self.history_t0.elapsed().as_secs_f64(),
+                    &self.map.apply(&beta),
+                    &r.pose,
+                    object_mm,
+                );
+                self.history.push(s);
+            }
+        }
+        if self.show_human_ws || self.show_shadow_ws {
+            self.clouds();
+        }
+        if self.show_mapped_ws {
+            self.mapped_cloud();
+        }
+        if !self.camera_set {
+            let human = figures::human_hand_scene(&self.profile, &readings);
+            let robot_scene = self
+                .robot
+                .as_ref()
+                .map(|r| r.scene.clone())
+                .unwrap_or_default();
+            self.reset_camera_for(&human, &robot_scene);
+        }
+    }
+
+    fn update_robot(&mut self, readings: [f64; 8], object_mm: f64) {
         self.robot = figures::robot_grasp(
             &self.shadow,
             &self.profile,
@@ -829,21 +887,6 @@ impl ViewerApp {
             )
             .ok()
         });
-        if self.show_human_ws || self.show_shadow_ws {
-            self.clouds();
-        }
-        if self.show_mapped_ws {
-            self.mapped_cloud();
-        }
-        if !self.camera_set {
-            let human = figures::human_hand_scene(&self.profile, &readings);
-            let robot_scene = self
-                .robot
-                .as_ref()
-                .map(|r| r.scene.clone())
-                .unwrap_or_default();
-            self.reset_camera_for(&human, &robot_scene);
-        }
     }
 
     /// The frame the viewport draws, from the state [`ViewerApp::update`]
@@ -1011,6 +1054,9 @@ impl ViewerApp {
         if pressed(egui::Key::M) {
             self.show_mapped_ws = !self.show_mapped_ws;
         }
+        if pressed(egui::Key::T) {
+            self.show_plot = !self.show_plot;
+        }
         if pressed(egui::Key::H) || pressed(egui::Key::F1) {
             self.show_help = !self.show_help;
         }
@@ -1136,6 +1182,16 @@ impl ViewerApp {
         self.keys(ui);
         egui::Panel::top("menu").show(ui, |ui| self.top_bar_ui(ui));
         egui::Panel::bottom("status").show(ui, |ui| self.status_bar_ui(ui));
+        if self.show_plot {
+            let names = self.shadow.thumb.hardware_names();
+            egui::Panel::bottom("time plot").show(ui, |ui| {
+                ui.label(format!(
+                    "last {:.0} s: thumb joints commanded (dashed) and sent (solid, clamped), tip distance and normals",
+                    crate::history::HISTORY_S
+                ));
+                crate::history::plot_ui(ui, &self.history, &names);
+            });
+        }
         egui::Panel::left("inputs")
             .resizable(true)
             .default_size(300.0)
@@ -1186,6 +1242,8 @@ impl ViewerApp {
             ui.checkbox(&mut self.show_shadow_ws, "Fig. 7 cloud (W)");
             ui.checkbox(&mut self.show_mapped_ws, "mapped human (M)");
             ui.checkbox(&mut self.msaa, "MSAA");
+            ui.checkbox(&mut self.show_plot, "time plot (T)")
+                .on_hover_text("The last seconds of the stream or playback: joints commanded and sent, tip distance, normals");
             ui.separator();
             if ui.button("reset camera (R)").clicked() {
                 self.reset_camera();

@@ -4,6 +4,7 @@
 #![warn(missing_docs)]
 
 mod app;
+pub mod history;
 mod live;
 mod viewport;
 
