@@ -676,3 +676,128 @@ fn the_time_plot_follows_a_playback_with_commanded_and_sent_joints() {
     h.run();
     assert_eq!(h.state().history.samples.len(), n);
 }
+
+/// One JSON glove frame (docs/FORMATS.md) of eight readings.
+fn json_frame(r: &[f64; 8]) -> String {
+    let fields: Vec<String> = glovemap::glove::SENSORS
+        .iter()
+        .zip(r)
+        .map(|(s, v)| format!("\"{s}\":{v}"))
+        .collect();
+    format!("{{{}}}\n", fields.join(","))
+}
+
+#[test]
+fn a_session_is_recorded_live_with_redo_and_skip_then_calibrated_and_saved() {
+    let dir = tempfile::tempdir().unwrap();
+    let port = std::net::UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let addr = format!("127.0.0.1:{port}");
+    let Some(mut h) = harness(
+        ViewerApp::new(&Startup {
+            live: Some(format!("udp://{addr}")),
+            workspace_samples: 20_000,
+            hide_timings: true,
+            ..Startup::default()
+        })
+        .unwrap(),
+    ) else {
+        return;
+    };
+    h.run_steps(2);
+    // The glove: the bundled calibration session's grasps, each held still,
+    // then let go, replayed over UDP as the operator would make them.
+    let (file, text) = glovemap::assets::CALIBRATION_SESSION;
+    let grasps = glovemap::glove::Session::parse(text, file)
+        .unwrap()
+        .grasps();
+    let glove = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let send = |r: &[f64; 8], n: usize| {
+        for _ in 0..n {
+            glove.send_to(json_frame(r).as_bytes(), &addr).unwrap();
+        }
+    };
+    let out = dir.path().join("recorded.csv");
+    {
+        let f = &mut h.state_mut().record_form;
+        f.samples = 5;
+        f.steady_frames = 5;
+        f.out = out.to_str().unwrap().into();
+    }
+    h.state_mut().input = glovemap::viewer::InputMode::Live;
+    h.run_steps(2);
+    h.get_by_label("start recording").click();
+    h.run_steps(2);
+    assert!(h.state().recording.is_some(), "{}", h.state().status);
+    let wait_for =
+        |h: &mut Harness<'static, ViewerApp>, what: &str, f: &dyn Fn(&ViewerApp) -> bool| {
+            let t0 = Instant::now();
+            while !f(h.state()) {
+                h.step();
+                std::thread::sleep(Duration::from_millis(2));
+                assert!(t0.elapsed() < Duration::from_secs(30), "waiting for {what}");
+            }
+        };
+    let captured = |a: &ViewerApp| {
+        a.recording
+            .as_ref()
+            .map_or(usize::MAX, |r| r.recorder.captured())
+    };
+    let release = |r: &[f64; 8]| r.map(|v| if v < 200.0 { v + 40.0 } else { v - 40.0 });
+    // The first grasp, a bad pinch: captured, then redone with the right one.
+    let bad = release(&grasps[0].readings());
+    send(&bad, 12);
+    wait_for(&mut h, "the bad capture", &|a| captured(a) == 1);
+    assert!(h.query_by_label_contains("let go").is_some());
+    h.get_by_label("redo last").click();
+    h.run_steps(2);
+    assert_eq!(captured(h.state()), 0);
+    for (k, g) in grasps.iter().enumerate() {
+        if k == 4 {
+            // The 50 mm object is not at hand: skipped.
+            assert!(h
+                .query_by_label_contains("pinch the 50 mm object")
+                .is_some());
+            h.get_by_label("skip").click();
+            h.run_steps(2);
+            continue;
+        }
+        let want = if k < 4 { k + 1 } else { k };
+        send(&g.readings(), 12);
+        wait_for(&mut h, "a capture", &|a| {
+            captured(a) >= want || a.recording.is_none()
+        });
+        // The live pictures show the object being recorded.
+        if h.state().recording.is_some() {
+            send(&release(&g.readings()), 3);
+            h.run_steps(3);
+        }
+    }
+    wait_for(&mut h, "the end of the recording", &|a| {
+        a.recording.is_none()
+    });
+    // Written whole, read back: eight grasps (50 mm skipped), the redone
+    // first one with the true pinch, not the bad one.
+    let s = glovemap::glove::Session::from_file(&out).unwrap();
+    let got: Vec<f64> = s.grasps().iter().map(|g| g.object_mm).collect();
+    assert_eq!(got, vec![10.0, 20.0, 30.0, 40.0, 60.0, 70.0, 80.0, 90.0]);
+    assert_eq!(s.grasps()[0].thumb, grasps[0].thumb);
+    assert_eq!(h.state().grasps.len(), 8, "the recorded session is loaded");
+    // Calibrated on the spot, shown against the applied map, accepted, saved.
+    wait_for(&mut h, "the calibration", &|a| a.candidate.is_some());
+    h.run_steps(3);
+    assert!(h.query_by_label("Δd after").is_some());
+    h.get_by_label("accept").click();
+    h.run_steps(3);
+    let saved = dir.path().join("cal.json");
+    h.state_mut().save_path = saved.to_str().unwrap().into();
+    h.run_steps(3);
+    h.get_by_label("save").click();
+    h.run_steps(3);
+    let cal = glovemap::calibrate::Calibration::from_file(&saved).unwrap();
+    assert!(cal.worst_error_mm < 10.0, "{}", cal.worst_error_mm);
+    assert_eq!(cal.grasps.len(), 8);
+}

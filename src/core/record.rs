@@ -263,6 +263,67 @@ impl Recorder {
         self.rows.len()
     }
 
+    /// The phase in words, for a user: what the operator should do now.
+    pub fn instruction(&self) -> String {
+        match (self.phase, self.current()) {
+            (Phase::Done, _) | (_, None) => "done: every grasp is recorded".into(),
+            (Phase::Waiting, Some((o, t, k, n))) => format!(
+                "grasp {k} of {n}: pinch the {} mm object{} and hold still",
+                fmt_num(o),
+                if self.protocol.trials > 1 {
+                    format!(" (trial {})", t + 1)
+                } else {
+                    String::new()
+                }
+            ),
+            (Phase::Capturing, Some((o, _, k, n))) => format!(
+                "grasp {k} of {n}: capturing the {} mm object, {} of {} samples",
+                fmt_num(o),
+                self.capture.len(),
+                self.protocol.samples
+            ),
+            (Phase::Release, Some((o, _, k, n))) => format!(
+                "grasp {k} of {n}: {} mm captured; let go for the next object",
+                fmt_num(o)
+            ),
+        }
+    }
+
+    /// Records the last captured grasp again: it is dropped and the recorder
+    /// waits for it (the operator noticed a bad pinch). False when nothing
+    /// is captured yet.
+    pub fn redo(&mut self) -> bool {
+        let Some((o, t, _)) = self.rows.pop() else {
+            return false;
+        };
+        self.at = self
+            .grasps
+            .iter()
+            .position(|&g| g == (o, t))
+            .unwrap_or(self.at.saturating_sub(1));
+        self.phase = Phase::Waiting;
+        self.window.clear();
+        self.capture.clear();
+        true
+    }
+
+    /// Leaves the current grasp out (an object that is not at hand) and
+    /// waits for the next; done after the last. False when already done.
+    pub fn skip(&mut self) -> bool {
+        if self.phase == Phase::Done {
+            return false;
+        }
+        self.at += 1;
+        self.window.clear();
+        self.capture.clear();
+        self.phase = if self.at >= self.grasps.len() {
+            Phase::Done
+        } else {
+            Phase::Waiting
+        };
+        true
+    }
+
     /// The session file of what was captured, with `comments` as its `#`
     /// lines after the magic line.
     pub fn session_text(&self, comments: &[String]) -> String {
@@ -319,5 +380,42 @@ mod tests {
         let s = crate::glove::Session::parse(&text, "rec.csv").unwrap();
         assert_eq!(s.grasps().len(), 2);
         assert_eq!(s.rows.len(), 10);
+    }
+
+    #[test]
+    fn redo_drops_the_last_grasp_and_skip_leaves_one_out() {
+        let proto = Protocol {
+            objects: vec![10.0, 20.0, 30.0],
+            samples: 3,
+            steady_frames: 3,
+            ..Protocol::default()
+        };
+        let mut r = Recorder::new(proto).unwrap();
+        let hold =
+            |r: &mut Recorder, v: f64, n: usize| (0..n).map(|_| r.push([v; 8])).collect::<Vec<_>>();
+        assert!(!r.redo(), "nothing to redo yet");
+        assert!(r.instruction().contains("pinch the 10 mm object"));
+        hold(&mut r, 50.0, 6);
+        assert_eq!(r.captured(), 1);
+        assert!(r.instruction().contains("let go"), "{}", r.instruction());
+        // Redo: the 10 mm grasp is dropped and waited for again.
+        assert!(r.redo());
+        assert_eq!(r.captured(), 0);
+        assert_eq!(r.current().map(|c| c.0), Some(10.0));
+        hold(&mut r, 60.0, 6);
+        assert_eq!(r.captured(), 1);
+        // Let go: 20 mm next; skip it, so 30 mm is next.
+        assert!(matches!(r.push([100.0; 8]), Step::Next { object_mm, .. } if object_mm == 20.0));
+        assert!(r.skip());
+        assert_eq!(r.current().map(|c| c.0), Some(30.0));
+        // (The frame after the last capture ends the protocol.)
+        hold(&mut r, 90.0, 7);
+        assert!(r.done());
+        assert!(!r.skip());
+        let s = crate::glove::Session::parse(&r.session_text(&[]), "rec.csv").unwrap();
+        let objects: Vec<f64> = s.grasps().iter().map(|g| g.object_mm).collect();
+        assert_eq!(objects, vec![10.0, 30.0]);
+        // The redone grasp holds the second pinch's readings.
+        assert_eq!(s.grasps()[0].thumb[0], 60.0);
     }
 }

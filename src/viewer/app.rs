@@ -190,7 +190,8 @@ pub struct ViewerApp {
     session: Session,
     session_name: String,
     session_path: String,
-    grasps: Vec<Grasp>,
+    /// The loaded session's grasps (playback, the table).
+    pub grasps: Vec<Grasp>,
     /// Active input.
     pub input: InputMode,
     /// See [`Startup::hide_timings`].
@@ -217,8 +218,10 @@ pub struct ViewerApp {
     compare_path: String,
     metric: Metric,
     job: Option<(Job, Instant)>,
-    save_path: String,
-    status: String,
+    /// Where "save" writes the accepted calibration.
+    pub save_path: String,
+    /// The status line's message.
+    pub status: String,
     /// The applied map's errors on the loaded session, or the message of why
     /// there are none (a session that cannot be calibrated: too few objects,
     /// bad values), as the panel shows it.
@@ -258,6 +261,10 @@ pub struct ViewerApp {
     history_t0: Instant,
     /// The time plot is shown.
     pub show_plot: bool,
+    /// The recording panel's settings.
+    pub record_form: crate::recording::RecordForm,
+    /// A session being recorded from the live input.
+    pub recording: Option<crate::recording::Recording>,
     /// What the robot grasps were last computed from: readings, object, map
     /// and calibration B's map. Unchanged input, no recomputation.
     computed_for: Option<([f64; 8], f64, ThumbMap, Option<ThumbMap>)>,
@@ -408,6 +415,8 @@ impl ViewerApp {
             history: crate::history::History::default(),
             history_t0: Instant::now(),
             show_plot: false,
+            record_form: crate::recording::RecordForm::default(),
+            recording: None,
             computed_for: None,
             screenshot_path: "glovemap-view.png".into(),
             plan: s.screenshot.clone(),
@@ -465,12 +474,12 @@ impl ViewerApp {
             InputMode::Live => match self.live.as_ref().and_then(|l| l.latest()) {
                 Some((f, age)) if age > LIVE_STALE_S => (
                     f.readings,
-                    self.object_mm,
+                    self.live_object_mm(),
                     format!("live: STALE, no frame for {age:.1} s (a stream would hold the robot)"),
                 ),
                 Some((f, age)) => (
                     f.readings,
-                    self.object_mm,
+                    self.live_object_mm(),
                     format!("live, {:.0} ms ago", age * 1e3),
                 ),
                 None => (
@@ -656,6 +665,103 @@ impl ViewerApp {
         }
     }
 
+    /// The recording section of the live input.
+    fn record_ui(&mut self, ui: &mut egui::Ui) {
+        egui::CollapsingHeader::new("Record a session")
+            .default_open(true)
+            .show(ui, |ui| {
+                if let Some(rec) = &self.recording {
+                    let (done, total) = (
+                        rec.recorder.captured(),
+                        rec.recorder.current().map_or(0, |c| c.3),
+                    );
+                    ui.strong(rec.recorder.instruction());
+                    ui.label(format!("{done} captured of {total}"));
+                    if !rec.last.is_empty() {
+                        ui.label(&rec.last);
+                    }
+                    let mut action = None;
+                    ui.horizontal(|ui| {
+                        if ui
+                            .button("redo last")
+                            .on_hover_text("Drop the last captured grasp and record it again")
+                            .clicked()
+                        {
+                            action = Some("redo");
+                        }
+                        if ui
+                            .button("skip")
+                            .on_hover_text("Leave this object out and go on to the next")
+                            .clicked()
+                        {
+                            action = Some("skip");
+                        }
+                        if ui
+                            .button("cancel")
+                            .on_hover_text("Stop recording; nothing is written")
+                            .clicked()
+                        {
+                            action = Some("cancel");
+                        }
+                    });
+                    match action {
+                        Some("redo") => {
+                            if let Some(r) = self.recording.as_mut() {
+                                r.last = if r.recorder.redo() {
+                                    "last grasp dropped: record it again".into()
+                                } else {
+                                    "nothing captured yet".into()
+                                };
+                            }
+                        }
+                        Some("skip") => {
+                            let done = self.recording.as_mut().is_some_and(|r| {
+                                r.recorder.skip();
+                                r.last = "skipped".into();
+                                r.recorder.done()
+                            });
+                            if done {
+                                self.finish_recording();
+                            }
+                        }
+                        Some(_) => {
+                            self.recording = None;
+                            self.status = "recording cancelled; nothing written".into();
+                        }
+                        None => {}
+                    }
+                    return;
+                }
+                let f = &mut self.record_form;
+                field(ui, "objects (mm)", &mut f.objects);
+                ui.horizontal(|ui| {
+                    ui.add(egui::DragValue::new(&mut f.trials).range(1..=100))
+                        .on_hover_text("Grasps of each object");
+                    ui.label("trials");
+                    ui.add(egui::DragValue::new(&mut f.samples).range(1..=10_000))
+                        .on_hover_text("Samples kept per grasp");
+                    ui.label("samples");
+                });
+                ui.horizontal(|ui| {
+                    ui.add(egui::DragValue::new(&mut f.steady_frames).range(2..=100_000))
+                        .on_hover_text("Frames the readings must hold still before a capture");
+                    ui.label("still frames within");
+                    ui.add(egui::DragValue::new(&mut f.steady_counts).range(0.5..=255.0))
+                        .on_hover_text("Largest spread of any sensor over those frames, counts");
+                    ui.label("counts");
+                });
+                field(ui, "session file", &mut f.out);
+                if ui
+                    .add_enabled(self.live.is_some(), egui::Button::new("start recording"))
+                    .on_hover_text("Guide the operator through the objects; the session is written at the end and calibrated")
+                    .on_disabled_hover_text("Listen on a live input first")
+                    .clicked()
+                {
+                    self.start_recording();
+                }
+            });
+    }
+
     /// Per grasp of the session: the chart and the table, of the candidate
     /// against the applied map while one waits for accept, else of the applied
     /// map (so they stay after accept). A row click shows that grasp.
@@ -699,6 +805,75 @@ impl ViewerApp {
             });
         if let Some(k) = jump {
             self.jump_to_grasp(k);
+        }
+    }
+
+    /// The object of the live pictures: the one being recorded, else the
+    /// slider's.
+    fn live_object_mm(&self) -> f64 {
+        self.recording
+            .as_ref()
+            .and_then(|r| r.recorder.current())
+            .map_or(self.object_mm, |c| c.0)
+    }
+
+    /// Starts recording a session from the live input, by the panel's form.
+    pub fn start_recording(&mut self) {
+        if self.live.is_none() {
+            self.status = "recording needs a live input: listen on an address first".into();
+            return;
+        }
+        let out = PathBuf::from(self.record_form.out.trim());
+        match self
+            .record_form
+            .protocol()
+            .and_then(glovemap_core::record::Recorder::new)
+        {
+            Ok(recorder) => {
+                if let Some(l) = &self.live {
+                    // Only frames from now on.
+                    l.drain();
+                }
+                self.recording = Some(crate::recording::Recording {
+                    recorder,
+                    out,
+                    last: String::new(),
+                });
+                self.input = InputMode::Live;
+                self.status = "recording: follow the instructions under Record".into();
+            }
+            Err(e) => self.status = format!("cannot record: {e}"),
+        }
+    }
+
+    /// Every grasp is captured: the session is written whole, loaded and
+    /// calibrated (the result waits in the calibration panel for accept).
+    fn finish_recording(&mut self) {
+        let Some(rec) = self.recording.take() else {
+            return;
+        };
+        let text = rec.session_text();
+        let name = rec.out.display().to_string();
+        if let Err(e) = glovemap_core::files::write_atomic(&rec.out, text.as_bytes()) {
+            self.status = format!("recording: {e}");
+            return;
+        }
+        match Session::parse(&text, &name) {
+            Ok(s) => {
+                self.grasps = s.grasps();
+                self.session = s;
+                self.session_name = name.clone();
+                self.session_path = name.clone();
+                self.playback.grasp = 0;
+                self.playback.sample = 0;
+                self.refresh_errors();
+                self.status = format!(
+                    "recorded {} grasps to {name}; calibrating",
+                    self.grasps.len()
+                );
+                self.start_calibration();
+            }
+            Err(e) => self.status = format!("recorded {name}, but it does not read back: {e}"),
         }
     }
 
@@ -1109,6 +1284,15 @@ impl ViewerApp {
         }
         self.last_frame = Some(now);
         self.frames += 1;
+        // Every live frame goes to a recording (not only the newest).
+        if let Some(l) = &self.live {
+            let frames = l.drain();
+            if let Some(rec) = self.recording.as_mut() {
+                if rec.feed(frames.iter().map(|f| f.readings)) {
+                    self.finish_recording();
+                }
+            }
+        }
         self.poll_job();
         if let Ok(mut m) = self.screenshot_msg.lock() {
             if let Some(t) = m.take() {
@@ -1140,6 +1324,7 @@ impl ViewerApp {
             }
         }
         let busy = self.job.is_some()
+            || self.recording.is_some()
             || (self.input == InputMode::Playback && self.playback.playing)
             || self.input == InputMode::Live
             || self.plan.is_some()
@@ -1373,7 +1558,9 @@ impl ViewerApp {
                     ui.label(format!("{} frames, {} dropped", l.frames(), l.dropped()));
                 }
                 ui.label("Feed it with `glovemap stream --tee udp://127.0.0.1:9101 …` or `glovemap glove-feed --to udp://127.0.0.1:9101`, or read a glove directly: `serial:///dev/ttyUSB0`.");
-                ui.add(egui::Slider::new(&mut self.object_mm, 5.0..=100.0).text("object_mm"));
+                ui.add(egui::Slider::new(&mut self.object_mm, 5.0..=100.0).text("object_mm"))
+                    .on_hover_text("The object of the contact check while streaming");
+                self.record_ui(ui);
             }
         }
         ui.separator();

@@ -6,6 +6,7 @@
 mod app;
 pub mod history;
 mod live;
+pub mod recording;
 mod viewport;
 
 pub use app::{

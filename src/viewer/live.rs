@@ -14,9 +14,17 @@ use crate::ViewError;
 
 type Latest = Arc<Mutex<Option<(GloveFrame, Instant)>>>;
 
+/// Every frame since the last [`LiveInput::drain`], oldest first, at most
+/// [`QUEUE`] (older ones are dropped and counted).
+type Queue = Arc<Mutex<std::collections::VecDeque<GloveFrame>>>;
+
+/// Frames the queue holds between drains (40 s of a 100 Hz glove).
+pub const QUEUE: usize = 4096;
+
 /// A listening live input; dropping it stops the thread.
 pub struct LiveInput {
     latest: Latest,
+    queue: Queue,
     frames: Arc<AtomicU64>,
     dropped: Arc<AtomicU64>,
     stop: Arc<AtomicBool>,
@@ -42,6 +50,7 @@ impl LiveInput {
             .map_err(socket)?;
         let live = LiveInput::idle();
         let (l, f, d, s) = live.handles();
+        let q = live.queue.clone();
         std::thread::spawn(move || {
             let mut parser = FrameParser::new();
             let mut buf = vec![0u8; 65536];
@@ -52,6 +61,7 @@ impl LiveInput {
                     match parser.parse(line) {
                         Parsed::Frame(frame) => {
                             f.fetch_add(1, Ordering::Relaxed);
+                            enqueue(&q, frame);
                             if let Ok(mut g) = l.lock() {
                                 *g = Some((frame, Instant::now()));
                             }
@@ -73,6 +83,7 @@ impl LiveInput {
         let spec = glovemap_io::parse_serial("live input", addr)?;
         let live = LiveInput::idle();
         let (l, f, d, s) = live.handles();
+        let q = live.queue.clone();
         glovemap_io::serial::start(
             spec,
             Instant::now(),
@@ -82,6 +93,7 @@ impl LiveInput {
                 match e {
                     glovemap_io::SerialEvent::Frame(frame, _, at) => {
                         f.fetch_add(1, Ordering::Relaxed);
+                        enqueue(&q, frame);
                         if let Ok(mut g) = l.lock() {
                             *g = Some((frame, at));
                         }
@@ -102,6 +114,7 @@ impl LiveInput {
     fn idle() -> LiveInput {
         LiveInput {
             latest: Arc::new(Mutex::new(None)),
+            queue: Arc::new(Mutex::new(std::collections::VecDeque::new())),
             frames: Arc::new(AtomicU64::new(0)),
             dropped: Arc::new(AtomicU64::new(0)),
             stop: Arc::new(AtomicBool::new(false)),
@@ -124,6 +137,15 @@ impl LiveInput {
         g.as_ref().map(|(f, t)| (*f, t.elapsed().as_secs_f64()))
     }
 
+    /// Every valid frame since the last drain, oldest first (the recorder
+    /// needs them all, not only the newest the pictures show).
+    pub fn drain(&self) -> Vec<GloveFrame> {
+        self.queue
+            .lock()
+            .map(|mut q| q.drain(..).collect())
+            .unwrap_or_default()
+    }
+
     /// Valid frames received.
     pub fn frames(&self) -> u64 {
         self.frames.load(Ordering::Relaxed)
@@ -132,6 +154,15 @@ impl LiveInput {
     /// Bad frames dropped.
     pub fn dropped(&self) -> u64 {
         self.dropped.load(Ordering::Relaxed)
+    }
+}
+
+fn enqueue(q: &Queue, frame: GloveFrame) {
+    if let Ok(mut q) = q.lock() {
+        if q.len() >= QUEUE {
+            q.pop_front();
+        }
+        q.push_back(frame);
     }
 }
 
