@@ -665,11 +665,8 @@ fn the_time_plot_follows_a_playback_with_commanded_and_sent_joints() {
     assert!(h
         .query_by_label_contains("thumb joints commanded (dashed)")
         .is_some());
-    // Paused, nothing more is added.
-    h.state_mut().playback.playing = false;
-    h.run();
-    h.try_snapshot_options("viewer-timeplot", &snapshot_options())
-        .unwrap();
+    // Paused, nothing more is added. (No golden image: the samples depend on
+    // the wall clock.)
     h.state_mut().playback.playing = false;
     h.run();
     let n = h.state().history.samples.len();
