@@ -798,3 +798,36 @@ fn a_session_is_recorded_live_with_redo_and_skip_then_calibrated_and_saved() {
     assert!(cal.worst_error_mm < 10.0, "{}", cal.worst_error_mm);
     assert_eq!(cal.grasps.len(), 8);
 }
+
+#[test]
+fn the_layout_fits_a_1024_by_600_screen() {
+    let Some(_) = needs::adapter() else { return };
+    let rs = render_state();
+    let rs2 = rs.clone();
+    let mut h = Harness::builder()
+        .with_size([1024.0, 600.0])
+        .with_max_steps(20)
+        .renderer(egui_kittest::wgpu::WgpuTestRenderer::from_render_state(rs))
+        .build_ui_state(move |ui, app: &mut ViewerApp| app.ui(ui, Some(&rs2)), app());
+    h.run();
+    // Every top-bar control is inside the window, none cut off at its edge.
+    for label in [
+        "side by side (3)",
+        "Shadow (1)",
+        "human (2)",
+        "Fig. 5 cloud",
+        "Fig. 7 cloud (W)",
+        "mapped human (M)",
+        "time plot (T)",
+        "reset camera (R)",
+        "help (H)",
+    ] {
+        let r = h.get_by_label(label).rect();
+        assert!(
+            r.max.x <= 1024.0 && r.min.y >= 0.0 && r.max.y <= 600.0,
+            "{label} at {r:?} is cut off"
+        );
+    }
+    h.try_snapshot_options("viewer-1024x600", &snapshot_options())
+        .unwrap();
+}

@@ -20,7 +20,9 @@ use glovemap_core::hand::Hand;
 use glovemap_core::mapping::ThumbMap;
 use glovemap_core::pose::RobotHand;
 use glovemap_scene::figures::{self, ShadowLimits};
-use glovemap_scene::{Camera, Colormap, Frame, PointCloud, PointData, Scene, View, BACKGROUND};
+use glovemap_scene::{
+    Camera, Colormap, Frame, Legend, PointCloud, PointData, Scene, View, BACKGROUND,
+};
 
 /// Where the glove readings come from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -1095,6 +1097,38 @@ impl ViewerApp {
                 robot_scene.clouds.push(c.clone());
             }
         }
+        // What the clouds' colours mean, when any is shown.
+        let heights = self
+            .clouds
+            .as_ref()
+            .filter(|_| self.show_human_ws || self.show_shadow_ws)
+            .map(|(h, r)| {
+                let (a, b) = match (self.show_human_ws, self.show_shadow_ws) {
+                    (true, false) => (h.range.0, h.range.1),
+                    (false, true) => (r.range.0, r.range.1),
+                    _ => (h.range.0.min(r.range.0), h.range.1.max(r.range.1)),
+                };
+                (a, b)
+            });
+        let legend = (heights.is_some() || self.show_mapped_ws).then(|| Legend {
+            title: if heights.is_some() {
+                "tip height z\u{2080} (mm)".into()
+            } else {
+                "workspace".into()
+            },
+            min: heights.map_or(0.0, |h| h.0),
+            max: heights.map_or(1.0, |h| h.1),
+            colormap: if heights.is_some() {
+                Colormap::Viridis
+            } else {
+                Colormap::Solid(figures::MAPPED_ONLY)
+            },
+            entries: if self.show_mapped_ws {
+                vec![("mapped human workspace".into(), figures::MAPPED_ONLY)]
+            } else {
+                vec![]
+            },
+        });
         let mut hcam = self.camera;
         hcam.target = self.human_target;
         let hv = |rect| View {
@@ -1142,7 +1176,7 @@ impl ViewerApp {
         Frame {
             views,
             title: None,
-            legend: None,
+            legend,
             background: BACKGROUND,
         }
     }
@@ -1411,29 +1445,46 @@ impl ViewerApp {
     }
 
     fn top_bar_ui(&mut self, ui: &mut egui::Ui) {
-        ui.horizontal(|ui| {
+        // Wraps onto a second line in a narrow window (1024 px) instead of
+        // cutting its last controls off.
+        ui.horizontal_wrapped(|ui| {
             ui.strong("glovemap view");
             ui.separator();
             ui.label("layout:");
-            ui.selectable_value(&mut self.layout, Layout::SideBySide, "side by side (3)");
-            ui.selectable_value(&mut self.layout, Layout::Shadow, "Shadow (1)");
-            ui.selectable_value(&mut self.layout, Layout::Human, "human (2)");
+            ui.selectable_value(&mut self.layout, Layout::SideBySide, "side by side (3)")
+                .on_hover_text("The human hand and the robot side by side, cameras linked");
+            ui.selectable_value(&mut self.layout, Layout::Shadow, "Shadow (1)")
+                .on_hover_text("The robot hand alone");
+            ui.selectable_value(&mut self.layout, Layout::Human, "human (2)")
+                .on_hover_text("The human hand alone, as the glove profile reads it");
             ui.add_enabled_ui(self.compare.is_some(), |ui| {
                 ui.selectable_value(&mut self.layout, Layout::CompareAB, "A | B (4)")
                     .on_disabled_hover_text("load a calibration B in the calibration panel");
             });
             ui.separator();
-            ui.checkbox(&mut self.show_human_ws, "Fig. 5 cloud");
-            ui.checkbox(&mut self.show_shadow_ws, "Fig. 7 cloud (W)");
-            ui.checkbox(&mut self.show_mapped_ws, "mapped human (M)");
-            ui.checkbox(&mut self.msaa, "MSAA");
+            ui.checkbox(&mut self.show_human_ws, "Fig. 5 cloud")
+                .on_hover_text("The human thumb's tip workspace (paper Fig. 5), coloured by height");
+            ui.checkbox(&mut self.show_shadow_ws, "Fig. 7 cloud (W)")
+                .on_hover_text("The robot thumb's tip workspace (paper Fig. 7), coloured by height");
+            ui.checkbox(&mut self.show_mapped_ws, "mapped human (M)")
+                .on_hover_text("The human workspace carried through the applied map onto the robot (orange)");
+            ui.checkbox(&mut self.msaa, "MSAA")
+                .on_hover_text("4x multisampling of the 3D view (costly on a software rasterizer)");
             ui.checkbox(&mut self.show_plot, "time plot (T)")
                 .on_hover_text("The last seconds of the stream or playback: joints commanded and sent, tip distance, normals");
             ui.separator();
-            if ui.button("reset camera (R)").clicked() {
+            if ui
+                .button("reset camera (R)")
+                .on_hover_text("Frame both hands again (double-click the view does too)")
+                .clicked()
+            {
                 self.reset_camera();
             }
-            if ui.button("help (H)").clicked() {
+            if ui
+                .button("help (H)")
+                .on_hover_text("Keys and mouse")
+                .clicked()
+            {
                 self.show_help = !self.show_help;
             }
         });
@@ -1486,12 +1537,24 @@ impl ViewerApp {
         ui.separator();
         match self.input {
             InputMode::Sliders => {
+                // Beside each raw count, the angle the profile reads from it.
+                let s = self.sliders;
+                let ta = self.profile.thumb_angles(&[s[0], s[1], s[2], s[3]]);
+                let ia = self.profile.index_angles(&[s[4], s[5], s[6], s[7]]);
                 for (k, name) in SENSORS.iter().enumerate() {
-                    ui.add(
-                        egui::Slider::new(&mut self.sliders[k], 0.0..=255.0)
-                            .text(*name)
-                            .step_by(1.0),
-                    );
+                    let angle = if k < 4 { ta[k] } else { ia[k - 4] };
+                    ui.horizontal(|ui| {
+                        ui.add(
+                            egui::Slider::new(&mut self.sliders[k], 0.0..=255.0)
+                                .text(*name)
+                                .step_by(1.0),
+                        )
+                        .on_hover_text("Raw sensor counts (0-255), as the glove sends them");
+                        ui.label(format!("{:.1}°", angle.to_degrees()))
+                            .on_hover_text(
+                                "The human joint angle the glove profile reads from these counts",
+                            );
+                    });
                 }
                 ui.add(egui::Slider::new(&mut self.object_mm, 5.0..=100.0).text("object_mm"));
                 if ui.button("sliders from the current grasp").clicked() {

@@ -165,9 +165,81 @@ pub fn interact(
     changed
 }
 
+/// The frame's legend at the viewport's bottom right: the colour bar with its
+/// range, then the solid entries.
+fn legend(painter: &egui::Painter, rect: egui::Rect, l: &glovemap_scene::Legend) {
+    let font = egui::FontId::proportional(12.0);
+    let ink = egui::Color32::from_gray(30);
+    let bar = !matches!(l.colormap, glovemap_scene::Colormap::Solid(_));
+    let rows = 1 + usize::from(bar) + l.entries.len();
+    let size = egui::vec2(210.0, rows as f32 * 18.0 + 8.0);
+    let r = egui::Rect::from_min_size(rect.max - size - egui::vec2(6.0, 6.0), size);
+    painter.rect_filled(r, 3.0, egui::Color32::from_white_alpha(215));
+    let mut y = r.min.y + 4.0;
+    painter.text(
+        egui::pos2(r.min.x + 6.0, y),
+        egui::Align2::LEFT_TOP,
+        &l.title,
+        font.clone(),
+        ink,
+    );
+    y += 18.0;
+    if bar {
+        let (x0, x1) = (r.min.x + 40.0, r.max.x - 40.0);
+        let n = 32;
+        for k in 0..n {
+            let t = k as f64 / (n - 1) as f64;
+            let [cr, cg, cb] = l.colormap.sample(t).rgb_bytes();
+            let xa = x0 + (x1 - x0) * k as f32 / n as f32;
+            painter.rect_filled(
+                egui::Rect::from_min_max(
+                    egui::pos2(xa, y + 2.0),
+                    egui::pos2(xa + (x1 - x0) / n as f32 + 0.5, y + 12.0),
+                ),
+                0.0,
+                egui::Color32::from_rgb(cr, cg, cb),
+            );
+        }
+        painter.text(
+            egui::pos2(x0 - 4.0, y + 7.0),
+            egui::Align2::RIGHT_CENTER,
+            format!("{:.0}", l.min),
+            font.clone(),
+            ink,
+        );
+        painter.text(
+            egui::pos2(x1 + 4.0, y + 7.0),
+            egui::Align2::LEFT_CENTER,
+            format!("{:.0}", l.max),
+            font.clone(),
+            ink,
+        );
+        y += 18.0;
+    }
+    for (name, c) in &l.entries {
+        let [cr, cg, cb] = c.rgb_bytes();
+        painter.rect_filled(
+            egui::Rect::from_min_size(egui::pos2(r.min.x + 6.0, y + 3.0), egui::vec2(10.0, 10.0)),
+            0.0,
+            egui::Color32::from_rgb(cr, cg, cb),
+        );
+        painter.text(
+            egui::pos2(r.min.x + 22.0, y),
+            egui::Align2::LEFT_TOP,
+            name,
+            font.clone(),
+            ink,
+        );
+        y += 18.0;
+    }
+}
+
 /// Draws the frame's captions, labels and markers' names with egui over the
 /// viewport image at `rect`.
 pub fn overlay(painter: &egui::Painter, rect: egui::Rect, frame: &Frame) {
+    if let Some(l) = &frame.legend {
+        legend(painter, rect, l);
+    }
     let font = egui::FontId::proportional(13.0);
     for v in &frame.views {
         let [fx, fy, fw, fh] = v.rect;
