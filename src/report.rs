@@ -19,6 +19,15 @@ pub struct Figure {
     pub caption: String,
     /// PNG bytes.
     pub png: Vec<u8>,
+    /// The same chart as SVG, for papers (charts only; renders have none).
+    pub svg: Option<String>,
+}
+
+impl Figure {
+    /// The SVG's file name beside the PNG (`table3-distance.svg`).
+    pub fn svg_file(&self) -> String {
+        self.file.trim_end_matches(".png").to_string() + ".svg"
+    }
 }
 
 /// A report figure that could not be made.
@@ -145,18 +154,21 @@ pub fn study_charts(study: &Study) -> Result<Vec<Figure>, ReportError> {
     Ok(vec![
         Figure {
             file: "table3-distance.png",
-            caption: "Robot fingertip distance per test object, mean ± std over subjects and trials; dashes mark the object length.".into(),
-            png: png("table3-distance.png", &c1)?,
+            caption: "Robot fingertip distance per test object, mean ± std over subjects and trials; dashes mark the object length. As vectors for print: `table3-distance.svg`.".into(),
+            png: png("table3-distance.png", &c1.to_canvas())?,
+            svg: Some(c1.to_svg()),
         },
         Figure {
             file: "table3-angle.png",
-            caption: "Angle between the robot's pad normals per test object; dashes mark 150° and the 120° cone limit.".into(),
-            png: png("table3-angle.png", &c2)?,
+            caption: "Angle between the robot's pad normals per test object; dashes mark 150° and the 120° cone limit. As vectors for print: `table3-angle.svg`.".into(),
+            png: png("table3-angle.png", &c2.to_canvas())?,
+            svg: Some(c2.to_svg()),
         },
         Figure {
             file: "calibration-errors.png",
-            caption: "Distance error Δd of each calibration grasp, mean ± std over subjects.".into(),
-            png: png("calibration-errors.png", &c3)?,
+            caption: "Distance error Δd of each calibration grasp, mean ± std over subjects (log scale). As vectors for print: `calibration-errors.svg`.".into(),
+            png: png("calibration-errors.png", &c3.to_canvas())?,
+            svg: Some(c3.to_svg()),
         },
     ])
 }
@@ -196,6 +208,7 @@ pub fn workspace_figures(samples: usize) -> Result<Vec<Figure>, ReportError> {
             file,
             caption: format!("{caption} Rendered on {adapter}."),
             png: png(file, &img)?,
+            svg: None,
         });
     }
     Ok(out)

@@ -439,6 +439,9 @@ fn reproduce(a: ReproduceArgs) -> Result<()> {
         vec![(a.out.join("report.md"), report.markdown.as_bytes())];
     for f in &report.figures {
         files.push((a.out.join(f.file), &f.png));
+        if let Some(svg) = &f.svg {
+            files.push((a.out.join(f.svg_file()), svg.as_bytes()));
+        }
     }
     for (path, bytes) in &files {
         glovemap::files::write_atomic(path, bytes)?;

@@ -242,6 +242,281 @@ impl Canvas {
     }
 }
 
+/// One drawing operation of a chart, in pixels of its canvas.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Op {
+    /// A filled rectangle between two corners (inclusive).
+    Rect {
+        /// Corners.
+        x0: i64,
+        /// Corners.
+        y0: i64,
+        /// Corners.
+        x1: i64,
+        /// Corners.
+        y1: i64,
+        /// Fill.
+        color: Rgb,
+    },
+    /// A line `width` px wide, dashed when `dash` > 0.
+    Line {
+        /// Start.
+        x0: f64,
+        /// Start.
+        y0: f64,
+        /// End.
+        x1: f64,
+        /// End.
+        y1: f64,
+        /// Width, px.
+        width: i64,
+        /// Colour.
+        color: Rgb,
+        /// Dash length, px (0: solid).
+        dash: usize,
+    },
+    /// One line of text, its box's top-left at (x, y); vertical: rotated a
+    /// quarter turn anticlockwise, its box's bottom-left at (x, y).
+    Text {
+        /// Where.
+        x: i64,
+        /// Where.
+        y: i64,
+        /// The text.
+        text: String,
+        /// Size, px (ascent to descent).
+        size: f64,
+        /// Colour.
+        color: Rgb,
+        /// Reads bottom to top.
+        vertical: bool,
+    },
+}
+
+/// A chart as a list of drawing operations: rasterised to a [`Canvas`] (PNG)
+/// or written as SVG for papers, the same picture either way.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Drawing {
+    /// Width, px.
+    pub width: usize,
+    /// Height, px.
+    pub height: usize,
+    /// The operations, in drawing order on a white ground.
+    pub ops: Vec<Op>,
+}
+
+fn svg_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+fn svg_color(c: Rgb) -> String {
+    format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2])
+}
+
+impl Drawing {
+    /// An empty white drawing.
+    pub fn new(width: usize, height: usize) -> Drawing {
+        Drawing {
+            width,
+            height,
+            ops: Vec::new(),
+        }
+    }
+
+    /// A filled rectangle (see [`Canvas::rect`]).
+    pub fn rect(&mut self, x0: i64, y0: i64, x1: i64, y1: i64, color: Rgb) {
+        self.ops.push(Op::Rect {
+            x0,
+            y0,
+            x1,
+            y1,
+            color,
+        });
+    }
+
+    /// A line (see [`Canvas::line`]).
+    #[allow(clippy::too_many_arguments)]
+    pub fn line(
+        &mut self,
+        x0: f64,
+        y0: f64,
+        x1: f64,
+        y1: f64,
+        width: i64,
+        color: Rgb,
+        dash: usize,
+    ) {
+        self.ops.push(Op::Line {
+            x0,
+            y0,
+            x1,
+            y1,
+            width,
+            color,
+            dash,
+        });
+    }
+
+    /// Text (see [`Canvas::text`]).
+    pub fn text(&mut self, x: i64, y: i64, s: &str, size: f64, color: Rgb) {
+        self.ops.push(Op::Text {
+            x,
+            y,
+            text: s.into(),
+            size,
+            color,
+            vertical: false,
+        });
+    }
+
+    /// Vertical text (see [`Canvas::text_vertical`]).
+    pub fn text_vertical(&mut self, x: i64, y: i64, s: &str, size: f64, color: Rgb) {
+        self.ops.push(Op::Text {
+            x,
+            y,
+            text: s.into(),
+            size,
+            color,
+            vertical: true,
+        });
+    }
+
+    /// The drawing rasterised.
+    pub fn to_canvas(&self) -> Canvas {
+        let mut c = Canvas::new(self.width, self.height);
+        for op in &self.ops {
+            match op {
+                Op::Rect {
+                    x0,
+                    y0,
+                    x1,
+                    y1,
+                    color,
+                } => c.rect(*x0, *y0, *x1, *y1, *color),
+                Op::Line {
+                    x0,
+                    y0,
+                    x1,
+                    y1,
+                    width,
+                    color,
+                    dash,
+                } => c.line(*x0, *y0, *x1, *y1, *width, *color, *dash),
+                Op::Text {
+                    x,
+                    y,
+                    text,
+                    size,
+                    color,
+                    vertical,
+                } => {
+                    if *vertical {
+                        c.text_vertical(*x, *y, text, *size, *color);
+                    } else {
+                        c.text(*x, *y, text, *size, *color);
+                    }
+                }
+            }
+        }
+        c
+    }
+
+    /// The drawing as an SVG document: shapes as vectors, text as text in
+    /// the same typeface (Ubuntu, sans-serif as a fallback), at the same
+    /// places as in the PNG.
+    pub fn to_svg(&self) -> String {
+        use std::fmt::Write as _;
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\">",
+            w = self.width,
+            h = self.height
+        );
+        let _ = writeln!(s, "<rect width=\"100%\" height=\"100%\" fill=\"#ffffff\"/>");
+        for op in &self.ops {
+            match op {
+                Op::Rect {
+                    x0,
+                    y0,
+                    x1,
+                    y1,
+                    color,
+                } => {
+                    let _ = writeln!(
+                        s,
+                        "<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"{}\"/>",
+                        x0.min(x1),
+                        y0.min(y1),
+                        (x1 - x0).abs() + 1,
+                        (y1 - y0).abs() + 1,
+                        svg_color(*color)
+                    );
+                }
+                Op::Line {
+                    x0,
+                    y0,
+                    x1,
+                    y1,
+                    width,
+                    color,
+                    dash,
+                } => {
+                    let dash = if *dash > 0 {
+                        format!(" stroke-dasharray=\"{dash} {dash}\"")
+                    } else {
+                        String::new()
+                    };
+                    let _ = writeln!(
+                        s,
+                        "<line x1=\"{x0:.1}\" y1=\"{y0:.1}\" x2=\"{x1:.1}\" y2=\"{y1:.1}\" stroke=\"{}\" stroke-width=\"{width}\"{dash}/>",
+                        svg_color(*color)
+                    );
+                }
+                Op::Text {
+                    x,
+                    y,
+                    text,
+                    size,
+                    color,
+                    vertical,
+                } => {
+                    let f = font().as_scaled(PxScale::from(size.max(1.0) as f32));
+                    let ascent = f.ascent() as f64;
+                    // SVG's font-size is the em; our size is ascent to descent.
+                    let em = *size * font().units_per_em().unwrap_or(1000.0) as f64
+                        / (font().ascent_unscaled() - font().descent_unscaled()) as f64;
+                    let style = format!(
+                        "font-family=\"Ubuntu, sans-serif\" font-weight=\"300\" font-size=\"{em:.2}\" fill=\"{}\"",
+                        svg_color(*color)
+                    );
+                    if *vertical {
+                        let (bx, by) = (*x as f64 + ascent, *y as f64);
+                        let _ = writeln!(
+                            s,
+                            "<text transform=\"translate({bx:.1},{by:.1}) rotate(-90)\" {style}>{}</text>",
+                            svg_escape(text)
+                        );
+                    } else {
+                        let _ = writeln!(
+                            s,
+                            "<text x=\"{}\" y=\"{:.1}\" {style}>{}</text>",
+                            x,
+                            *y as f64 + ascent,
+                            svg_escape(text)
+                        );
+                    }
+                }
+            }
+        }
+        s.push_str("</svg>\n");
+        s
+    }
+}
+
 /// One series of a chart: a name, and per x position a mean and a spread.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Series {
@@ -383,7 +658,7 @@ fn log_ticks(l0: f64, l1: f64) -> Vec<(f64, String)> {
 }
 
 fn axes(
-    c: &mut Canvas,
+    c: &mut Drawing,
     title: &str,
     x_label: &str,
     y_label: &str,
@@ -437,7 +712,7 @@ fn axes(
     f
 }
 
-fn legend(c: &mut Canvas, f: &Frame, series: &[Series]) {
+fn legend(c: &mut Drawing, f: &Frame, series: &[Series]) {
     let mut x = f.left as i64 + 10;
     let y = f.top as i64 - 22;
     for (k, s) in series.iter().enumerate() {
@@ -485,8 +760,8 @@ pub fn bar_chart(
     reference: Option<&[f64]>,
     hlines: &[f64],
     y_floor_zero: bool,
-) -> Canvas {
-    let mut c = Canvas::new(900, 520);
+) -> Drawing {
+    let mut c = Drawing::new(900, 520);
     let mut extra: Vec<f64> = reference.map(|r| r.to_vec()).unwrap_or_default();
     extra.extend_from_slice(hlines);
     let (y0, y1) = range(series, &extra, y_floor_zero);
@@ -549,8 +824,8 @@ pub fn line_chart(
     xs: &[f64],
     series: &[Series],
     scale: YScale,
-) -> Canvas {
-    let mut c = Canvas::new(900, 520);
+) -> Drawing {
+    let mut c = Drawing::new(900, 520);
     // Per series and point: (centre, whisker low, whisker high) in axis units.
     // On a log axis every value is drawn by its log10; a whisker below the
     // axis's floor is clipped there.
@@ -653,7 +928,7 @@ mod tests {
             values: vec![(10.0, 0.0), (20.0, 0.0)],
             color: None,
         }];
-        let c = bar_chart(
+        let d = bar_chart(
             "T",
             "X",
             "Y",
@@ -663,6 +938,7 @@ mod tests {
             &[],
             true,
         );
+        let c = d.to_canvas();
         // Bar 2 is twice as tall as bar 1: count coloured pixels in each group's column.
         let f_bottom = c.height - 70;
         let col = |x: usize| {
@@ -740,7 +1016,7 @@ mod tests {
             values: vec![(2.0, 0.0), (20.0, 0.0), (200.0, 0.0)],
             color: None,
         }];
-        let c = line_chart("T", "X", "Y", &[1.0, 2.0, 3.0], &s, YScale::Log);
+        let c = line_chart("T", "X", "Y", &[1.0, 2.0, 3.0], &s, YScale::Log).to_canvas();
         // The three markers are equally spaced in height: find each marker's
         // centre row in its column.
         let f_bottom = c.height - 70;
@@ -764,6 +1040,54 @@ mod tests {
             ["1", "2", "5", "10", "20", "50", "100"]
         );
         assert_eq!(log_ticks(-1.0, 0.0)[0].1, "0.1");
+    }
+
+    #[test]
+    fn a_chart_as_svg_is_the_same_drawing_in_vectors() {
+        let s = vec![Series {
+            name: "a < b & c".into(),
+            values: vec![(10.0, 1.0), (20.0, 2.0)],
+            color: Some(PALETTE[1]),
+        }];
+        let d = bar_chart(
+            "Δd per grasp",
+            "Object",
+            "Δd (mm)",
+            &["1".into(), "2".into()],
+            &s,
+            None,
+            &[],
+            true,
+        );
+        let svg = d.to_svg();
+        assert!(svg.starts_with("<svg ") && svg.trim_end().ends_with("</svg>"));
+        let count = |needle: &str| svg.matches(needle).count();
+        let texts = d
+            .ops
+            .iter()
+            .filter(|o| matches!(o, Op::Text { .. }))
+            .count();
+        let rects = d
+            .ops
+            .iter()
+            .filter(|o| matches!(o, Op::Rect { .. }))
+            .count();
+        let lines = d
+            .ops
+            .iter()
+            .filter(|o| matches!(o, Op::Line { .. }))
+            .count();
+        assert_eq!(count("<text "), texts);
+        assert_eq!(count("<rect "), rects + 1, "and the white ground");
+        assert_eq!(count("<line "), lines);
+        // Text is escaped and kept as text; the series' colour is there.
+        assert!(svg.contains("a &lt; b &amp; c"));
+        assert!(svg.contains("Δd (mm)"));
+        assert!(svg.contains("#d55e00"));
+        assert!(svg.contains("rotate(-90)"), "the vertical axis label");
+        // The PNG of the same drawing has the bars.
+        let c = d.to_canvas();
+        assert!(c.pixels.chunks(4).filter(|p| p[..3] == PALETTE[1]).count() > 100);
     }
 
     #[test]
