@@ -3,15 +3,16 @@
 //! a ghost or a scale bar is where the numbers put it (not only a pixel diff
 //! against a golden, which `tests/render.rs` does).
 
+#[path = "common/bundled.rs"]
+mod bundled;
 #[path = "common/needs.rs"]
 #[allow(dead_code)]
 mod needs;
 
 use glam::DVec3;
 use glovemap::assets;
-use glovemap::calibrate::{self, Calibration, Metric, Options, Problem};
 use glovemap::contact::{ContactOptions, Outcome};
-use glovemap::glove::{Profile, Session};
+use glovemap::glove::Session;
 use glovemap::hand::Hand;
 use glovemap::pose::RobotHand;
 use glovemap::render::overlay::{callouts, px_per_mm, text_px};
@@ -21,16 +22,6 @@ use glovemap::scene::raster::{nice_ticks, Canvas};
 use glovemap::scene::{
     Camera, Color, Frame, Label, LabelStyle, Primitive, Role, Scene, View, BACKGROUND,
 };
-
-fn calibration() -> (Hand, Profile, Calibration, Session) {
-    let hand = Hand::load("shadow-e-2013").unwrap();
-    let profile = Profile::bundled().unwrap();
-    let (file, text) = assets::CALIBRATION_SESSION;
-    let session = Session::parse(text, file).unwrap();
-    let p = Problem::from_session(&hand, &profile, &session, file).unwrap();
-    let cal = calibrate::calibrate(&p, &profile, Metric::Minimax, &Options::default());
-    (hand, profile, cal, session)
-}
 
 /// A tick label's value ("−50" with a true minus).
 fn value(text: &str) -> Option<f64> {
@@ -133,7 +124,7 @@ fn workspace_figures_carry_mm_axes_where_the_grid_is() {
 
 #[test]
 fn the_pose_shows_both_hands_at_one_scale_with_the_object_and_the_depth() {
-    let (hand, profile, cal, _) = calibration();
+    let (hand, profile, cal, _) = bundled::calibration();
     let robot = RobotHand::new(&hand).unwrap();
     let (file, text) = assets::TEST_SESSION;
     let s = Session::parse(text, file).unwrap();
@@ -184,7 +175,7 @@ fn the_pose_shows_both_hands_at_one_scale_with_the_object_and_the_depth() {
 
 #[test]
 fn a_thumb_deeper_than_the_pads_give_is_crushing_in_the_caption() {
-    let (hand, profile, cal, session) = calibration();
+    let (hand, profile, cal, session) = bundled::calibration();
     let robot = RobotHand::new(&hand).unwrap();
     let mut crushing = 0;
     for g in session.grasps() {
@@ -229,7 +220,7 @@ fn a_thumb_deeper_than_the_pads_give_is_crushing_in_the_caption() {
 
 #[test]
 fn calibration_tiles_share_a_scale_ghost_the_target_and_frame_the_worst() {
-    let (hand, profile, cal, session) = calibration();
+    let (hand, profile, cal, session) = bundled::calibration();
     let robot = RobotHand::new(&hand).unwrap();
     let grasps = session.grasps();
     let f =
@@ -292,7 +283,7 @@ fn calibration_tiles_share_a_scale_ghost_the_target_and_frame_the_worst() {
 
 #[test]
 fn workspaces_show_no_human_only_class_and_say_what_is_reached() {
-    let (hand, profile, cal, _) = calibration();
+    let (hand, profile, cal, _) = bundled::calibration();
     let (f, o) = figures::workspaces(&hand, &cal.map, &profile, 20_000, 1).unwrap();
     let l = f.legend.as_ref().unwrap();
     assert_eq!(l.entries.len(), 2, "{:?}", l.entries);

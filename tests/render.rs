@@ -5,6 +5,8 @@
 //! Goldens live in tests/snapshots/; update them with
 //! `GLOVEMAP_UPDATE_SNAPSHOTS=1 cargo test --release --test render`.
 
+#[path = "common/bundled.rs"]
+mod bundled;
 #[path = "common/needs.rs"]
 mod needs;
 #[path = "common/snapshot.rs"]
@@ -14,9 +16,7 @@ mod snapshot;
 use std::path::PathBuf;
 
 use glovemap::assets;
-use glovemap::calibrate::{self, Calibration, Metric, Options, Problem};
-use glovemap::glove::{Profile, Session};
-use glovemap::hand::Hand;
+use glovemap::glove::Session;
 use glovemap::render::{Gpu, Renderer};
 use glovemap::scene::figures::{self, ShadowLimits};
 use glovemap::scene::raster::Canvas;
@@ -34,16 +34,6 @@ fn gpu() -> Option<Gpu> {
     needs::gpu()
 }
 
-fn calibration() -> (Hand, Profile, Calibration, Session) {
-    let hand = Hand::load("shadow-e-2013").unwrap();
-    let profile = Profile::bundled().unwrap();
-    let (file, text) = assets::CALIBRATION_SESSION;
-    let session = Session::parse(text, file).unwrap();
-    let p = Problem::from_session(&hand, &profile, &session, file).unwrap();
-    let cal = calibrate::calibrate(&p, &profile, Metric::Minimax, &Options::default());
-    (hand, profile, cal, session)
-}
-
 fn test_readings(object_mm: f64) -> [f64; 8] {
     let (file, text) = assets::TEST_SESSION;
     let s = Session::parse(text, file).unwrap();
@@ -56,7 +46,7 @@ fn test_readings(object_mm: f64) -> [f64; 8] {
 }
 
 fn frames() -> Vec<(&'static str, Frame)> {
-    let (hand, profile, cal, session) = calibration();
+    let (hand, profile, cal, session) = bundled::calibration();
     vec![
         (
             "human-workspace",
@@ -199,7 +189,7 @@ fn near(a: [u8; 3], b: [u8; 3], tol: u8) -> bool {
 
 #[test]
 fn the_thumb_tip_pixel_has_the_tip_colour_in_both_views() {
-    let (hand, profile, cal, _) = calibration();
+    let (hand, profile, cal, _) = bundled::calibration();
     let readings = test_readings(50.0);
     let mut frame = figures::pose(
         &glovemap::pose::RobotHand::new(&hand).unwrap(),
@@ -315,7 +305,7 @@ fn multisampling_renders_the_same_picture_smoother() {
         eprintln!("adapter offers no 4x MSAA for the target format: nothing to compare");
         return;
     }
-    let (hand, profile, cal, _) = calibration();
+    let (hand, profile, cal, _) = bundled::calibration();
     let f = figures::pose(
         &glovemap::pose::RobotHand::new(&hand).unwrap(),
         &profile,

@@ -249,13 +249,29 @@ fn xvfb_run() -> Option<PathBuf> {
     })
 }
 
+/// `glovemap ARGS` in a real window: under xvfb-run where it is installed,
+/// else on the display there is; None (skipped) with neither.
+fn in_a_window(args: &[&std::ffi::OsStr]) -> Option<std::process::Output> {
+    let bin = env!("CARGO_BIN_EXE_glovemap");
+    Some(match xvfb_run() {
+        Some(x) => std::process::Command::new(x)
+            .args(["-a", "-s", "-screen 0 1280x1024x24", bin])
+            .args(args)
+            .output()
+            .unwrap(),
+        None if std::env::var_os("DISPLAY").is_none() => {
+            return needs::skip("no display and no xvfb-run");
+        }
+        None => std::process::Command::new(bin).args(args).output().unwrap(),
+    })
+}
+
 #[test]
 fn the_window_benchmark_reports_frame_times_as_json() {
     if needs::adapter().is_none() {
         return;
     }
-    let bin = env!("CARGO_BIN_EXE_glovemap");
-    let args = [
+    let args: Vec<&std::ffi::OsStr> = [
         "view",
         "--bench-frames",
         "12",
@@ -263,18 +279,12 @@ fn the_window_benchmark_reports_frame_times_as_json() {
         "800",
         "--height",
         "500",
-    ];
-    let out = match xvfb_run() {
-        Some(x) => std::process::Command::new(x)
-            .args(["-a", "-s", "-screen 0 1280x1024x24", bin])
-            .args(args)
-            .output()
-            .unwrap(),
-        None if std::env::var_os("DISPLAY").is_none() => {
-            needs::skip::<()>("no display and no xvfb-run");
-            return;
-        }
-        None => std::process::Command::new(bin).args(args).output().unwrap(),
+    ]
+    .iter()
+    .map(std::ffi::OsStr::new)
+    .collect();
+    let Some(out) = in_a_window(&args) else {
+        return;
     };
     assert!(
         out.status.success(),
@@ -307,8 +317,7 @@ fn the_real_window_under_xvfb_saves_a_screenshot_of_the_hands() {
     }
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("window.png");
-    let bin = env!("CARGO_BIN_EXE_glovemap");
-    let args = [
+    let mut args: Vec<&std::ffi::OsStr> = [
         "view",
         "--frames",
         "5",
@@ -317,23 +326,13 @@ fn the_real_window_under_xvfb_saves_a_screenshot_of_the_hands() {
         "--height",
         "560",
         "--screenshot",
-    ];
-    let status = match xvfb_run() {
-        Some(x) => std::process::Command::new(x)
-            .args(["-a", "-s", "-screen 0 1280x1024x24", bin])
-            .args(args)
-            .arg(&out)
-            .output()
-            .unwrap(),
-        None if std::env::var_os("DISPLAY").is_none() => {
-            needs::skip::<()>("no display and no xvfb-run");
-            return;
-        }
-        None => std::process::Command::new(bin)
-            .args(args)
-            .arg(&out)
-            .output()
-            .unwrap(),
+    ]
+    .iter()
+    .map(std::ffi::OsStr::new)
+    .collect();
+    args.push(out.as_os_str());
+    let Some(status) = in_a_window(&args) else {
+        return;
     };
     assert!(
         status.status.success(),
@@ -752,7 +751,20 @@ fn a_session_is_recorded_live_with_redo_and_skip_then_calibrated_and_saved() {
     h.get_by_label("redo last").click();
     h.run_steps(2);
     assert_eq!(captured(h.state()), 0);
+    let waiting_for = |a: &ViewerApp| {
+        a.recording
+            .as_ref()
+            .and_then(|r| r.recorder.current())
+            .map(|c| c.0)
+    };
     for (k, g) in grasps.iter().enumerate() {
+        // The recorder has taken every frame sent so far: it waits for this
+        // object (else the next pinch could be read as letting go).
+        let object = g.object_mm;
+        wait_for(&mut h, "the next object", &|a| {
+            waiting_for(a) == Some(object)
+        });
+        h.run_steps(2);
         if k == 4 {
             // The 50 mm object is not at hand: skipped.
             assert!(h
@@ -767,10 +779,8 @@ fn a_session_is_recorded_live_with_redo_and_skip_then_calibrated_and_saved() {
         wait_for(&mut h, "a capture", &|a| {
             captured(a) >= want || a.recording.is_none()
         });
-        // The live pictures show the object being recorded.
-        if h.state().recording.is_some() {
+        if h.state().recording.is_some() && k + 1 < grasps.len() {
             send(&release(&g.readings()), 3);
-            h.run_steps(3);
         }
     }
     wait_for(&mut h, "the end of the recording", &|a| {

@@ -89,76 +89,70 @@ pub fn plot_ui(ui: &mut egui::Ui, history: &History, names: &[String]) {
     let rel = |s: &Sample| s.t - now;
     let height = 170.0;
     let width = (ui.available_width() / 2.0 - 8.0).max(150.0);
+    let plot = |id: &str, y_label: &str| {
+        Plot::new(id)
+            .width(width)
+            .height(height)
+            .legend(Legend::default().position(Corner::LeftTop))
+            .include_x(-HISTORY_S)
+            .include_x(0.0)
+            .x_axis_label("s")
+            .y_axis_label(y_label)
+    };
     ui.horizontal(|ui| {
-        Plot::new("joints")
-            .width(width)
-            .height(height)
-            .legend(Legend::default().position(Corner::LeftTop))
-            .include_x(-HISTORY_S)
-            .include_x(0.0)
-            .x_axis_label("s")
-            .y_axis_label("thumb joints (°)")
-            .show(ui, |p| {
-                for (k, name) in names.iter().enumerate().take(5) {
-                    let color = JOINT_COLORS[k % JOINT_COLORS.len()];
-                    let pts = |f: &dyn Fn(&Sample) -> f64| -> PlotPoints {
-                        history
-                            .samples
-                            .iter()
-                            .map(|s| [rel(s), f(s).to_degrees()])
-                            .collect()
-                    };
-                    p.line(
-                        // One legend entry a joint: commanded (dashed) and
-                        // sent (solid) share its name.
-                        Line::new(
-                            name.clone(),
-                            pts(&|s| s.commanded.get(k).copied().unwrap_or(f64::NAN)),
-                        )
-                        .color(color)
-                        .style(LineStyle::dashed_dense()),
-                    );
-                    p.line(
-                        Line::new(
-                            name.clone(),
-                            pts(&|s| s.clamped.get(k).copied().unwrap_or(f64::NAN)),
-                        )
-                        .color(color)
-                        .width(2.0),
-                    );
-                }
-                p.vline(VLine::new("now", 0.0).color(egui::Color32::GRAY));
-            });
-        Plot::new("contact")
-            .width(width)
-            .height(height)
-            .legend(Legend::default().position(Corner::LeftTop))
-            .include_x(-HISTORY_S)
-            .include_x(0.0)
-            .x_axis_label("s")
-            .y_axis_label("mm, °")
-            .show(ui, |p| {
-                let series = |f: &dyn Fn(&Sample) -> f64| -> PlotPoints {
-                    history.samples.iter().map(|s| [rel(s), f(s)]).collect()
+        plot("joints", "thumb joints (°)").show(ui, |p| {
+            for (k, name) in names.iter().enumerate().take(5) {
+                let color = JOINT_COLORS[k % JOINT_COLORS.len()];
+                let pts = |f: &dyn Fn(&Sample) -> f64| -> PlotPoints {
+                    history
+                        .samples
+                        .iter()
+                        .map(|s| [rel(s), f(s).to_degrees()])
+                        .collect()
                 };
                 p.line(
-                    Line::new("tip distance (mm)", series(&|s| s.distance_mm))
-                        .color(JOINT_COLORS[0])
-                        .width(2.0),
+                    // One legend entry a joint: commanded (dashed) and
+                    // sent (solid) share its name.
+                    Line::new(
+                        name.clone(),
+                        pts(&|s| s.commanded.get(k).copied().unwrap_or(f64::NAN)),
+                    )
+                    .color(color)
+                    .style(LineStyle::dashed_dense()),
                 );
                 p.line(
-                    Line::new("object (mm)", series(&|s| s.object_mm))
-                        .color(JOINT_COLORS[0])
-                        .style(LineStyle::dashed_dense()),
+                    Line::new(
+                        name.clone(),
+                        pts(&|s| s.clamped.get(k).copied().unwrap_or(f64::NAN)),
+                    )
+                    .color(color)
+                    .width(2.0),
                 );
-                p.line(
-                    Line::new("normals (°)", series(&|s| s.normal_deg))
-                        .color(JOINT_COLORS[1])
-                        .width(2.0),
-                );
-                p.hline(HLine::new("cone 120°", 120.0).color(egui::Color32::from_rgb(200, 40, 40)));
-                p.vline(VLine::new("now", 0.0).color(egui::Color32::GRAY));
-            });
+            }
+            p.vline(VLine::new("now", 0.0).color(egui::Color32::GRAY));
+        });
+        plot("contact", "mm, °").show(ui, |p| {
+            let series = |f: &dyn Fn(&Sample) -> f64| -> PlotPoints {
+                history.samples.iter().map(|s| [rel(s), f(s)]).collect()
+            };
+            p.line(
+                Line::new("tip distance (mm)", series(&|s| s.distance_mm))
+                    .color(JOINT_COLORS[0])
+                    .width(2.0),
+            );
+            p.line(
+                Line::new("object (mm)", series(&|s| s.object_mm))
+                    .color(JOINT_COLORS[0])
+                    .style(LineStyle::dashed_dense()),
+            );
+            p.line(
+                Line::new("normals (°)", series(&|s| s.normal_deg))
+                    .color(JOINT_COLORS[1])
+                    .width(2.0),
+            );
+            p.hline(HLine::new("cone 120°", 120.0).color(egui::Color32::from_rgb(200, 40, 40)));
+            p.vline(VLine::new("now", 0.0).color(egui::Color32::GRAY));
+        });
     });
 }
 
