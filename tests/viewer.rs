@@ -718,10 +718,17 @@ fn a_session_is_recorded_live_with_redo_and_skip_then_calibrated_and_saved() {
     };
     let out = dir.path().join("recorded.csv");
     {
+        // First into a folder that does not exist: the write fails at the end,
+        // and nothing captured is lost.
         let f = &mut h.state_mut().record_form;
         f.samples = 5;
         f.steady_frames = 5;
-        f.out = out.to_str().unwrap().into();
+        f.out = dir
+            .path()
+            .join("missing/recorded.csv")
+            .to_str()
+            .unwrap()
+            .into();
     }
     h.state_mut().input = glovemap::viewer::InputMode::Live;
     h.run_steps(2);
@@ -784,8 +791,21 @@ fn a_session_is_recorded_live_with_redo_and_skip_then_calibrated_and_saved() {
         }
     }
     wait_for(&mut h, "the end of the recording", &|a| {
-        a.recording.is_none()
+        a.recording.as_ref().is_some_and(|r| r.write_failed)
     });
+    h.run_steps(2);
+    assert!(h
+        .query_by_label_contains("could not write the session")
+        .is_some());
+    assert!(!dir.path().join("missing").exists());
+    assert!(h
+        .query_by_role_and_label(egui::accesskit::Role::TextInput, "write to")
+        .is_some());
+    h.state_mut().recording.as_mut().unwrap().out = out.clone();
+    h.run_steps(1);
+    h.get_by_label("write session").click();
+    h.run_steps(2);
+    assert!(h.state().recording.is_none(), "{}", h.state().status);
     // Written whole, read back: eight grasps (50 mm skipped), the redone
     // first one with the true pinch, not the bad one.
     let s = glovemap::glove::Session::from_file(&out).unwrap();

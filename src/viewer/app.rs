@@ -672,6 +672,33 @@ impl ViewerApp {
         egui::CollapsingHeader::new("Record a session")
             .default_open(true)
             .show(ui, |ui| {
+                if self.recording.as_ref().is_some_and(|r| r.write_failed) {
+                    let mut write = false;
+                    let mut cancel = false;
+                    if let Some(rec) = self.recording.as_mut() {
+                        ui.colored_label(egui::Color32::from_rgb(200, 60, 0), &rec.last);
+                        let mut path = rec.out.display().to_string();
+                        field(ui, "write to", &mut path);
+                        rec.out = PathBuf::from(path.trim());
+                        ui.horizontal(|ui| {
+                            write = ui
+                                .button("write session")
+                                .on_hover_text("Write the recorded grasps to this file, then calibrate")
+                                .clicked();
+                            cancel = ui
+                                .button("cancel")
+                                .on_hover_text("Stop recording; nothing is written")
+                                .clicked();
+                        });
+                    }
+                    if write {
+                        self.finish_recording();
+                    } else if cancel {
+                        self.recording = None;
+                        self.status = "recording cancelled; nothing written".into();
+                    }
+                    return;
+                }
                 if let Some(rec) = &self.recording {
                     let (done, total) = (
                         rec.recorder.captured(),
@@ -840,6 +867,7 @@ impl ViewerApp {
                     recorder,
                     out,
                     last: String::new(),
+                    write_failed: false,
                 });
                 self.input = InputMode::Live;
                 self.status = "recording: follow the instructions under Record".into();
@@ -857,7 +885,13 @@ impl ViewerApp {
         let text = rec.session_text();
         let name = rec.out.display().to_string();
         if let Err(e) = glovemap_core::files::write_atomic(&rec.out, text.as_bytes()) {
+            // Keep what was captured: the operator gives another file.
             self.status = format!("recording: {e}");
+            self.recording = Some(crate::recording::Recording {
+                last: format!("could not write the session: {e}"),
+                write_failed: true,
+                ..rec
+            });
             return;
         }
         match Session::parse(&text, &name) {
@@ -1322,7 +1356,7 @@ impl ViewerApp {
         if let Some(l) = &self.live {
             let frames = l.drain();
             if let Some(rec) = self.recording.as_mut() {
-                if rec.feed(frames.iter().map(|f| f.readings)) {
+                if !rec.write_failed && rec.feed(frames.iter().map(|f| f.readings)) {
                     self.finish_recording();
                 }
             }

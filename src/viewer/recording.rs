@@ -82,6 +82,9 @@ pub struct Recording {
     pub out: PathBuf,
     /// The last thing that happened, for the panel.
     pub last: String,
+    /// The session could not be written there: the recording is kept until
+    /// it is written elsewhere or cancelled (nothing captured is lost).
+    pub write_failed: bool,
 }
 
 impl Recording {
