@@ -861,3 +861,46 @@ fn the_layout_fits_a_1024_by_600_screen() {
     h.try_snapshot_options("viewer-1024x600", &snapshot_options())
         .unwrap();
 }
+
+#[test]
+fn robot_joints_set_directly_pose_the_robot_without_the_map() {
+    let Some(mut h) = harness(app()) else { return };
+    h.run();
+    let from_map = h.state().robot.as_ref().unwrap().pose.clone();
+    h.get_by_label("robot joints").click();
+    h.run();
+    assert_eq!(h.state().input, glovemap::viewer::InputMode::Robot);
+    let hand = glovemap::hand::Hand::load("shadow-e-2013").unwrap();
+    let robot = glovemap::pose::RobotHand::new(&hand).unwrap();
+    let rows = glovemap::viewer::robot_joint_rows(&robot, &from_map);
+    // The sliders start at the pose shown before.
+    let joints = h.state().robot_joints.clone().unwrap();
+    for (r, j) in rows.iter().zip(&joints) {
+        assert!((r.value - j).abs() < 1e-9, "{}", r.name);
+    }
+    // THJ4 to 30°: the robot follows, whatever the map says.
+    let k = rows.iter().position(|r| r.name == "THJ4").unwrap();
+    h.state_mut().robot_joints.as_mut().unwrap()[k] = 30f64.to_radians();
+    h.run();
+    let pose = h.state().robot.as_ref().unwrap().pose.clone();
+    let now = glovemap::viewer::robot_joint_rows(&robot, &pose);
+    assert!((now[k].value - 30f64.to_radians()).abs() < 1e-9);
+    for (j, (a, b)) in rows.iter().zip(&now).enumerate() {
+        if j != k {
+            assert!((a.value - b.value).abs() < 1e-9, "{} moved", a.name);
+        }
+    }
+    assert!(h.state().robot.as_ref().unwrap().report.object_mm > 0.0);
+    assert!(
+        h.query_by_label_contains("30.0").is_some(),
+        "the joints panel shows it"
+    );
+    // Back to the glove's pose through the map.
+    h.get_by_label("joints from the glove's pose")
+        .scroll_to_me();
+    h.run();
+    h.get_by_label("joints from the glove's pose").click();
+    h.run();
+    let back = h.state().robot.as_ref().unwrap().pose.clone();
+    assert!((back.thumb_tip - from_map.thumb_tip).length() < 1e-9);
+}

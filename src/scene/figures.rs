@@ -585,11 +585,21 @@ pub fn robot_grasp(
     object_mm: f64,
     o: &ContactOptions,
 ) -> Result<RobotGrasp, SceneError> {
+    robot_grasp_at(robot, robot.pose(profile, map, readings), object_mm, o)
+}
+
+/// A robot grasp for a pose given as it is (joints set directly, no glove
+/// nor map): the scene, the caption and the contact report.
+pub fn robot_grasp_at(
+    robot: &RobotHand,
+    pose: RobotPose,
+    object_mm: f64,
+    o: &ContactOptions,
+) -> Result<RobotGrasp, SceneError> {
     let geo = robot.geometry.as_ref().ok_or_else(|| SceneError::Missing {
         hand: robot.name.clone(),
         what: "no collision geometry (geometry = {...} on its chains)".into(),
     })?;
-    let pose = robot.pose(profile, map, readings);
     let r = robot
         .contact(&pose, object_mm, o)
         .ok_or_else(|| SceneError::Missing {

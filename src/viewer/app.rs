@@ -33,6 +33,9 @@ pub enum InputMode {
     Playback,
     /// A live glove stream (UDP).
     Live,
+    /// The robot's joints set directly (robot convention, degrees), no
+    /// glove nor map: what a pose does, whatever produces it.
+    Robot,
 }
 
 /// What the viewport shows.
@@ -263,6 +266,9 @@ pub struct ViewerApp {
     history_t0: Instant,
     /// The time plot is shown.
     pub show_plot: bool,
+    /// The robot joints of the Robot input: thumb then first finger, robot
+    /// convention, radians (set from the current pose when first shown).
+    pub robot_joints: Option<Vec<f64>>,
     /// The recording panel's settings.
     pub record_form: crate::recording::RecordForm,
     /// A session being recorded from the live input.
@@ -417,6 +423,7 @@ impl ViewerApp {
             history: crate::history::History::default(),
             history_t0: Instant::now(),
             show_plot: false,
+            robot_joints: None,
             record_form: crate::recording::RecordForm::default(),
             recording: None,
             computed_for: None,
@@ -446,6 +453,11 @@ impl ViewerApp {
     pub fn current(&self) -> ([f64; 8], f64, String) {
         match self.input {
             InputMode::Sliders => (self.sliders, self.object_mm, "sliders".into()),
+            InputMode::Robot => (
+                self.sliders,
+                self.object_mm,
+                "robot joints set directly (the human hand shows the sliders)".into(),
+            ),
             InputMode::Playback => {
                 let Some(g) = self.grasps.get(self.playback.grasp) else {
                     return (self.sliders, self.object_mm, "no grasp".into());
@@ -1040,7 +1052,10 @@ impl ViewerApp {
             self.map,
             self.compare.as_ref().map(|(_, b, _)| b.map),
         );
-        if self.computed_for.as_ref() != Some(&key) {
+        if self.input == InputMode::Robot {
+            self.update_robot_direct(object_mm);
+            self.computed_for = None;
+        } else if self.computed_for.as_ref() != Some(&key) {
             self.update_robot(readings, object_mm);
             self.computed_for = Some(key);
         }
@@ -1075,6 +1090,54 @@ impl ViewerApp {
                 .unwrap_or_default();
             self.reset_camera_for(&human, &robot_scene);
         }
+    }
+
+    /// The Robot input: the pose of the joints as set, clamped to the limits.
+    fn update_robot_direct(&mut self, object_mm: f64) {
+        let (nt, nf) = (self.shadow.thumb.chain.dof(), self.shadow.ff.chain.dof());
+        let joints = match &self.robot_joints {
+            Some(j) if j.len() == nt + nf => j.clone(),
+            _ => {
+                // Start from the pose shown now.
+                let j: Vec<f64> = self
+                    .robot
+                    .as_ref()
+                    .map(|r| {
+                        robot_joint_rows(&self.shadow, &r.pose)
+                            .iter()
+                            .map(|r| r.value)
+                            .collect()
+                    })
+                    .unwrap_or_else(|| vec![0.0; nt + nf]);
+                self.robot_joints = Some(j.clone());
+                j
+            }
+        };
+        let thumb_model = self.shadow.thumb.from_hardware(&joints[..nt]);
+        let ff_model = self.shadow.ff.from_hardware(&joints[nt..]);
+        let mut thumb = [0.0; 5];
+        for (k, t) in thumb.iter_mut().enumerate() {
+            *t = self
+                .shadow
+                .thumb
+                .chain
+                .joints
+                .get(k)
+                .map_or(0.0, |j| j.clamp(thumb_model.get(k).copied().unwrap_or(0.0)));
+        }
+        let ff: Vec<f64> = self
+            .shadow
+            .ff
+            .chain
+            .joints
+            .iter()
+            .zip(&ff_model)
+            .map(|(j, v)| j.clamp(*v))
+            .collect();
+        let pose = self.shadow.pose_of(thumb, ff);
+        self.robot =
+            figures::robot_grasp_at(&self.shadow, pose, object_mm, &ContactOptions::default()).ok();
+        self.robot_b = None;
     }
 
     fn update_robot(&mut self, readings: [f64; 8], object_mm: f64) {
@@ -1565,11 +1628,54 @@ impl ViewerApp {
             ui.selectable_value(&mut self.input, InputMode::Sliders, "sliders");
             ui.selectable_value(&mut self.input, InputMode::Playback, "session playback");
             ui.selectable_value(&mut self.input, InputMode::Live, "live");
+            ui.selectable_value(&mut self.input, InputMode::Robot, "robot joints")
+                .on_hover_text("Set the robot's joints directly (no glove, no map)");
         });
         let (readings, object, source) = self.current();
         ui.label(format!("source: {source}"));
         ui.separator();
         match self.input {
+            InputMode::Robot => {
+                let rows = self
+                    .robot
+                    .as_ref()
+                    .map(|r| robot_joint_rows(&self.shadow, &r.pose))
+                    .unwrap_or_default();
+                if let Some(joints) = self.robot_joints.as_mut() {
+                    for (k, row) in rows.iter().enumerate() {
+                        if let Some(v) = joints.get_mut(k) {
+                            let mut deg = v.to_degrees();
+                            ui.add(
+                                egui::Slider::new(
+                                    &mut deg,
+                                    row.lower.to_degrees()..=row.upper.to_degrees(),
+                                )
+                                .text(&row.name)
+                                .suffix("°"),
+                            )
+                            .on_hover_text(
+                                "The robot joint, in its own convention, within its limits",
+                            );
+                            *v = deg.to_radians();
+                        }
+                    }
+                }
+                ui.add(egui::Slider::new(&mut self.object_mm, 5.0..=100.0).text("object_mm"))
+                    .on_hover_text("The object of the contact check");
+                if ui
+                    .button("joints from the glove's pose")
+                    .on_hover_text("Set the sliders to the pose the glove sliders and the map give")
+                    .clicked()
+                {
+                    let pose = self.shadow.pose(&self.profile, &self.map, &self.sliders);
+                    self.robot_joints = Some(
+                        robot_joint_rows(&self.shadow, &pose)
+                            .iter()
+                            .map(|r| r.value)
+                            .collect(),
+                    );
+                }
+            }
             InputMode::Sliders => {
                 // Beside each raw count, the angle the profile reads from it.
                 let s = self.sliders;
