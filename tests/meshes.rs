@@ -237,15 +237,18 @@ fn the_grasp_scene_draws_meshes_instead_of_capsules() {
     let map = glovemap::calibrate::Problem::initial_map(&profile);
     let readings: glovemap::glove::Readings =
         [120.0, 90.0, 100.0, 110.0, 128.0, 140.0, 120.0, 100.0];
-    let g = glovemap::scene::figures::robot_grasp(
-        &robot,
-        &profile,
-        &map,
-        &readings,
-        50.0,
-        &glovemap::contact::ContactOptions::default(),
-    )
-    .unwrap();
+    let grasp = |robot: &glovemap::pose::RobotHand| {
+        glovemap::scene::figures::robot_grasp(
+            robot,
+            &profile,
+            &map,
+            &readings,
+            50.0,
+            &glovemap::contact::ContactOptions::default(),
+        )
+        .unwrap()
+    };
+    let g = grasp(&robot);
     let meshes = g
         .scene
         .primitives
@@ -267,15 +270,7 @@ fn the_grasp_scene_draws_meshes_instead_of_capsules() {
     assert!(!g.caption.contains("capsules"), "{}", g.caption);
     let e3m5 = Hand::load(glovemap::hand::SHADOW_E3M5).unwrap();
     let robot = glovemap::pose::RobotHand::drawn(&e3m5, None).unwrap();
-    let g = glovemap::scene::figures::robot_grasp(
-        &robot,
-        &profile,
-        &map,
-        &readings,
-        50.0,
-        &glovemap::contact::ContactOptions::default(),
-    )
-    .unwrap();
+    let g = grasp(&robot);
     assert!(g.caption.contains("drawn as capsules"), "{}", g.caption);
 }
 

@@ -397,6 +397,29 @@ fn the_help_panel_and_workspace_layers_draw_with_every_glyph() {
         .unwrap();
 }
 
+/// A viewer listening on a free loopback port: the harness and the
+/// `127.0.0.1:PORT` it listens on (None: skipped without an adapter).
+fn live_harness() -> Option<(Harness<'static, ViewerApp>, String)> {
+    let port = std::net::UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let addr = format!("127.0.0.1:{port}");
+    let mut h = harness(
+        ViewerApp::new(&Startup {
+            live: Some(format!("udp://{addr}")),
+            workspace_samples: 20_000,
+            hide_timings: true,
+            ..Startup::default()
+        })
+        .unwrap(),
+    )?;
+    // Live input repaints continuously: step, never run to a settled state.
+    h.run_steps(2);
+    Some((h, addr))
+}
+
 #[test]
 fn the_viewer_attaches_to_a_stream_tee_and_shows_the_live_hands() {
     let dir = tempfile::tempdir().unwrap();
@@ -409,25 +432,10 @@ fn the_viewer_attaches_to_a_stream_tee_and_shows_the_live_hands() {
         .status()
         .unwrap()
         .success());
-    let port = std::net::UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port();
-    let addr = format!("udp://127.0.0.1:{port}");
-    let Some(mut h) = harness(
-        ViewerApp::new(&Startup {
-            live: Some(addr.clone()),
-            workspace_samples: 20_000,
-            hide_timings: true,
-            ..Startup::default()
-        })
-        .unwrap(),
-    ) else {
+    let Some((mut h, addr)) = live_harness() else {
         return;
     };
-    // Live input repaints continuously: step, never run to a settled state.
-    h.run_steps(2);
+    let addr = format!("udp://{addr}");
     let session =
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/sessions/example-test.csv");
     let mut stream = std::process::Command::new(bin)
@@ -575,21 +583,7 @@ fn grasp_numbers_agree_key_4_explains_and_robot_joints_show() {
 /// the robot's picture, instead of the last pose passing for a live one.
 #[test]
 fn a_stale_live_stream_is_said_to_be_stale() {
-    let port = std::net::UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port();
-    let addr = format!("udp://127.0.0.1:{port}");
-    let Some(mut h) = harness(
-        ViewerApp::new(&Startup {
-            live: Some(addr),
-            workspace_samples: 20_000,
-            hide_timings: true,
-            ..Startup::default()
-        })
-        .unwrap(),
-    ) else {
+    let Some((mut h, addr)) = live_harness() else {
         return;
     };
     let tx = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
@@ -597,7 +591,7 @@ fn a_stale_live_stream_is_said_to_be_stale() {
     let t0 = Instant::now();
     while !h.state().current().2.starts_with("live, ") {
         assert!(t0.elapsed() < Duration::from_secs(5));
-        tx.send_to(frame.as_bytes(), ("127.0.0.1", port)).unwrap();
+        tx.send_to(frame.as_bytes(), &addr).unwrap();
         std::thread::sleep(Duration::from_millis(20));
         h.step();
     }
@@ -686,24 +680,9 @@ fn json_frame(r: &[f64; 8]) -> String {
 #[test]
 fn a_session_is_recorded_live_with_redo_and_skip_then_calibrated_and_saved() {
     let dir = tempfile::tempdir().unwrap();
-    let port = std::net::UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port();
-    let addr = format!("127.0.0.1:{port}");
-    let Some(mut h) = harness(
-        ViewerApp::new(&Startup {
-            live: Some(format!("udp://{addr}")),
-            workspace_samples: 20_000,
-            hide_timings: true,
-            ..Startup::default()
-        })
-        .unwrap(),
-    ) else {
+    let Some((mut h, addr)) = live_harness() else {
         return;
     };
-    h.run_steps(2);
     // The glove: the bundled calibration session's grasps, each held still,
     // then let go, replayed over UDP as the operator would make them.
     let (file, text) = glovemap::assets::CALIBRATION_SESSION;

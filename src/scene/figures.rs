@@ -305,13 +305,7 @@ pub const FIGURE_ASPECT: f64 = 16.0 / 9.0;
 fn fit_scene(s: &Scene, azimuth: f64, elevation: f64, aspect: f64) -> Camera {
     let mut pts: Vec<DVec3> = s.labels.iter().map(|l| l.anchor).collect();
     if let Some((lo, hi)) = s.bounds() {
-        for k in 0..8 {
-            pts.push(DVec3::new(
-                if k & 1 == 0 { lo.x } else { hi.x },
-                if k & 2 == 0 { lo.y } else { hi.y },
-                if k & 4 == 0 { lo.z } else { hi.z },
-            ));
-        }
+        pts.extend(crate::box_corners(lo, hi));
     }
     Camera::fit(&pts, azimuth, elevation, aspect, 0.14)
 }
@@ -732,14 +726,8 @@ fn block_edges(o: &glovemap_core::contact::ObjectPose) -> Vec<crate::Line> {
     let rot = glam::DQuat::from_rotation_arc(DVec3::Z, axis);
     let c = DVec3::from_array(o.center);
     let h = DVec3::new(0.5 * o.width_mm, 0.5 * o.width_mm, 0.5 * o.length_mm);
-    let corner = |k: usize| {
-        c + rot
-            * DVec3::new(
-                if k & 1 == 0 { -h.x } else { h.x },
-                if k & 2 == 0 { -h.y } else { h.y },
-                if k & 4 == 0 { -h.z } else { h.z },
-            )
-    };
+    let corners = crate::box_corners(-h, h).map(|p| c + rot * p);
+    let corner = |k: usize| corners[k];
     let edge = Color::rgb(150, 115, 0);
     let mut out = Vec::new();
     for a in 0..8usize {

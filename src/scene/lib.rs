@@ -744,26 +744,13 @@ impl Scene {
                     pts.extend([*center - r, *center + r]);
                 }
                 Primitive::Cuboid { pose, size, .. } => {
-                    for k in 0..8 {
-                        let c = 0.5
-                            * DVec3::new(
-                                if k & 1 == 0 { -size.x } else { size.x },
-                                if k & 2 == 0 { -size.y } else { size.y },
-                                if k & 4 == 0 { -size.z } else { size.z },
-                            );
-                        pts.push(pose.transform_point3(c));
-                    }
+                    pts.extend(
+                        box_corners(-0.5 * *size, 0.5 * *size).map(|c| pose.transform_point3(c)),
+                    );
                 }
                 Primitive::Mesh { mesh, pose, .. } => {
                     let (lo, hi) = mesh.bounds();
-                    for k in 0..8 {
-                        let c = DVec3::new(
-                            if k & 1 == 0 { lo.x } else { hi.x },
-                            if k & 2 == 0 { lo.y } else { hi.y },
-                            if k & 4 == 0 { lo.z } else { hi.z },
-                        );
-                        pts.push(pose.transform_point3(c));
-                    }
+                    pts.extend(box_corners(lo, hi).map(|c| pose.transform_point3(c)));
                 }
             }
         }
@@ -834,6 +821,19 @@ impl Frame {
             background: BACKGROUND,
         }
     }
+}
+
+/// The eight corners of the box `lo`–`hi`; corner `k` takes `hi` along x
+/// where bit 0 of `k` is set, along y for bit 1, along z for bit 2 (so
+/// corners `k` and `k | bit` share an edge).
+pub fn box_corners(lo: DVec3, hi: DVec3) -> [DVec3; 8] {
+    std::array::from_fn(|k| {
+        DVec3::new(
+            if k & 1 == 0 { lo.x } else { hi.x },
+            if k & 2 == 0 { lo.y } else { hi.y },
+            if k & 4 == 0 { lo.z } else { hi.z },
+        )
+    })
 }
 
 /// A ground grid in the plane z = `z` around `center`: `half` mm each way, lines

@@ -70,12 +70,11 @@ struct Coverage {
     alpha: Vec<f32>,
 }
 
-/// Lays out one line of `s` at `size` px (ascent + descent) and rasterises it.
-fn coverage(s: &str, size: f64) -> Coverage {
+/// One line of `s` at `size` px laid out: each glyph with its pen position
+/// (advances and kerning), and the line's advance width.
+fn layout(s: &str, size: f64) -> (Vec<(ab_glyph::GlyphId, f32)>, f32) {
     let f = font().as_scaled(PxScale::from(size.max(1.0) as f32));
-    let width = Canvas::text_width(s, size).max(0) as usize + 2;
-    let height = (f.ascent() - f.descent()).ceil().max(1.0) as usize + 1;
-    let mut alpha = vec![0.0f32; width * height];
+    let mut out = Vec::with_capacity(s.len());
     let mut x = 0.0f32;
     let mut prev = None;
     for ch in s.chars() {
@@ -83,6 +82,21 @@ fn coverage(s: &str, size: f64) -> Coverage {
         if let Some(p) = prev {
             x += f.kern(p, id);
         }
+        out.push((id, x));
+        x += f.h_advance(id);
+        prev = Some(id);
+    }
+    (out, x)
+}
+
+/// Lays out one line of `s` at `size` px (ascent + descent) and rasterises it.
+fn coverage(s: &str, size: f64) -> Coverage {
+    let f = font().as_scaled(PxScale::from(size.max(1.0) as f32));
+    let (glyphs, advance) = layout(s, size);
+    let width = advance.ceil().max(0.0) as usize + 2;
+    let height = (f.ascent() - f.descent()).ceil().max(1.0) as usize + 1;
+    let mut alpha = vec![0.0f32; width * height];
+    for (id, x) in glyphs {
         let g = id.with_scale_and_position(f.scale, ab_glyph::point(x, f.ascent()));
         if let Some(o) = f.outline_glyph(g) {
             let b = o.px_bounds();
@@ -95,8 +109,6 @@ fn coverage(s: &str, size: f64) -> Coverage {
                 }
             });
         }
-        x += f.h_advance(id);
-        prev = Some(id);
     }
     Coverage {
         width,
@@ -192,18 +204,7 @@ impl Canvas {
 
     /// Width of one line of text, px.
     pub fn text_width(s: &str, size: f64) -> i64 {
-        let f = font().as_scaled(PxScale::from(size.max(1.0) as f32));
-        let mut w = 0.0f32;
-        let mut prev = None;
-        for ch in s.chars() {
-            let id = f.glyph_id(ch);
-            if let Some(p) = prev {
-                w += f.kern(p, id);
-            }
-            w += f.h_advance(id);
-            prev = Some(id);
-        }
-        w.ceil() as i64
+        layout(s, size).1.ceil() as i64
     }
 
     /// Height of a line of text's box, px (what [`Canvas::text`] covers).

@@ -126,14 +126,23 @@ pub struct FrameTimes {
     pub work_ms: [f64; 3],
 }
 
+/// p50, p90, p99 of samples (the stream's nearest-rank percentiles); NaN
+/// when there are none.
 fn percentiles(v: &[f64]) -> [f64; 3] {
-    if v.is_empty() {
-        return [f64::NAN; 3];
+    let mut l = glovemap_core::stream::Latencies::default();
+    for x in v {
+        l.push(*x);
     }
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    let at = |q: f64| s[((q * (s.len() - 1) as f64).round() as usize).min(s.len() - 1)];
-    [at(0.5), at(0.9), at(0.99)]
+    let p = l.percentiles(&[50.0, 90.0, 99.0]);
+    std::array::from_fn(|k| p[k].unwrap_or(f64::NAN))
+}
+
+/// What a button of a recording under way asks for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum RecordAction {
+    Redo,
+    Skip,
+    Cancel,
 }
 
 type Job = Receiver<Result<(Calibration, Vec<calibrate::GraspReport>), String>>;
@@ -728,25 +737,25 @@ impl ViewerApp {
                             .on_hover_text("Drop the last captured grasp and record it again")
                             .clicked()
                         {
-                            action = Some("redo");
+                            action = Some(RecordAction::Redo);
                         }
                         if ui
                             .button("skip")
                             .on_hover_text("Leave this object out and go on to the next")
                             .clicked()
                         {
-                            action = Some("skip");
+                            action = Some(RecordAction::Skip);
                         }
                         if ui
                             .button("cancel")
                             .on_hover_text("Stop recording; nothing is written")
                             .clicked()
                         {
-                            action = Some("cancel");
+                            action = Some(RecordAction::Cancel);
                         }
                     });
                     match action {
-                        Some("redo") => {
+                        Some(RecordAction::Redo) => {
                             if let Some(r) = self.recording.as_mut() {
                                 r.last = if r.recorder.redo() {
                                     "last grasp dropped: record it again".into()
@@ -755,7 +764,7 @@ impl ViewerApp {
                                 };
                             }
                         }
-                        Some("skip") => {
+                        Some(RecordAction::Skip) => {
                             let done = self.recording.as_mut().is_some_and(|r| {
                                 r.recorder.skip();
                                 r.last = "skipped".into();
@@ -765,7 +774,7 @@ impl ViewerApp {
                                 self.finish_recording();
                             }
                         }
-                        Some(_) => {
+                        Some(RecordAction::Cancel) => {
                             self.recording = None;
                             self.status = "recording cancelled; nothing written".into();
                         }
