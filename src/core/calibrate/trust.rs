@@ -824,9 +824,14 @@ pub(super) fn run(
             None => None,
         };
         let Some((s, predicted)) = step else {
-            // Converged on these pieces: predictions sitting on a kink change
-            // sides, unless the last flip brought nothing.
-            if flipped_at.is_some_and(|f| phi >= f - o.tolerance * (1.0 + phi)) {
+            // Converged (or stalled) on these pieces: predictions sitting on
+            // a kink change sides, unless the last flip brought less than a
+            // stall's worth. A stalled run with a prediction on a kink would
+            // otherwise flip, reset its radius and stall again until its
+            // iterations ran out, gaining 1e-4 mm a cycle (op26: 60
+            // iterations for 0.0014 mm).
+            if flipped_at.is_some_and(|f| f - phi < o.tolerance * (1.0 + phi) + o.stall * phi.abs())
+            {
                 break;
             }
             let mut any = false;
