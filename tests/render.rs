@@ -136,12 +136,13 @@ fn every_shader_validates_with_naga() {
         .unwrap_or_else(|e| panic!("{}: {}", p.display(), e.emit_to_string(&src)));
         n += 1;
     }
-    assert_eq!(n, 3, "mesh, points and lines shaders");
+    assert_eq!(n, 4, "mesh, points, lines and blit shaders");
     // The renderer compiles exactly these files.
     for (name, text) in [
         ("mesh.wgsl", glovemap::render::MESH_WGSL),
         ("points.wgsl", glovemap::render::POINTS_WGSL),
         ("lines.wgsl", glovemap::render::LINES_WGSL),
+        ("blit.wgsl", glovemap::render::BLIT_WGSL),
     ] {
         assert_eq!(std::fs::read_to_string(dir.join(name)).unwrap(), text);
     }

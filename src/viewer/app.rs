@@ -2044,13 +2044,8 @@ impl ViewerApp {
         let Some(vp) = self.viewport.as_mut() else {
             return;
         };
-        let id = vp.draw(rs, &frame, px, self.msaa);
-        ui.painter().image(
-            id,
-            rect,
-            egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
-            egui::Color32::WHITE,
-        );
+        let blit = vp.draw(rs, &frame, px, self.msaa, rect);
+        ui.painter().add(blit);
         overlay(ui.painter(), rect, &frame);
     }
 }

@@ -88,6 +88,17 @@ struct Host {
 }
 
 impl eframe::App for Host {
+    /// The panels' colour: the panels themselves are not filled (see
+    /// [`unfilled_panels`]), the window is cleared to it.
+    fn clear_color(&self, v: &egui::Visuals) -> [f32; 4] {
+        let theme = if v.dark_mode {
+            egui::Visuals::dark()
+        } else {
+            egui::Visuals::light()
+        };
+        theme.panel_fill.to_normalized_gamma_f32()
+    }
+
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
         let rs = frame.wgpu_render_state().cloned();
         self.app.ui(ui, rs.as_ref());
@@ -101,6 +112,15 @@ impl eframe::App for Host {
             self.app.mean_frame_ms()
         );
     }
+}
+
+/// Leaves egui's panels unfilled, the window's clear colour showing through
+/// ([`Host::clear_color`] is the panels' colour): the picture is the same, but
+/// a software rasterizer no longer shades every panel pixel through egui's
+/// textured shader (at 1280×720 under llvmpipe, 120 → 56 ms a frame without
+/// the 3D view). Windows, menus and tooltips keep their fill.
+fn unfilled_panels(ctx: &egui::Context) {
+    ctx.all_styles_mut(|s| s.visuals.panel_fill = egui::Color32::TRANSPARENT);
 }
 
 /// Opens the window and runs until it is closed.
@@ -120,7 +140,10 @@ pub fn run(startup: Startup, size: [f32; 2]) -> Result<(), ViewError> {
     eframe::run_native(
         "glovemap view",
         options,
-        Box::new(move |_cc| Ok(Box::new(Host { app }))),
+        Box::new(move |cc| {
+            unfilled_panels(&cc.egui_ctx);
+            Ok(Box::new(Host { app }))
+        }),
     )
     .map_err(|e| ViewError::Window(e.to_string()))
 }

@@ -1,25 +1,19 @@
-//! The 3D viewport inside egui: the renderer draws a [`Frame`] into a texture
-//! that egui shows as an image; labels and captions are drawn by egui on top.
+//! The 3D viewport inside egui: the renderer draws a [`Frame`] into a texture,
+//! which a paint callback copies into egui's render pass texel for pixel
+//! (`shaders/blit.wgsl`); labels and captions are drawn by egui on top.
 
 use egui_wgpu::RenderState;
 use glam::DVec3;
 
-use glovemap_render::{Gpu, Renderer, FORMAT};
+use glovemap_render::{Gpu, Renderer, BLIT_WGSL, FORMAT};
 use glovemap_scene::{Camera, Frame};
 
 /// The GPU side of the viewport: our renderer on egui's device.
 pub struct Viewport3d {
     gpu: Gpu,
     renderer: Renderer,
-    /// The texture, the sRGB view the renderer draws into, the plain view egui
-    /// samples (egui blends in gamma space: it must read the encoded bytes), size.
-    target: Option<(
-        wgpu::Texture,
-        wgpu::TextureView,
-        wgpu::TextureView,
-        [u32; 2],
-    )>,
-    id: Option<egui::TextureId>,
+    /// The texture, the sRGB view the renderer draws into, size.
+    target: Option<(wgpu::Texture, wgpu::TextureView, [u32; 2])>,
     /// Milliseconds the last 3D render took on the CPU side (encode + submit).
     pub last_render_ms: f64,
     /// What the texture shows: a frame that has not changed is not drawn again.
@@ -28,16 +22,106 @@ pub struct Viewport3d {
     pub renders: u64,
 }
 
+/// The copy's pipeline and the texture it reads, kept in egui-wgpu's
+/// callback resources (the paint callback reaches them there).
+struct Blit {
+    pipeline: wgpu::RenderPipeline,
+    layout: wgpu::BindGroupLayout,
+    /// The viewport texture, bound; `None` until the first render.
+    source: Option<wgpu::BindGroup>,
+}
+
+impl Blit {
+    fn new(device: &wgpu::Device, target: wgpu::TextureFormat) -> Blit {
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("blit"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            }],
+        });
+        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("blit.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(BLIT_WGSL.into()),
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("blit"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("blit"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &shader,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            fragment: Some(wgpu::FragmentState {
+                module: &shader,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: target,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            primitive: wgpu::PrimitiveState::default(),
+            depth_stencil: None,
+            multisample: wgpu::MultisampleState::default(),
+            multiview_mask: None,
+            cache: None,
+        });
+        Blit {
+            pipeline,
+            layout,
+            source: None,
+        }
+    }
+}
+
+/// The paint callback that copies the viewport texture (see [`Blit`]).
+struct BlitCallback;
+
+impl egui_wgpu::CallbackTrait for BlitCallback {
+    fn paint(
+        &self,
+        _info: egui::PaintCallbackInfo,
+        pass: &mut wgpu::RenderPass<'static>,
+        resources: &egui_wgpu::CallbackResources,
+    ) {
+        if let Some(Blit {
+            pipeline,
+            source: Some(source),
+            ..
+        }) = resources.get::<Blit>()
+        {
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, source, &[]);
+            pass.draw(0..3, 0..1);
+        }
+    }
+}
+
 impl Viewport3d {
     /// A viewport on the device of egui's render state.
     pub fn new(rs: &RenderState) -> Viewport3d {
         let gpu = Gpu::from_device(&rs.adapter, rs.device.clone(), rs.queue.clone());
         let renderer = Renderer::new(&gpu);
+        let blit = Blit::new(&rs.device, rs.target_format);
+        rs.renderer.write().callback_resources.insert(blit);
         Viewport3d {
             gpu,
             renderer,
             target: None,
-            id: None,
             last_render_ms: 0.0,
             shown: None,
             renders: 0,
@@ -54,18 +138,32 @@ impl Viewport3d {
         self.gpu.describe()
     }
 
-    /// Renders `frame` at `size` pixels and returns the texture egui shows.
+    /// Renders `frame` at `size` pixels (unless the texture already shows it)
+    /// and returns the paint callback that puts it in `rect`.
     pub fn draw(
         &mut self,
         rs: &RenderState,
         frame: &Frame,
         size: [u32; 2],
         msaa: bool,
-    ) -> egui::TextureId {
+        rect: egui::Rect,
+    ) -> egui::PaintCallback {
         let t0 = std::time::Instant::now();
+        let callback = egui_wgpu::Callback::new_paint_callback(rect, BlitCallback);
         let size = [size[0].clamp(1, 8192), size[1].clamp(1, 8192)];
-        let fresh = self.target.as_ref().is_none_or(|t| t.3 != size);
+        let fresh = self.target.as_ref().is_none_or(|t| t.2 != size);
         if fresh {
+            // The window's format decides which view the copy reads: a
+            // plain (gamma) target takes the encoded bytes as they are, an
+            // sRGB target the decoded values, which it encodes again.
+            let plain = wgpu::TextureFormat::Rgba8Unorm;
+            let read = if rs.target_format.is_srgb() {
+                FORMAT
+            } else {
+                plain
+            };
+            let extra = [plain];
+            let view_formats: &[wgpu::TextureFormat] = if read == FORMAT { &[] } else { &extra };
             let texture = self.gpu.device.create_texture(&wgpu::TextureDescriptor {
                 label: Some("viewport"),
                 size: wgpu::Extent3d {
@@ -79,50 +177,42 @@ impl Viewport3d {
                 format: FORMAT,
                 usage: wgpu::TextureUsages::RENDER_ATTACHMENT
                     | wgpu::TextureUsages::TEXTURE_BINDING,
-                view_formats: &[wgpu::TextureFormat::Rgba8Unorm],
+                view_formats,
             });
             let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-            let plain = texture.create_view(&wgpu::TextureViewDescriptor {
-                format: Some(wgpu::TextureFormat::Rgba8Unorm),
+            let read_view = texture.create_view(&wgpu::TextureViewDescriptor {
+                format: Some(read),
                 ..Default::default()
             });
-            self.target = Some((texture, view, plain, size));
+            let mut r = rs.renderer.write();
+            if let Some(blit) = r.callback_resources.get_mut::<Blit>() {
+                blit.source = Some(rs.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("viewport"),
+                    layout: &blit.layout,
+                    entries: &[wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: wgpu::BindingResource::TextureView(&read_view),
+                    }],
+                }));
+            }
+            self.target = Some((texture, view, size));
         }
-        let Some((_, view, plain, _)) = &self.target else {
-            return egui::TextureId::default();
+        let Some((_, view, _)) = &self.target else {
+            return callback;
         };
         let unchanged = !fresh
             && self
                 .shown
                 .as_ref()
                 .is_some_and(|(f, m)| *m == msaa && f == frame);
-        if unchanged {
-            if let Some(id) = self.id {
-                return id;
-            }
+        if !unchanged {
+            self.renderer
+                .render_to(&self.gpu, frame, view, size[0], size[1], msaa);
+            self.shown = Some((frame.clone(), msaa));
+            self.renders += 1;
+            self.last_render_ms = t0.elapsed().as_secs_f64() * 1e3;
         }
-        self.renderer
-            .render_to(&self.gpu, frame, view, size[0], size[1], msaa);
-        self.shown = Some((frame.clone(), msaa));
-        self.renders += 1;
-        let view = plain;
-        let mut r = rs.renderer.write();
-        let id = match self.id {
-            Some(id) if fresh => {
-                r.update_egui_texture_from_wgpu_texture(
-                    &self.gpu.device,
-                    view,
-                    wgpu::FilterMode::Linear,
-                    id,
-                );
-                id
-            }
-            Some(id) => id,
-            None => r.register_native_texture(&self.gpu.device, view, wgpu::FilterMode::Linear),
-        };
-        self.id = Some(id);
-        self.last_render_ms = t0.elapsed().as_secs_f64() * 1e3;
-        id
+        callback
     }
 }
 
