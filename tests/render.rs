@@ -20,7 +20,7 @@ use glovemap::glove::Session;
 use glovemap::render::{Gpu, Renderer};
 use glovemap::scene::figures::{self, ShadowLimits};
 use glovemap::scene::raster::Canvas;
-use glovemap::scene::{Camera, Frame, Scene, BACKGROUND, TIP_COLOR};
+use glovemap::scene::{Camera, Frame, Primitive, Role, Scene, BACKGROUND, TIP_COLOR};
 use snapshot::{check, Tolerance};
 
 const W: u32 = 320;
@@ -286,6 +286,54 @@ fn the_human_and_shadow_workspaces_differ_and_fill_the_view() {
     );
     let d = differing_share(&a, &b);
     assert!(d > 0.05, "only {:.1}% of pixels differ", d * 100.0);
+}
+
+/// Pixels whose colour differs at all, as a share.
+fn changed_share(a: &Canvas, b: &Canvas) -> f64 {
+    let n = a.width * a.height;
+    (0..n)
+        .filter(|&i| (0..3).any(|k| a.pixels[i * 4 + k] != b.pixels[i * 4 + k]))
+        .count() as f64
+        / n as f64
+}
+
+/// The renderer keeps a frame's clouds as a layer (colour and depth) and draws
+/// the next frame's solids over a copy of it while the cameras and clouds stay:
+/// the pictures are those of a whole render, solids behind cloud points stay
+/// hidden, and the layer is drawn again when the camera moves.
+#[test]
+fn a_frame_drawn_over_the_kept_cloud_layer_matches_one_drawn_whole() {
+    let Some(gpu) = gpu() else { return };
+    let a = figures::human_workspace(20_000, 1).unwrap();
+    let (lo, hi) = a.views[0].scene.bounds().unwrap();
+    let mut b = a.clone();
+    b.views[0].scene.primitives.push(Primitive::Sphere {
+        center: (lo + hi) / 2.0,
+        radius: 0.15 * (hi - lo).length(),
+        role: Role::Robot,
+    });
+    let mut c = b.clone();
+    c.views[0].camera.orbit(30.0, 0.0);
+    let mut kept = Renderer::new(&gpu);
+    let mut whole = Renderer::new(&gpu);
+    whole.set_static_layer(false);
+    let mut shown = Vec::new();
+    for (name, f, layers) in [("a", &a, 1), ("b", &b, 1), ("a again", &a, 1), ("c", &c, 2)] {
+        let x = kept.render_image(&gpu, f, W, H, false).unwrap();
+        let y = whole.render_image(&gpu, f, W, H, false).unwrap();
+        assert_eq!(kept.static_layer_renders(), layers, "{name}");
+        let d = changed_share(&x, &y);
+        assert!(
+            d < 1e-3,
+            "{name}: {:.3}% of pixels differ from a whole render",
+            d * 100.0
+        );
+        shown.push(x);
+    }
+    assert_eq!(whole.static_layer_renders(), 0);
+    // The sphere is drawn over the kept layer, and cleared from it again.
+    assert!(differing_share(&shown[0], &shown[1]) > 0.01);
+    assert_eq!(changed_share(&shown[0], &shown[2]), 0.0);
 }
 
 #[test]

@@ -373,6 +373,21 @@ struct ViewBuffers {
     clouds: Vec<(wgpu::BindGroup, usize)>,
     markers: Option<(wgpu::Buffer, u32)>,
     lines: Option<(wgpu::Buffer, u32)>,
+    /// What the static layer of this view is drawn from (see [`Layer`]): the
+    /// view's uniform and rectangle, its clouds and their uniforms, as bytes.
+    static_key: Vec<u8>,
+}
+
+/// The static layer of the last frame drawn with point clouds: the background
+/// and the clouds of every view, colour and depth. A viewer streaming
+/// poses redraws the hands every frame while the clouds (a workspace is 100,000
+/// sprites, most of a software rasterizer's frame) stay; with the layer kept,
+/// a frame whose cameras and clouds are unchanged starts from a copy of it and
+/// draws only the lines, solids and markers.
+struct Layer {
+    key: Vec<u8>,
+    color: wgpu::Texture,
+    depth: wgpu::Texture,
 }
 
 /// Draws frames with one device; keeps pipelines per sample count and the GPU
@@ -387,6 +402,10 @@ pub struct Renderer {
     /// The scene meshes on the GPU, while their data lives.
     custom: HashMap<usize, (Weak<TriMesh>, GpuMesh)>,
     clouds: HashMap<usize, CachedCloud>,
+    /// The static layer, when it is in use (see [`Renderer::set_static_layer`]).
+    layer: Option<Layer>,
+    use_layer: bool,
+    layer_renders: u64,
 }
 
 fn uniform_layout(
@@ -479,7 +498,25 @@ impl Renderer {
             meshes,
             custom: HashMap::new(),
             clouds: HashMap::new(),
+            layer: None,
+            use_layer: true,
+            layer_renders: 0,
         }
+    }
+
+    /// Whether frames with point clouds keep their static layer (see
+    /// [`Layer`]; on by default). Off, every frame is drawn whole.
+    pub fn set_static_layer(&mut self, on: bool) {
+        self.use_layer = on;
+        if !on {
+            self.layer = None;
+        }
+    }
+
+    /// How many times the static layer has been drawn (a frame that could not
+    /// reuse it).
+    pub fn static_layer_renders(&self) -> u64 {
+        self.layer_renders
     }
 
     /// Puts the scene's meshes on the GPU (once for as long as their data
@@ -544,7 +581,9 @@ impl Renderer {
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
             format: FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                | wgpu::TextureUsages::COPY_SRC
+                | wgpu::TextureUsages::COPY_DST,
             view_formats: &[],
         });
         let view = target.create_view(&wgpu::TextureViewDescriptor::default());
@@ -586,7 +625,10 @@ impl Renderer {
     }
 
     /// Records the drawing of a frame into `target` (a `FORMAT` texture of
-    /// `width`×`height`): the viewer's path. No text overlay.
+    /// `width`×`height`): the viewer's path. No text overlay. A frame with
+    /// point clouds, drawn without multisampling into a target that can be
+    /// copied into, starts from the static layer (see [`Layer`]), drawn
+    /// again only when its cameras, view rectangles or clouds changed.
     #[allow(clippy::too_many_arguments)]
     pub fn encode(
         &mut self,
@@ -624,56 +666,144 @@ impl Renderer {
                 })
                 .create_view(&wgpu::TextureViewDescriptor::default())
         });
-        let depth = device
-            .create_texture(&wgpu::TextureDescriptor {
-                label: Some("depth"),
-                size,
-                mip_level_count: 1,
-                sample_count: samples,
-                dimension: wgpu::TextureDimension::D2,
-                format: DEPTH,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-                view_formats: &[],
-            })
-            .create_view(&wgpu::TextureViewDescriptor::default());
+        let texture = target.texture();
+        let layered = self.use_layer
+            && samples == 1
+            && views.iter().any(|v| !v.clouds.is_empty())
+            && texture.usage().contains(wgpu::TextureUsages::COPY_DST)
+            && texture.format() == FORMAT
+            && texture.width() == width
+            && texture.height() == height;
+        let depth_texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("depth"),
+            size,
+            mip_level_count: 1,
+            sample_count: samples,
+            dimension: wgpu::TextureDimension::D2,
+            format: DEPTH,
+            usage: if layered {
+                wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_DST
+            } else {
+                wgpu::TextureUsages::RENDER_ATTACHMENT
+            },
+            view_formats: &[],
+        });
+        let depth = depth_texture.create_view(&wgpu::TextureViewDescriptor::default());
         self.pipelines(device, samples);
         let Some(p) = self.pipelines.get(&samples) else {
             return;
         };
         let bg = linear(frame.background);
+        let clear = wgpu::LoadOp::Clear(wgpu::Color {
+            r: bg[0] as f64,
+            g: bg[1] as f64,
+            b: bg[2] as f64,
+            a: 1.0,
+        });
         let (color_view, resolve) = match &msaa_target {
             Some(m) => (m, Some(target)),
             None => (target, None),
         };
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("frame"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: color_view,
-                depth_slice: None,
-                resolve_target: resolve,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color {
-                        r: bg[0] as f64,
-                        g: bg[1] as f64,
-                        b: bg[2] as f64,
-                        a: 1.0,
-                    }),
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &depth,
-                depth_ops: Some(wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(1.0),
-                    store: wgpu::StoreOp::Discard,
-                }),
-                stencil_ops: None,
-            }),
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        for vb in &views {
+        let mut load = (clear, wgpu::LoadOp::Clear(1.0));
+        if layered {
+            let mut key: Vec<u8> = Vec::new();
+            key.extend_from_slice(&width.to_le_bytes());
+            key.extend_from_slice(&height.to_le_bytes());
+            key.extend_from_slice(bytemuck::cast_slice(&bg));
+            for v in &views {
+                key.extend_from_slice(&(v.static_key.len() as u64).to_le_bytes());
+                key.extend_from_slice(&v.static_key);
+            }
+            if self.layer.as_ref().is_none_or(|l| l.key != key) {
+                let layer_texture = |label: &str, format: wgpu::TextureFormat| {
+                    device.create_texture(&wgpu::TextureDescriptor {
+                        label: Some(label),
+                        size,
+                        mip_level_count: 1,
+                        sample_count: 1,
+                        dimension: wgpu::TextureDimension::D2,
+                        format,
+                        usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                            | wgpu::TextureUsages::COPY_SRC,
+                        view_formats: &[],
+                    })
+                };
+                let (color, ldepth) = match self.layer.take() {
+                    Some(l) if l.color.width() == width && l.color.height() == height => {
+                        (l.color, l.depth)
+                    }
+                    _ => (
+                        layer_texture("static layer", FORMAT),
+                        layer_texture("static layer depth", DEPTH),
+                    ),
+                };
+                let cv = color.create_view(&wgpu::TextureViewDescriptor::default());
+                let dv = ldepth.create_view(&wgpu::TextureViewDescriptor::default());
+                let mut pass = begin(
+                    encoder,
+                    &cv,
+                    None,
+                    &dv,
+                    (clear, wgpu::LoadOp::Clear(1.0)),
+                    true,
+                );
+                self.draw_views(&mut pass, p, &views, Part::Static);
+                pass.set_scissor_rect(0, 0, width, height);
+                drop(pass);
+                self.layer_renders += 1;
+                self.layer = Some(Layer {
+                    key,
+                    color,
+                    depth: ldepth,
+                });
+            }
+            if let Some(l) = &self.layer {
+                let copy =
+                    |from: &wgpu::Texture, to: &wgpu::Texture, e: &mut wgpu::CommandEncoder| {
+                        e.copy_texture_to_texture(
+                            wgpu::TexelCopyTextureInfo {
+                                texture: from,
+                                mip_level: 0,
+                                origin: wgpu::Origin3d::ZERO,
+                                aspect: wgpu::TextureAspect::All,
+                            },
+                            wgpu::TexelCopyTextureInfo {
+                                texture: to,
+                                mip_level: 0,
+                                origin: wgpu::Origin3d::ZERO,
+                                aspect: wgpu::TextureAspect::All,
+                            },
+                            size,
+                        );
+                    };
+                copy(&l.color, texture, encoder);
+                copy(&l.depth, &depth_texture, encoder);
+                load = (wgpu::LoadOp::Load, wgpu::LoadOp::Load);
+            }
+        }
+        let mut pass = begin(encoder, color_view, resolve, &depth, load, false);
+        let part = if layered { Part::Dynamic } else { Part::All };
+        self.draw_views(&mut pass, p, &views, part);
+        // The GL backend resolves multisampling with a blit that honours the last
+        // scissor: leave it covering the whole target, or only the last view
+        // survives the resolve.
+        pass.set_scissor_rect(0, 0, width, height);
+    }
+
+    /// Draws the views' clouds ([`Part::Static`]), their lines, solids and
+    /// markers ([`Part::Dynamic`]) or all of it, in the order that keeps
+    /// translucent solids over everything opaque (the opaque ones, lines and
+    /// clouds all test and write depth, so their order does not matter).
+    fn draw_views(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        p: &Pipelines,
+        views: &[ViewBuffers],
+        part: Part,
+    ) {
+        let statics = part != Part::Dynamic;
+        let dynamics = part != Part::Static;
+        for vb in views {
             let [x, y, w, h] = vb.rect;
             if w < 1.0 || h < 1.0 {
                 continue;
@@ -681,22 +811,24 @@ impl Renderer {
             pass.set_viewport(x, y, w, h, 0.0, 1.0);
             pass.set_scissor_rect(x as u32, y as u32, w as u32, h as u32);
             pass.set_bind_group(0, &vb.bind, &[]);
-            if let Some((buf, n)) = &vb.lines {
+            if let (true, Some((buf, n))) = (dynamics, &vb.lines) {
                 pass.set_pipeline(&p.lines);
                 pass.set_vertex_buffer(0, buf.slice(..));
                 pass.draw(0..*n, 0..1);
             }
-            pass.set_pipeline(&p.opaque);
-            for (shape, buf, n) in &vb.opaque {
-                let Some(m) = self.gpu_mesh(shape) else {
-                    continue;
-                };
-                pass.set_vertex_buffer(0, m.vertices.slice(..));
-                pass.set_vertex_buffer(1, buf.slice(..));
-                pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
-                pass.draw_indexed(0..m.count, 0, 0..*n);
+            if dynamics {
+                pass.set_pipeline(&p.opaque);
+                for (shape, buf, n) in &vb.opaque {
+                    let Some(m) = self.gpu_mesh(shape) else {
+                        continue;
+                    };
+                    pass.set_vertex_buffer(0, m.vertices.slice(..));
+                    pass.set_vertex_buffer(1, buf.slice(..));
+                    pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
+                    pass.draw_indexed(0..m.count, 0, 0..*n);
+                }
             }
-            if !vb.clouds.is_empty() {
+            if statics && !vb.clouds.is_empty() {
                 pass.set_pipeline(&p.cloud);
                 for (bind, key) in &vb.clouds {
                     if let Some(c) = self.clouds.get(key) {
@@ -705,6 +837,9 @@ impl Renderer {
                         pass.draw(0..c.count, 0..1);
                     }
                 }
+            }
+            if !dynamics {
+                continue;
             }
             if let Some((buf, shapes)) = &vb.translucent {
                 pass.set_pipeline(&p.translucent);
@@ -724,10 +859,6 @@ impl Renderer {
                 pass.draw(0..3, 0..*n);
             }
         }
-        // The GL backend resolves multisampling with a blit that honours the last
-        // scissor: leave it covering the whole target, or only the last view
-        // survives the resolve.
-        pass.set_scissor_rect(0, 0, width, height);
     }
 
     fn view_buffers(
@@ -769,6 +900,10 @@ impl Renderer {
             ],
         };
         let bind = uniform_bind(device, &self.view_layout, "view", bytemuck::bytes_of(&u));
+        let mut static_key: Vec<u8> = bytemuck::bytes_of(&u).to_vec();
+        for r in [x, y, w, h] {
+            static_key.extend_from_slice(&r.to_le_bytes());
+        }
         let s: &Scene = &v.scene;
         let mut items = Vec::new();
         for p in &s.primitives {
@@ -874,6 +1009,8 @@ impl Renderer {
                 lut: std::array::from_fn(|i| linear(table[i])),
             };
             let cbind = uniform_bind(device, &self.cloud_layout, "cloud", bytemuck::bytes_of(&cu));
+            static_key.extend_from_slice(&key.to_le_bytes());
+            static_key.extend_from_slice(bytemuck::bytes_of(&cu));
             clouds.push((cbind, key));
         }
         let markers = (!s.markers.is_empty()).then(|| {
@@ -921,6 +1058,7 @@ impl Renderer {
             clouds,
             markers,
             lines,
+            static_key,
         }
     }
 }
@@ -1064,6 +1202,56 @@ fn make_pipelines(
             depth(true, LessEqual),
         ),
     }
+}
+
+/// Which primitives [`Renderer::draw_views`] draws.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Part {
+    /// Clouds: the static layer.
+    Static,
+    /// Lines, solids and markers, over a copy of the static layer.
+    Dynamic,
+    /// Everything.
+    All,
+}
+
+/// Begins the frame's render pass: colour (with its resolve target) and depth,
+/// loaded as `load` says; the depth is kept when `keep_depth`.
+fn begin<'e>(
+    encoder: &'e mut wgpu::CommandEncoder,
+    color: &wgpu::TextureView,
+    resolve: Option<&wgpu::TextureView>,
+    depth: &wgpu::TextureView,
+    load: (wgpu::LoadOp<wgpu::Color>, wgpu::LoadOp<f32>),
+    keep_depth: bool,
+) -> wgpu::RenderPass<'e> {
+    encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some("frame"),
+        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+            view: color,
+            depth_slice: None,
+            resolve_target: resolve,
+            ops: wgpu::Operations {
+                load: load.0,
+                store: wgpu::StoreOp::Store,
+            },
+        })],
+        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+            view: depth,
+            depth_ops: Some(wgpu::Operations {
+                load: load.1,
+                store: if keep_depth {
+                    wgpu::StoreOp::Store
+                } else {
+                    wgpu::StoreOp::Discard
+                },
+            }),
+            stencil_ops: None,
+        }),
+        timestamp_writes: None,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    })
 }
 
 fn readback(

@@ -175,8 +175,11 @@ impl Viewport3d {
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
                 format: FORMAT,
+                // COPY_DST: frames with clouds start from the renderer's
+                // static layer, copied in.
                 usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                    | wgpu::TextureUsages::TEXTURE_BINDING,
+                    | wgpu::TextureUsages::TEXTURE_BINDING
+                    | wgpu::TextureUsages::COPY_DST,
                 view_formats,
             });
             let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
