@@ -17,7 +17,7 @@ use std::path::PathBuf;
 
 use glovemap::assets;
 use glovemap::glove::Session;
-use glovemap::render::{Gpu, Renderer};
+use glovemap::render::{Detail, Gpu, Renderer};
 use glovemap::scene::figures::{self, ShadowLimits};
 use glovemap::scene::raster::Canvas;
 use glovemap::scene::{Camera, Frame, Primitive, Role, Scene, BACKGROUND, TIP_COLOR};
@@ -371,6 +371,33 @@ fn multisampling_renders_the_same_picture_smoother() {
     // Edges change, shapes do not (and every view survives the resolve).
     assert!(d < 0.03, "{:.2}% differ", d * 100.0);
     assert!(d > 0.0);
+}
+
+/// The viewer's coarser round meshes draw the same shapes: only silhouette
+/// pixels change.
+#[test]
+fn interactive_detail_draws_the_same_shapes_coarser() {
+    let Some(gpu) = gpu() else { return };
+    let (hand, profile, cal, _) = bundled::calibration();
+    let f = figures::pose(
+        &glovemap::pose::RobotHand::new(&hand).unwrap(),
+        &profile,
+        &cal.map,
+        &test_readings(25.0),
+        25.0,
+        &glovemap::contact::ContactOptions::default(),
+    )
+    .unwrap();
+    assert!(Detail::Interactive.segments() < Detail::Figure.segments());
+    let a = Renderer::with_detail(&gpu, Detail::Figure)
+        .render_image(&gpu, &f, 640, 360, false)
+        .unwrap();
+    let b = Renderer::with_detail(&gpu, Detail::Interactive)
+        .render_image(&gpu, &f, 640, 360, false)
+        .unwrap();
+    let d = differing_share(&a, &b);
+    assert!(d < 0.01, "{:.2}% differ", d * 100.0);
+    assert!(changed_share(&a, &b) > 0.0);
 }
 
 #[test]

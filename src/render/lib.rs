@@ -390,6 +390,29 @@ struct Layer {
     depth: wgpu::Texture,
 }
 
+/// How finely a renderer tessellates its round unit meshes (spheres,
+/// cylinders, cones).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Detail {
+    /// 40 segments a circle: smooth silhouettes in a 4K figure up close.
+    Figure,
+    /// 16 segments a circle, a sixth of the triangles: a hand in the viewer is
+    /// a few hundred pixels tall, and on a software rasterizer the triangles,
+    /// not the pixels, were most of the 3D view's time (llvmpipe, 1280×720:
+    /// 53 → 40 ms a frame).
+    Interactive,
+}
+
+impl Detail {
+    /// Segments around a circle (a sphere has half as many rings).
+    pub fn segments(self) -> u32 {
+        match self {
+            Detail::Figure => 40,
+            Detail::Interactive => 16,
+        }
+    }
+}
+
 /// Draws frames with one device; keeps pipelines per sample count and the GPU
 /// copies of point clouds while their data lives.
 pub struct Renderer {
@@ -453,6 +476,11 @@ fn uniform_bind(
 impl Renderer {
     /// Compiles the shaders and makes the unit meshes.
     pub fn new(gpu: &Gpu) -> Renderer {
+        Renderer::with_detail(gpu, Detail::Figure)
+    }
+
+    /// A renderer whose round meshes have the given detail.
+    pub fn with_detail(gpu: &Gpu, detail: Detail) -> Renderer {
         let device = &gpu.device;
         let module = |label: &str, src: &str| {
             device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -482,9 +510,9 @@ impl Renderer {
         let mut meshes = HashMap::new();
         for s in SHAPES {
             let unit = match s {
-                Shape::Sphere => mesh::sphere(40, 20),
-                Shape::Cylinder => mesh::cylinder(40),
-                Shape::Cone => mesh::cone(40),
+                Shape::Sphere => mesh::sphere(detail.segments(), detail.segments() / 2),
+                Shape::Cylinder => mesh::cylinder(detail.segments()),
+                Shape::Cone => mesh::cone(detail.segments()),
                 Shape::Cube | Shape::Custom(_) => mesh::cube(),
             };
             meshes.insert(s, GpuMesh::upload(device, &unit, "mesh"));

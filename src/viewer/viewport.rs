@@ -5,7 +5,7 @@
 use egui_wgpu::RenderState;
 use glam::DVec3;
 
-use glovemap_render::{Gpu, Renderer, BLIT_WGSL, FORMAT};
+use glovemap_render::{Detail, Gpu, Renderer, BLIT_WGSL, FORMAT};
 use glovemap_scene::{Camera, Frame};
 
 /// The GPU side of the viewport: our renderer on egui's device.
@@ -115,7 +115,13 @@ impl Viewport3d {
     /// A viewport on the device of egui's render state.
     pub fn new(rs: &RenderState) -> Viewport3d {
         let gpu = Gpu::from_device(&rs.adapter, rs.device.clone(), rs.queue.clone());
-        let renderer = Renderer::new(&gpu);
+        // A software rasterizer pays for triangles: coarser round meshes.
+        let detail = if gpu.is_software() {
+            Detail::Interactive
+        } else {
+            Detail::Figure
+        };
+        let renderer = Renderer::with_detail(&gpu, detail);
         let blit = Blit::new(&rs.device, rs.target_format);
         rs.renderer.write().callback_resources.insert(blit);
         Viewport3d {
