@@ -33,106 +33,120 @@ pub(super) fn lm_width(
 ) -> (ThumbMap, usize) {
     use crate::conic::dot4;
     const NN: usize = N_PARAMS * N_PARAMS;
-    // Nine rows per grasp (x, y, z, cone, the five joints against their band),
+    // At most nine rows per grasp (x, y, z, cone, the five joints against
+    // their band), five for the mean prediction and one for the J5 row,
     // padded for the inner products.
     const ROWS: usize = 9;
-    let mean_row = ROWS * p.targets.len();
-    let ij_row = mean_row + 5;
-    let rb = (ij_row + 1).div_ceil(4) * 4;
+    let rb = (ROWS * p.targets.len() + 6).div_ceil(4) * 4;
     let mean_bounds = p.mean_bounds();
     let mean_beta = p.mean_beta();
     let cone = o.cone_cos() - CONE_MARGIN;
     let bounds = p.raw_bounds();
     let swl = LM_LIMIT_WEIGHT.sqrt();
     // Evaluates every grasp with derivatives: fills the stacked rows √w J
-    // (scaled, column by column: jt[k * rb + row]) and residuals √w r, and
-    // returns the cost Σ w |r|² + W Σ max(0, c − cone)² = |rv|². A trial is
-    // evaluated this way too, so that an accepted one brings its Jacobian along.
-    let fill = |m: &ThumbMap, jt: &mut [f64], rv: &mut [f64]| -> f64 {
+    // (scaled, column by column: jt[k * rb + row]) and residuals √w r of the
+    // rows that are on (every position; a cone, joint band, mean or J5 row
+    // only while violated: an off row is zero and adds nothing), packed at
+    // the front, and returns their count and the cost Σ w |r|² + W Σ max(0,
+    // c − cone)² = |rv|². A trial is evaluated this way too, so that an
+    // accepted one brings its Jacobian along.
+    let fill = |m: &ThumbMap, jt: &mut [f64], rv: &mut [f64]| -> (f64, usize) {
         let swc = wc.sqrt();
-        for (i, (t, &w)) in p.targets.iter().zip(weights).enumerate() {
+        let mut row = 0;
+        let mut put = |jt: &mut [f64], rv: &mut [f64], value: f64, grad: [f64; N_PARAMS]| {
+            rv[row] = value;
+            for (k, g) in grad.iter().enumerate() {
+                jt[k * rb + row] = *g;
+            }
+            row += 1;
+        };
+        for (t, &w) in p.targets.iter().zip(weights) {
             let e = p.eval_with(m, t, Clamp::Smooth(width));
             let sw = w.sqrt();
             let r = [e.r.x, e.r.y, e.r.z];
             for c in 0..3 {
-                let row = ROWS * i + c;
-                rv[row] = sw * r[c];
-                for k in 0..N_PARAMS {
-                    jt[k * rb + row] = sw * e.dr[c][k] * SCALE[k];
-                }
+                put(
+                    jt,
+                    rv,
+                    sw * r[c],
+                    std::array::from_fn(|k| sw * e.dr[c][k] * SCALE[k]),
+                );
             }
             let viol = e.c - cone;
-            let row = ROWS * i + 3;
-            let on = if viol > 0.0 { swc } else { 0.0 };
-            rv[row] = on * viol;
-            for k in 0..N_PARAMS {
-                jt[k * rb + row] = on * e.dc[k] * SCALE[k];
+            if viol > 0.0 && swc > 0.0 {
+                put(
+                    jt,
+                    rv,
+                    swc * viol,
+                    std::array::from_fn(|k| swc * e.dc[k] * SCALE[k]),
+                );
             }
             for (r, &(lo, hi)) in bounds.iter().enumerate() {
-                let row = ROWS * i + 4 + r;
-                let (excess, sign) = if e.raw[r] > hi {
-                    (e.raw[r] - hi, swl)
+                let excess = if e.raw[r] > hi {
+                    e.raw[r] - hi
                 } else if e.raw[r] < lo {
-                    (e.raw[r] - lo, swl)
+                    e.raw[r] - lo
                 } else {
-                    (0.0, 0.0)
+                    continue;
                 };
-                rv[row] = sign * excess;
-                for k in 0..N_PARAMS {
-                    jt[k * rb + row] = sign * e.draw[r][k] * SCALE[k];
-                }
+                put(
+                    jt,
+                    rv,
+                    swl * excess,
+                    std::array::from_fn(|k| swl * e.draw[r][k] * SCALE[k]),
+                );
             }
         }
         // The mean prediction against its band: raw and d raw/dx at β̄.
         let raw = m.apply(&mean_beta);
         let d: [f64; 4] = std::array::from_fn(|c| mean_beta[c] - m.b[c]);
         for (r, &(lo, hi)) in mean_bounds.iter().enumerate() {
-            let row = mean_row + r;
             let excess = if raw[r] > hi {
                 raw[r] - hi
             } else if raw[r] < lo {
                 raw[r] - lo
             } else {
-                0.0
+                continue;
             };
-            let on = if excess != 0.0 { swl } else { 0.0 };
-            rv[row] = on * excess;
-            for k in 0..N_PARAMS {
-                jt[k * rb + row] = 0.0;
-            }
-            if on != 0.0 {
-                if r < 4 {
-                    for c in 0..3 {
-                        jt[(3 * r + c) * rb + row] = on * d[c] * SCALE[3 * r + c];
-                        jt[(13 + c) * rb + row] = -on * m.a[r][c] * SCALE[13 + c];
-                    }
-                } else {
-                    jt[12 * rb + row] = on * d[3] * SCALE[12];
-                    jt[16 * rb + row] = -on * m.a[4][3] * SCALE[16];
-                }
-            }
+            put(
+                jt,
+                rv,
+                swl * excess,
+                std::array::from_fn(|k| {
+                    let g = if r < 4 {
+                        match k {
+                            _ if k / 3 == r && k < 12 => d[k % 3],
+                            13..=15 => -m.a[r][k - 13],
+                            _ => 0.0,
+                        }
+                    } else {
+                        match k {
+                            12 => d[3],
+                            16 => -m.a[4][3],
+                            _ => 0.0,
+                        }
+                    };
+                    swl * g * SCALE[k]
+                }),
+            );
         }
         // The J5 row's gain against its bound.
-        for k in 0..N_PARAMS {
-            jt[k * rb + ij_row] = 0.0;
-        }
         let short = p.ij_shortfall(m, o.ij_floor.as_ref());
         if let (true, Some(f)) = (short > 0.0, o.ij_floor.as_ref()) {
             let on = swl * super::trust::IJ_PENALTY_SCALE;
             let (side, _) = p.ij_bound(f);
-            rv[ij_row] = on * short;
-            jt[12 * rb + ij_row] = -on * side * SCALE[12];
-        } else {
-            rv[ij_row] = 0.0;
+            let mut g = [0.0; N_PARAMS];
+            g[12] = -on * side * SCALE[12];
+            put(jt, rv, on * short, g);
         }
-        dot4(rv, rv)
+        (dot4(&rv[..row], &rv[..row]), row)
     };
     let mut jt = vec![0.0; N_PARAMS * rb];
     let mut rv = vec![0.0; rb];
     let mut jt_trial = jt.clone();
     let mut rv_trial = rv.clone();
     let mut map = start;
-    let mut cost = fill(&map, &mut jt, &mut rv);
+    let (mut cost, mut used) = fill(&map, &mut jt, &mut rv);
     let mut lambda = 1e-3;
     let mut steps = 0;
     while steps < max_steps {
@@ -141,10 +155,10 @@ pub(super) fn lm_width(
         let mut h = [0.0; NN];
         let mut g = [0.0; N_PARAMS];
         for b in 0..N_PARAMS {
-            let cb = &jt[b * rb..(b + 1) * rb];
-            g[b] = dot4(cb, &rv);
+            let cb = &jt[b * rb..b * rb + used];
+            g[b] = dot4(cb, &rv[..used]);
             for a in 0..=b {
-                h[b * N_PARAMS + a] = dot4(cb, &jt[a * rb..(a + 1) * rb]);
+                h[b * N_PARAMS + a] = dot4(cb, &jt[a * rb..a * rb + used]);
             }
         }
         let mut improved = false;
@@ -164,11 +178,12 @@ pub(super) fn lm_width(
                 x[k] += SCALE[k] * step[k];
             }
             let trial = ThumbMap::from_params(&x);
-            let c_new = fill(&trial, &mut jt_trial, &mut rv_trial);
+            let (c_new, n_new) = fill(&trial, &mut jt_trial, &mut rv_trial);
             if c_new < cost {
                 let gain = cost - c_new;
                 map = trial;
                 cost = c_new;
+                used = n_new;
                 std::mem::swap(&mut jt, &mut jt_trial);
                 std::mem::swap(&mut rv, &mut rv_trial);
                 lambda = (lambda * 0.3).max(1e-9);
