@@ -390,7 +390,6 @@ fn solve_rows(
                 n_nonneg,
                 minimax.then_some(evals.len()),
                 n,
-                subproblem_tolerance(o),
             );
             COUNTS.own.fetch_add(1, Ordering::Relaxed);
             if r.is_none() {
@@ -572,7 +571,6 @@ pub fn subproblem_counts() -> SubproblemCounts {
 /// The subproblem through the interior-point solver of [`crate::conic`]:
 /// `p_dense` covers the first `N_PARAMS` variables, `rows` are `A z + s = b`
 /// with `n_nonneg` nonnegative rows and then, for minimax, `socs` cones of 4.
-#[allow(clippy::too_many_arguments)]
 fn dense_solve(
     p_dense: &[Vec<f64>],
     q: &[f64],
@@ -581,7 +579,6 @@ fn dense_solve(
     n_nonneg: usize,
     socs: Option<usize>,
     n: usize,
-    tolerance: f64,
 ) -> Option<(Vec<f64>, Vec<f64>)> {
     let mut p = vec![0.0; n * n];
     for (a, row) in p_dense.iter().enumerate() {
@@ -598,7 +595,7 @@ fn dense_solve(
         h: rhs,
         cone: &cone,
     };
-    crate::conic::solve_with_duals(&prog, tolerance).ok()
+    crate::conic::solve_with_duals(&prog, SUBPROBLEM_TOLERANCE).ok()
 }
 
 /// The subproblem through Clarabel (the fallback).
@@ -659,15 +656,11 @@ fn csc_from_cols(cols: &[Vec<(usize, f64)>], nrows: usize) -> CscMatrix<f64> {
     CscMatrix::new(nrows, cols.len(), colptr, rowval, nzval)
 }
 
-/// Relative accuracy of the subproblem solves, a hundred times the run's
-/// stopping tolerance (within 1e-6…1e-4): the trust region reads the model's
-/// value from the step itself, so a looser solve can only slow it down. The
-/// search (tolerance 1e-6) solves to 1e-4, a fifth less time than 1e-5 with the
-/// same optima on the twelve operators; the settling runs (1e-7), whose pull
-/// makes small steps along flat directions, to 1e-5.
-fn subproblem_tolerance(o: &Options) -> f64 {
-    (100.0 * o.tolerance).clamp(1e-6, 1e-4)
-}
+/// Relative accuracy of the subproblem solves: the trust region reads the
+/// model's value from the step itself, so a looser solve can only slow it
+/// down; 1e-5 saves a tenth of the time of 1e-6 with the same optima on the
+/// twelve operators.
+const SUBPROBLEM_TOLERANCE: f64 = 1e-5;
 
 /// A step whose actual decrease is below this share of the predicted one
 /// gets the second-order correction.
