@@ -386,9 +386,33 @@ fn udp_stream(
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    // Let the stream bind before a sender starts.
-    std::thread::sleep(Duration::from_millis(500));
+    // The stream binds before a sender starts: under load a fixed wait was
+    // sometimes too short, and the first frame went to a closed port.
+    wait_bound(in_port);
     (stream, rx, in_port)
+}
+
+/// Waits (up to 30 s) until a socket is bound to UDP port `port` (Linux:
+/// /proc/net/udp lists it); where that list cannot be read, half a second.
+fn wait_bound(port: u16) {
+    let suffix = format!(":{port:04X}");
+    let t0 = std::time::Instant::now();
+    while t0.elapsed() < Duration::from_secs(30) {
+        let Ok(table) = std::fs::read_to_string("/proc/net/udp") else {
+            std::thread::sleep(Duration::from_millis(500));
+            return;
+        };
+        let bound = table.lines().skip(1).any(|l| {
+            l.split_whitespace()
+                .nth(1)
+                .is_some_and(|local| local.ends_with(&suffix))
+        });
+        if bound {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    panic!("nothing bound udp port {port} within 30 s");
 }
 
 #[test]
