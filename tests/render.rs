@@ -347,6 +347,21 @@ fn printed_ranges_and_hardware_limits_give_different_workspaces() {
     assert!((a.0 - b.0).length() + (a.1 - b.1).length() > 5.0);
 }
 
+/// Both hands in the test session's grasp of `object_mm` under the bundled
+/// calibration.
+fn bundled_pose(object_mm: f64) -> Frame {
+    let (hand, profile, cal, _) = bundled::calibration();
+    figures::pose(
+        &glovemap::pose::RobotHand::new(&hand).unwrap(),
+        &profile,
+        &cal.map,
+        &test_readings(object_mm),
+        object_mm,
+        &glovemap::contact::ContactOptions::default(),
+    )
+    .unwrap()
+}
+
 #[test]
 fn multisampling_renders_the_same_picture_smoother() {
     let Some(gpu) = gpu() else { return };
@@ -354,16 +369,7 @@ fn multisampling_renders_the_same_picture_smoother() {
         eprintln!("adapter offers no 4x MSAA for the target format: nothing to compare");
         return;
     }
-    let (hand, profile, cal, _) = bundled::calibration();
-    let f = figures::pose(
-        &glovemap::pose::RobotHand::new(&hand).unwrap(),
-        &profile,
-        &cal.map,
-        &test_readings(25.0),
-        25.0,
-        &glovemap::contact::ContactOptions::default(),
-    )
-    .unwrap();
+    let f = bundled_pose(25.0);
     let mut r = Renderer::new(&gpu);
     let a = r.render_image(&gpu, &f, W, H, false).unwrap();
     let b = r.render_image(&gpu, &f, W, H, true).unwrap();
@@ -378,16 +384,7 @@ fn multisampling_renders_the_same_picture_smoother() {
 #[test]
 fn interactive_detail_draws_the_same_shapes_coarser() {
     let Some(gpu) = gpu() else { return };
-    let (hand, profile, cal, _) = bundled::calibration();
-    let f = figures::pose(
-        &glovemap::pose::RobotHand::new(&hand).unwrap(),
-        &profile,
-        &cal.map,
-        &test_readings(25.0),
-        25.0,
-        &glovemap::contact::ContactOptions::default(),
-    )
-    .unwrap();
+    let f = bundled_pose(25.0);
     assert!(Detail::Interactive.segments() < Detail::Figure.segments());
     let a = Renderer::with_detail(&gpu, Detail::Figure)
         .render_image(&gpu, &f, 640, 360, false)
