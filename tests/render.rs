@@ -397,6 +397,49 @@ fn interactive_detail_draws_the_same_shapes_coarser() {
     assert!(changed_share(&a, &b) > 0.0);
 }
 
+/// The viewer's path times its passes on the GPU where the device has
+/// timestamp queries: the time comes back after the frame, without waiting,
+/// and is a plausible duration.
+#[test]
+fn frames_drawn_for_the_viewer_report_their_gpu_time() {
+    let Some(gpu) = gpu() else { return };
+    let mut r = Renderer::new(&gpu);
+    let timed = gpu
+        .device
+        .features()
+        .contains(wgpu::Features::TIMESTAMP_QUERY);
+    assert_eq!(r.times_gpu(), timed);
+    assert_eq!(r.gpu_ms(&gpu), None, "nothing drawn yet");
+    let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("viewer-like target"),
+        size: wgpu::Extent3d {
+            width: W,
+            height: H,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: glovemap::render::FORMAT,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+    let f = bundled_pose(25.0);
+    for _ in 0..3 {
+        r.render_to(&gpu, &f, &view, W, H, false);
+    }
+    let _ = gpu.device.poll(wgpu::PollType::wait_indefinitely());
+    let ms = r.gpu_ms(&gpu);
+    if !timed {
+        assert_eq!(ms, None);
+        eprintln!("adapter has no timestamp queries: GPU time not measured");
+        return;
+    }
+    let ms = ms.expect("a GPU time once the frames are done");
+    assert!(ms > 0.0 && ms < 10_000.0, "{ms} ms");
+}
+
 #[test]
 fn render_command_writes_a_png_and_names_the_adapter() {
     if needs::adapter().is_none() {

@@ -308,6 +308,18 @@ fn the_window_benchmark_reports_frame_times_as_json() {
         assert_eq!(p.len(), 3, "{j}");
         assert!(p[0] > 0.0 && p[0] <= p[1] && p[1] <= p[2], "{key}: {p:?}");
     }
+    // The 3D view's GPU time, where the window's device has timestamp queries
+    // (lavapipe has).
+    match j["gpu_3d_ms"].as_array() {
+        Some(a) => {
+            let p: Vec<f64> = a.iter().map(|v| v.as_f64().unwrap()).collect();
+            assert!(
+                p.len() == 3 && p[0] > 0.0 && p[0] <= p[1] && p[1] <= p[2],
+                "{j}"
+            );
+        }
+        None => eprintln!("the window's device does not time its passes: {j}"),
+    }
 }
 
 #[test]

@@ -59,7 +59,8 @@ impl Gpu {
         let info = adapter.get_info();
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("glovemap"),
-            required_features: wgpu::Features::empty(),
+            // The renderer times its passes where the adapter can.
+            required_features: adapter.features() & wgpu::Features::TIMESTAMP_QUERY,
             required_limits:
                 wgpu::Limits::downlevel_webgl2_defaults().using_resolution(adapter.limits()),
             ..Default::default()

@@ -11,6 +11,7 @@
 mod gpu;
 mod mesh;
 pub mod overlay;
+mod timing;
 
 use std::collections::HashMap;
 use std::sync::{Arc, Weak};
@@ -429,6 +430,8 @@ pub struct Renderer {
     layer: Option<Layer>,
     use_layer: bool,
     layer_renders: u64,
+    /// The passes' GPU time, where the device writes timestamps.
+    timer: Option<timing::GpuTimer>,
 }
 
 fn uniform_layout(
@@ -529,7 +532,21 @@ impl Renderer {
             layer: None,
             use_layer: true,
             layer_renders: 0,
+            timer: timing::GpuTimer::new(device, &gpu.queue),
         }
+    }
+
+    /// Whether the device times the passes on the GPU (timestamp queries).
+    pub fn times_gpu(&self) -> bool {
+        self.timer.is_some()
+    }
+
+    /// The GPU time of the newest [`Renderer::render_to`] frame whose time has
+    /// come back (a frame or two late; nothing waits for it), ms: from the
+    /// start of its first pass to the end of its last. `None` before the first
+    /// or without timestamp queries.
+    pub fn gpu_ms(&mut self, gpu: &Gpu) -> Option<f64> {
+        self.timer.as_mut()?.collect(&gpu.device)
     }
 
     /// Whether frames with point clouds keep their static layer (see
@@ -648,8 +665,26 @@ impl Renderer {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("viewport"),
             });
-        self.encode(gpu, frame, target, width, height, samples, &mut encoder);
+        let stamps = self
+            .timer
+            .as_ref()
+            .and_then(|t| t.start())
+            .map(|(set, slot)| (set.clone(), slot));
+        self.encode_timed(
+            gpu,
+            frame,
+            target,
+            (width, height, samples),
+            &mut encoder,
+            stamps.as_ref().map(|s| &s.0),
+        );
+        if let (Some(t), Some((_, slot))) = (&self.timer, &stamps) {
+            t.resolve(&mut encoder, *slot);
+        }
         gpu.queue.submit([encoder.finish()]);
+        if let (Some(t), Some((_, slot))) = (&mut self.timer, stamps) {
+            t.submitted(slot);
+        }
     }
 
     /// Records the drawing of a frame into `target` (a `FORMAT` texture of
@@ -668,7 +703,22 @@ impl Renderer {
         samples: u32,
         encoder: &mut wgpu::CommandEncoder,
     ) {
+        self.encode_timed(gpu, frame, target, (width, height, samples), encoder, None);
+    }
+
+    /// [`Renderer::encode`], writing the first pass's start and the last
+    /// pass's end to queries 0 and 1 of `stamps`.
+    fn encode_timed(
+        &mut self,
+        gpu: &Gpu,
+        frame: &Frame,
+        target: &wgpu::TextureView,
+        (width, height, samples): (u32, u32, u32),
+        encoder: &mut wgpu::CommandEncoder,
+        stamps: Option<&wgpu::QuerySet>,
+    ) {
         let device = &gpu.device;
+        let mut first_pass = true;
         self.clouds.retain(|_, c| c.data.strong_count() > 0);
         let views: Vec<ViewBuffers> = frame
             .views
@@ -774,7 +824,9 @@ impl Renderer {
                     &dv,
                     (clear, wgpu::LoadOp::Clear(1.0)),
                     true,
+                    stamps.map(|q| (q, true, false)),
                 );
+                first_pass = false;
                 self.draw_views(&mut pass, p, &views, Part::Static);
                 pass.set_scissor_rect(0, 0, width, height);
                 drop(pass);
@@ -809,7 +861,15 @@ impl Renderer {
                 load = (wgpu::LoadOp::Load, wgpu::LoadOp::Load);
             }
         }
-        let mut pass = begin(encoder, color_view, resolve, &depth, load, false);
+        let mut pass = begin(
+            encoder,
+            color_view,
+            resolve,
+            &depth,
+            load,
+            false,
+            stamps.map(|q| (q, first_pass, true)),
+        );
         let part = if layered { Part::Dynamic } else { Part::All };
         self.draw_views(&mut pass, p, &views, part);
         // The GL backend resolves multisampling with a blit that honours the last
@@ -1244,7 +1304,9 @@ enum Part {
 }
 
 /// Begins the frame's render pass: colour (with its resolve target) and depth,
-/// loaded as `load` says; the depth is kept when `keep_depth`.
+/// loaded as `load` says; the depth is kept when `keep_depth`. `stamps`: the
+/// query set, and whether this pass writes the frame's start (query 0) and end
+/// (query 1).
 fn begin<'e>(
     encoder: &'e mut wgpu::CommandEncoder,
     color: &wgpu::TextureView,
@@ -1252,7 +1314,13 @@ fn begin<'e>(
     depth: &wgpu::TextureView,
     load: (wgpu::LoadOp<wgpu::Color>, wgpu::LoadOp<f32>),
     keep_depth: bool,
+    stamps: Option<(&wgpu::QuerySet, bool, bool)>,
 ) -> wgpu::RenderPass<'e> {
+    let timestamp_writes = stamps.map(|(query_set, start, end)| wgpu::RenderPassTimestampWrites {
+        query_set,
+        beginning_of_pass_write_index: start.then_some(0),
+        end_of_pass_write_index: end.then_some(1),
+    });
     encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
         label: Some("frame"),
         color_attachments: &[Some(wgpu::RenderPassColorAttachment {
@@ -1276,7 +1344,7 @@ fn begin<'e>(
             }),
             stencil_ops: None,
         }),
-        timestamp_writes: None,
+        timestamp_writes,
         occlusion_query_set: None,
         multiview_mask: None,
     })

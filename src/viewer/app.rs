@@ -124,6 +124,23 @@ pub struct FrameTimes {
     pub interval_ms: [f64; 3],
     /// CPU work per frame: p50, p90, p99, ms.
     pub work_ms: [f64; 3],
+    /// The 3D view's GPU time (timestamp queries): p50, p90, p99, ms; absent
+    /// where the device has none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gpu_3d_ms: Option<[f64; 3]>,
+}
+
+/// The samples of a `--bench-frames` run.
+struct Bench {
+    /// Frames to draw.
+    frames: u64,
+    /// Every interval between frames, s.
+    interval: Vec<f64>,
+    /// Every frame's CPU work, s.
+    work: Vec<f64>,
+    /// The 3D view's GPU time as it came back, ms (none without timestamp
+    /// queries).
+    gpu: Vec<f64>,
 }
 
 /// p50, p90, p99 of samples (the stream's nearest-rank percentiles); NaN
@@ -262,8 +279,8 @@ pub struct ViewerApp {
     frame_times: VecDeque<f64>,
     /// CPU work of the last frames, s.
     work_times: VecDeque<f64>,
-    /// Every interval and work time of a benchmark run, s.
-    bench: Option<(u64, Vec<f64>, Vec<f64>)>,
+    /// A benchmark run's samples.
+    bench: Option<Bench>,
     /// Whether frames are being drawn without pause (playback, live, jobs).
     busy: bool,
     last_frame: Option<Instant>,
@@ -424,7 +441,12 @@ impl ViewerApp {
             robot_b: None,
             frame_times: VecDeque::new(),
             work_times: VecDeque::new(),
-            bench: s.bench_frames.map(|n| (n, Vec::new(), Vec::new())),
+            bench: s.bench_frames.map(|frames| Bench {
+                frames,
+                interval: Vec::new(),
+                work: Vec::new(),
+                gpu: Vec::new(),
+            }),
             busy: false,
             last_frame: None,
             frames: 0,
@@ -1407,8 +1429,8 @@ impl ViewerApp {
         let now = Instant::now();
         if let Some(t) = self.last_frame {
             let dt = (now - t).as_secs_f64();
-            if let Some((_, iv, _)) = &mut self.bench {
-                iv.push(dt);
+            if let Some(b) = &mut self.bench {
+                b.interval.push(dt);
             }
             self.frame_times.push_back(dt);
             if self.frame_times.len() > 120 {
@@ -1449,13 +1471,19 @@ impl ViewerApp {
             self.close_requested = true;
             ui.ctx().send_viewport_cmd(egui::ViewportCommand::Close);
         }
-        if let Some((n, iv, work)) = &self.bench {
-            if self.frames > *n {
+        if let Some(b) = &mut self.bench {
+            if let Some(ms) = self.viewport.as_mut().and_then(|v| v.gpu_ms()) {
+                b.gpu.push(ms);
+            }
+        }
+        if let Some(b) = &self.bench {
+            if self.frames > b.frames {
                 let t = FrameTimes {
-                    frames: iv.len(),
+                    frames: b.interval.len(),
                     renders_3d: self.renders_3d(),
-                    interval_ms: percentiles(iv).map(|x| x * 1e3),
-                    work_ms: percentiles(work).map(|x| x * 1e3),
+                    interval_ms: percentiles(&b.interval).map(|x| x * 1e3),
+                    work_ms: percentiles(&b.work).map(|x| x * 1e3),
+                    gpu_3d_ms: (!b.gpu.is_empty()).then(|| percentiles(&b.gpu)),
                 };
                 println!("{}", serde_json::to_string(&t).unwrap_or_default());
                 self.bench = None;
@@ -1481,8 +1509,8 @@ impl ViewerApp {
         let t0 = Instant::now();
         self.draw(ui, rs);
         let work = t0.elapsed().as_secs_f64();
-        if let Some((_, _, w)) = &mut self.bench {
-            w.push(work);
+        if let Some(b) = &mut self.bench {
+            b.work.push(work);
         }
         self.work_times.push_back(work);
         if self.work_times.len() > 120 {
@@ -1499,6 +1527,7 @@ impl ViewerApp {
             renders_3d: self.renders_3d(),
             interval_ms: percentiles(&iv).map(|x| x * 1e3),
             work_ms: percentiles(&work).map(|x| x * 1e3),
+            gpu_3d_ms: None,
         }
     }
 
@@ -1600,11 +1629,18 @@ impl ViewerApp {
         ui.horizontal(|ui| {
             let t = self.frame_times();
             let render = self.viewport.as_ref().map_or(0.0, |v| v.last_render_ms);
+            let gpu = match self.viewport.as_mut() {
+                Some(v) if v.times_gpu() => match v.gpu_ms() {
+                    Some(ms) => format!("{} ms GPU", self.timing(ms, 1)),
+                    None => "GPU …".to_string(),
+                },
+                _ => "GPU not timed".to_string(),
+            };
             if self.busy {
                 // Work, not the interval: what this program spends per frame
                 // (the rest is the window system and the GPU driver).
                 ui.label(format!(
-                    "work {} ms/frame (p99 {}), 3D {} ms; {} fps",
+                    "work {} ms/frame (p99 {}), 3D {} ms CPU, {gpu}; {} fps",
                     self.timing(t.work_ms[0], 1),
                     self.timing(t.work_ms[2], 1),
                     self.timing(render, 1),
@@ -1612,8 +1648,10 @@ impl ViewerApp {
                 ))
                 .on_hover_text(
                     "CPU time of each frame in glovemap (inputs, contact checks, panels, the 3D \
-                     encode), median and 99th percentile of the last 120 frames; fps from the \
-                     median interval between frames",
+                     encode), median and 99th percentile of the last 120 frames; the 3D view's \
+                     GPU time from timestamp queries (a frame or two late; 'not timed' where the \
+                     device has none; egui's own pass is not included); fps from the median \
+                     interval between frames",
                 );
             } else {
                 ui.label(format!(

@@ -123,6 +123,21 @@ fn unfilled_panels(ctx: &egui::Context) {
     ctx.all_styles_mut(|s| s.visuals.panel_fill = egui::Color32::TRANSPARENT);
 }
 
+/// eframe's wgpu setup with timestamp queries where the adapter has them, so
+/// that the status bar can give the 3D view's GPU time.
+fn timed_device() -> egui_wgpu::WgpuConfiguration {
+    let mut w = egui_wgpu::WgpuConfiguration::default();
+    if let egui_wgpu::WgpuSetup::CreateNew(c) = &mut w.wgpu_setup {
+        let base = c.device_descriptor.clone();
+        c.device_descriptor = std::sync::Arc::new(move |adapter| {
+            let mut d = base(adapter);
+            d.required_features |= adapter.features() & wgpu::Features::TIMESTAMP_QUERY;
+            d
+        });
+    }
+    w
+}
+
 /// Opens the window and runs until it is closed.
 pub fn run(startup: Startup, size: [f32; 2]) -> Result<(), ViewError> {
     if !display_available() {
@@ -135,6 +150,7 @@ pub fn run(startup: Startup, size: [f32; 2]) -> Result<(), ViewError> {
             .with_inner_size(size)
             .with_min_inner_size([640.0, 400.0]),
         renderer: eframe::Renderer::Wgpu,
+        wgpu_options: timed_device(),
         ..Default::default()
     };
     eframe::run_native(

@@ -144,6 +144,18 @@ impl Viewport3d {
         self.gpu.describe()
     }
 
+    /// The GPU time of the 3D view's passes in a recent frame, ms (see
+    /// [`Renderer::gpu_ms`]); `None` until one came back or where the device
+    /// has no timestamp queries.
+    pub fn gpu_ms(&mut self) -> Option<f64> {
+        self.renderer.gpu_ms(&self.gpu)
+    }
+
+    /// Whether the device times the 3D passes.
+    pub fn times_gpu(&self) -> bool {
+        self.renderer.times_gpu()
+    }
+
     /// Renders `frame` at `size` pixels (unless the texture already shows it)
     /// and returns the paint callback that puts it in `rect`.
     pub fn draw(
