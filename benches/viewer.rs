@@ -1,8 +1,8 @@
 //! The viewer's frame times in a real window: `glovemap view --bench-frames`
 //! with the session played at 100 samples a second (the pose changes every
 //! frame, as under a 100 Hz live stream), without and with a workspace cloud.
-//! Prints one JSON line per case (interval and CPU work per frame, p50 / p90 /
-//! p99 ms). Needs a display: run under `xvfb-run -a cargo bench --bench viewer`.
+//! Prints one JSON line per case (interval, CPU work and, where the device has
+//! timestamp queries, the 3D view's GPU time per frame, p50 / p90 / p99 ms). Needs a display: run under `xvfb-run -a cargo bench --bench viewer`.
 //! A benchmark, not a test: it measures, it asserts nothing.
 
 use std::process::Command;
