@@ -807,20 +807,24 @@ impl ViewerApp {
                 let f = &mut self.record_form;
                 field(ui, "objects (mm)", &mut f.objects);
                 ui.horizontal(|ui| {
-                    ui.add(egui::DragValue::new(&mut f.trials).range(1..=100))
-                        .on_hover_text("Grasps of each object");
-                    ui.label("trials");
-                    ui.add(egui::DragValue::new(&mut f.samples).range(1..=10_000))
-                        .on_hover_text("Samples kept per grasp");
-                    ui.label("samples");
+                    number(ui, &mut f.trials, 1..=100, "Grasps of each object", "trials");
+                    number(ui, &mut f.samples, 1..=10_000, "Samples kept per grasp", "samples");
                 });
                 ui.horizontal(|ui| {
-                    ui.add(egui::DragValue::new(&mut f.steady_frames).range(2..=100_000))
-                        .on_hover_text("Frames the readings must hold still before a capture");
-                    ui.label("still frames within");
-                    ui.add(egui::DragValue::new(&mut f.steady_counts).range(0.5..=255.0))
-                        .on_hover_text("Largest spread of any sensor over those frames, counts");
-                    ui.label("counts");
+                    number(
+                        ui,
+                        &mut f.steady_frames,
+                        2..=100_000,
+                        "Frames the readings must hold still before a capture",
+                        "still frames within",
+                    );
+                    number(
+                        ui,
+                        &mut f.steady_counts,
+                        0.5..=255.0,
+                        "Largest spread of any sensor over those frames, counts",
+                        "counts",
+                    );
                 });
                 field(ui, "session file", &mut f.out);
                 if ui
@@ -1472,7 +1476,7 @@ impl ViewerApp {
             ui.ctx().send_viewport_cmd(egui::ViewportCommand::Close);
         }
         if let Some(b) = &mut self.bench {
-            if let Some(ms) = self.viewport.as_mut().and_then(|v| v.gpu_ms()) {
+            if let Some(ms) = self.viewport.as_ref().and_then(|v| v.last_gpu_ms) {
                 b.gpu.push(ms);
             }
         }
@@ -1629,8 +1633,8 @@ impl ViewerApp {
         ui.horizontal(|ui| {
             let t = self.frame_times();
             let render = self.viewport.as_ref().map_or(0.0, |v| v.last_render_ms);
-            let gpu = match self.viewport.as_mut() {
-                Some(v) if v.times_gpu() => match v.gpu_ms() {
+            let gpu = match self.viewport.as_ref() {
+                Some(v) if v.times_gpu() => match v.last_gpu_ms {
                     Some(ms) => format!("{} ms GPU", self.timing(ms, 1)),
                     None => "GPU …".to_string(),
                 },
@@ -2096,6 +2100,19 @@ fn method_color32(m: Metric) -> egui::Color32 {
 }
 
 /// A labelled one-line text field (the label names it for screen readers too).
+/// A number to drag, with its tooltip and the label after it.
+fn number<N: egui::emath::Numeric>(
+    ui: &mut egui::Ui,
+    value: &mut N,
+    range: std::ops::RangeInclusive<N>,
+    hover: &str,
+    label: &str,
+) {
+    ui.add(egui::DragValue::new(value).range(range))
+        .on_hover_text(hover);
+    ui.label(label);
+}
+
 fn field(ui: &mut egui::Ui, label: &str, value: &mut String) {
     ui.horizontal(|ui| {
         let l = ui.label(label);

@@ -16,6 +16,10 @@ pub struct Viewport3d {
     target: Option<(wgpu::Texture, wgpu::TextureView, [u32; 2])>,
     /// Milliseconds the last 3D render took on the CPU side (encode + submit).
     pub last_render_ms: f64,
+    /// The GPU time of the 3D view's passes in a recent frame, ms (see
+    /// [`Renderer::gpu_ms`], read once a drawn frame); `None` until one came
+    /// back or where the device has no timestamp queries.
+    pub last_gpu_ms: Option<f64>,
     /// What the texture shows: a frame that has not changed is not drawn again.
     shown: Option<(Frame, bool)>,
     /// 3D renders so far (frames that changed).
@@ -129,6 +133,7 @@ impl Viewport3d {
             renderer,
             target: None,
             last_render_ms: 0.0,
+            last_gpu_ms: None,
             shown: None,
             renders: 0,
         }
@@ -142,13 +147,6 @@ impl Viewport3d {
     /// The adapter, for the status line.
     pub fn describe(&self) -> String {
         self.gpu.describe()
-    }
-
-    /// The GPU time of the 3D view's passes in a recent frame, ms (see
-    /// [`Renderer::gpu_ms`]); `None` until one came back or where the device
-    /// has no timestamp queries.
-    pub fn gpu_ms(&mut self) -> Option<f64> {
-        self.renderer.gpu_ms(&self.gpu)
     }
 
     /// Whether the device times the 3D passes.
@@ -233,6 +231,7 @@ impl Viewport3d {
             self.renders += 1;
             self.last_render_ms = t0.elapsed().as_secs_f64() * 1e3;
         }
+        self.last_gpu_ms = self.renderer.gpu_ms(&self.gpu);
         callback
     }
 }
