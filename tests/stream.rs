@@ -362,13 +362,23 @@ fn watchdog_holds_the_last_safe_pose_on_a_stalled_input() {
 
 /// `glovemap stream` between two loopback UDP ports (free ones, picked by
 /// binding port 0): the child, the socket this test receives commands on
-/// (with `read_timeout`), and the port the stream reads frames from. Returns
-/// once the stream has had time to bind.
+/// (with `read_timeout`), the port the stream reads frames from, and a guard
+/// that keeps the other UDP stream tests out meanwhile. Returns once the
+/// stream has bound its input.
 fn udp_stream(
     cal: &Path,
     stats: &Path,
     read_timeout: Duration,
-) -> (std::process::Child, UdpSocket, u16) {
+) -> (
+    std::process::Child,
+    UdpSocket,
+    u16,
+    std::sync::MutexGuard<'static, ()>,
+) {
+    // One UDP stream test at a time: the flood test beside the 10,000-frame
+    // one filled the loopback buffers and lost it frames.
+    static ALONE: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let alone = ALONE.lock().unwrap_or_else(|e| e.into_inner());
     let rx = UdpSocket::bind("127.0.0.1:0").unwrap();
     rx.set_read_timeout(Some(read_timeout)).unwrap();
     let out_port = rx.local_addr().unwrap().port();
@@ -389,7 +399,7 @@ fn udp_stream(
     // The stream binds before a sender starts: under load a fixed wait was
     // sometimes too short, and the first frame went to a closed port.
     wait_bound(in_port);
-    (stream, rx, in_port)
+    (stream, rx, in_port, alone)
 }
 
 /// Waits (up to 30 s) until a socket is bound to UDP port `port` (Linux:
@@ -420,7 +430,7 @@ fn udp_loopback_10k_frames_at_1khz_none_lost_order_kept() {
     let dir = tempfile::tempdir().unwrap();
     let cal = calibration(dir.path());
     let stats = dir.path().join("stats.json");
-    let (mut stream, rx, in_port) = udp_stream(&cal, &stats, Duration::from_secs(10));
+    let (mut stream, rx, in_port, _alone) = udp_stream(&cal, &stats, Duration::from_secs(10));
     let sender = Command::new(bin())
         .args(["glove-feed", "--rate", "1000", "--count", "10000"])
         .args(["--to", &format!("udp://127.0.0.1:{in_port}")])
@@ -469,13 +479,17 @@ fn udp_loopback_10k_frames_at_1khz_none_lost_order_kept() {
         .status();
     let st = stream.wait().unwrap();
     assert!(st.success(), "stream exit {st:?}");
-    assert_eq!(seqs.len(), 10_000, "frames lost on loopback");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(
+        seqs.len(),
+        10_000,
+        "frames lost on loopback; the stream's figures: {s}"
+    );
     assert!(
         seqs.iter().enumerate().all(|(k, s)| *s == k as u64),
         "order changed"
     );
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
     assert_eq!(s["ended_by"], "signal");
     assert_eq!(s["frames_out"].as_u64(), Some(10_000));
     let mut err = String::new();
@@ -505,7 +519,7 @@ fn a_udp_flood_keeps_the_newest_frames_and_never_holds() {
     let dir = tempfile::tempdir().unwrap();
     let cal = calibration(dir.path());
     let stats = dir.path().join("stats.json");
-    let (mut stream, rx, in_port) = udp_stream(&cal, &stats, Duration::from_millis(20));
+    let (mut stream, rx, in_port, _alone) = udp_stream(&cal, &stats, Duration::from_millis(20));
     let drain = std::thread::spawn(move || {
         let mut buf = [0u8; 4096];
         let mut holds = 0u64;
