@@ -148,6 +148,57 @@ fn every_shader_validates_with_naga() {
     }
 }
 
+/// The viewer's egui pass is drawn by the vendored egui-wgpu (vendor/README.md),
+/// whose shader takes its two switches as pipeline constants: on a uniform,
+/// llvmpipe ran the unused manual-filtering branch for every fragment and the
+/// viewer's frame took twice as long. The build must use that copy, and its
+/// shader must declare both constants and no longer branch on the uniforms.
+#[test]
+fn the_viewer_draws_egui_with_the_patched_shader() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let lock = std::fs::read_to_string(root.join("Cargo.lock")).unwrap();
+    let entry = lock
+        .split("[[package]]")
+        .find(|p| p.contains("name = \"egui-wgpu\""))
+        .expect("egui-wgpu in Cargo.lock");
+    assert!(
+        !entry.contains("source ="),
+        "egui-wgpu must come from vendor/ (the [patch.crates-io] entry), not the registry:\n{entry}"
+    );
+    let path = root.join("vendor/egui-wgpu/src/egui.wgsl");
+    let src = std::fs::read_to_string(&path).unwrap();
+    let module = naga::front::wgsl::parse_str(&src)
+        .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(&src)));
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::empty(),
+    )
+    .validate(&module)
+    .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(&src)));
+    let overrides: Vec<&str> = module
+        .overrides
+        .iter()
+        .filter_map(|(_, o)| o.name.as_deref())
+        .collect();
+    assert_eq!(overrides, ["PREDICTABLE_TEXTURE_FILTERING", "DITHERING"]);
+    for uniform in [
+        "r_locals.predictable_texture_filtering",
+        "r_locals.dithering",
+    ] {
+        assert!(
+            !src.contains(uniform),
+            "egui.wgsl still branches on {uniform}"
+        );
+    }
+    let renderer = std::fs::read_to_string(root.join("vendor/egui-wgpu/src/renderer.rs")).unwrap();
+    for name in ["\"PREDICTABLE_TEXTURE_FILTERING\"", "\"DITHERING\""] {
+        assert!(
+            renderer.contains(name),
+            "the egui pipeline does not set {name}"
+        );
+    }
+}
+
 #[test]
 fn every_scene_matches_its_golden() {
     let Some(gpu) = gpu() else { return };
