@@ -2,7 +2,8 @@
 //! with the session played at 100 samples a second (the pose changes every
 //! frame, as under a 100 Hz live stream), without and with a workspace cloud.
 //! Prints one JSON line per case (interval, CPU work and, where the device has
-//! timestamp queries, the 3D view's GPU time per frame, p50 / p90 / p99 ms). Needs a display: run under `xvfb-run -a cargo bench --bench viewer`.
+//! timestamp queries, the GPU time of the 3D view and of egui's pass, p50 /
+//! p90 / p99 ms, and the adapter). Needs a display: run under `xvfb-run -a cargo bench --bench viewer`.
 //! A benchmark, not a test: it measures, it asserts nothing.
 
 use std::process::Command;

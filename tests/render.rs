@@ -151,8 +151,9 @@ fn every_shader_validates_with_naga() {
 /// The viewer's egui pass is drawn by the vendored egui-wgpu (vendor/README.md),
 /// whose shader takes its two switches as pipeline constants: on a uniform,
 /// llvmpipe ran the unused manual-filtering branch for every fragment and the
-/// viewer's frame took twice as long. The build must use that copy, and its
-/// shader must declare both constants and no longer branch on the uniforms.
+/// viewer's frame took twice as long. The build must use that copy, its shader
+/// must declare both constants and no longer branch on the uniforms, and its
+/// painter must time the pass.
 #[test]
 fn the_viewer_draws_egui_with_the_patched_shader() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
@@ -197,6 +198,13 @@ fn the_viewer_draws_egui_with_the_patched_shader() {
             "the egui pipeline does not set {name}"
         );
     }
+    // The second patch: the painter times its pass when asked
+    // (`egui_wgpu::PassTimestamps`, read by the viewer's status bar).
+    let painter = std::fs::read_to_string(root.join("vendor/egui-wgpu/src/winit.rs")).unwrap();
+    assert!(
+        painter.contains("get::<crate::PassTimestamps>()"),
+        "the egui pass does not write the app's timestamps"
+    );
 }
 
 #[test]

@@ -320,6 +320,27 @@ fn the_window_benchmark_reports_frame_times_as_json() {
         }
         None => eprintln!("the window's device does not time its passes: {j}"),
     }
+    // egui's own pass, timed by the same device: its stamps bracket the
+    // pass's execution. On llvmpipe that is at least the clear of 800 × 500
+    // pixels and the panels' text (stamps written by draws inside the pass,
+    // tried first, read 0.06 ms: llvmpipe rasterizes after the last draw).
+    let adapter = j["adapter"].as_str().unwrap_or_default();
+    assert!(!adapter.is_empty(), "{j}");
+    if j["gpu_3d_ms"].is_array() {
+        let p: Vec<f64> = j["gpu_ui_ms"]
+            .as_array()
+            .unwrap_or_else(|| panic!("the 3D view is timed, egui's pass is not: {j}"))
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        assert!(
+            p.len() == 3 && p[0] > 0.0 && p[0] <= p[1] && p[1] <= p[2],
+            "{j}"
+        );
+        if adapter.contains("llvmpipe") {
+            assert!(p[0] > 0.5, "egui's pass on llvmpipe in under 0.5 ms: {j}");
+        }
+    }
 }
 
 #[test]

@@ -11,6 +11,7 @@ use std::time::Instant;
 use glam::DVec3;
 
 use super::live::LiveInput;
+use super::pass_timer::PassTimer;
 use super::viewport::{interact, overlay, Viewport3d};
 use crate::ViewError;
 use glovemap_core::calibrate::{self, Calibration, Metric, Options, Problem};
@@ -128,6 +129,14 @@ pub struct FrameTimes {
     /// where the device has none.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gpu_3d_ms: Option<[f64; 3]>,
+    /// The GPU time of egui's own pass (panels, text and the copy of the 3D
+    /// view; timestamps inside the pass, one frame in a few): p50, p90, p99,
+    /// ms; absent where the device cannot time inside a pass.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gpu_ui_ms: Option<[f64; 3]>,
+    /// The adapter that drew the frames (as the status bar names it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub adapter: Option<String>,
 }
 
 /// The samples of a `--bench-frames` run.
@@ -141,6 +150,10 @@ struct Bench {
     /// The 3D view's GPU time as it came back, ms (none without timestamp
     /// queries).
     gpu: Vec<f64>,
+    /// egui's pass's GPU time, each measurement once, ms.
+    gpu_ui: Vec<f64>,
+    /// The number of the last measurement taken into `gpu_ui`.
+    gpu_ui_seen: u64,
 }
 
 /// p50, p90, p99 of samples (the stream's nearest-rank percentiles); NaN
@@ -271,6 +284,11 @@ pub struct ViewerApp {
     workspace_samples: usize,
     msaa: bool,
     viewport: Option<Viewport3d>,
+    /// Whether egui's own pass is timed on the GPU (`None` until the first
+    /// frame with a device; see [`PassTimer`]).
+    ui_timer: Option<bool>,
+    /// The newest GPU time of egui's pass, ms, with its number.
+    ui_gpu_ms: Option<(u64, f64)>,
     /// The robot grasp of the current input (updated before the panels
     /// that show it are drawn, see [`ViewerApp::update`]).
     pub robot: Option<figures::RobotGrasp>,
@@ -437,6 +455,8 @@ impl ViewerApp {
             workspace_samples: s.workspace_samples.max(1000),
             msaa: true,
             viewport: None,
+            ui_timer: None,
+            ui_gpu_ms: None,
             robot: None,
             robot_b: None,
             frame_times: VecDeque::new(),
@@ -446,6 +466,8 @@ impl ViewerApp {
                 interval: Vec::new(),
                 work: Vec::new(),
                 gpu: Vec::new(),
+                gpu_ui: Vec::new(),
+                gpu_ui_seen: 0,
             }),
             busy: false,
             last_frame: None,
@@ -1479,6 +1501,13 @@ impl ViewerApp {
             if let Some(ms) = self.viewport.as_ref().and_then(|v| v.last_gpu_ms) {
                 b.gpu.push(ms);
             }
+            // One frame in a few is measured: each measurement counts once.
+            if let Some((n, ms)) = self.ui_gpu_ms {
+                if b.gpu_ui_seen != n {
+                    b.gpu_ui_seen = n;
+                    b.gpu_ui.push(ms);
+                }
+            }
         }
         if let Some(b) = &self.bench {
             if self.frames > b.frames {
@@ -1488,6 +1517,8 @@ impl ViewerApp {
                     interval_ms: percentiles(&b.interval).map(|x| x * 1e3),
                     work_ms: percentiles(&b.work).map(|x| x * 1e3),
                     gpu_3d_ms: (!b.gpu.is_empty()).then(|| percentiles(&b.gpu)),
+                    gpu_ui_ms: (!b.gpu_ui.is_empty()).then(|| percentiles(&b.gpu_ui)),
+                    adapter: self.viewport.as_ref().map(|v| v.describe()),
                 };
                 println!("{}", serde_json::to_string(&t).unwrap_or_default());
                 self.bench = None;
@@ -1532,10 +1563,20 @@ impl ViewerApp {
             interval_ms: percentiles(&iv).map(|x| x * 1e3),
             work_ms: percentiles(&work).map(|x| x * 1e3),
             gpu_3d_ms: None,
+            gpu_ui_ms: None,
+            adapter: self.viewport.as_ref().map(|v| v.describe()),
         }
     }
 
     fn draw(&mut self, ui: &mut egui::Ui, rs: Option<&egui_wgpu::RenderState>) {
+        let timed =
+            rs.is_some_and(|rs| *self.ui_timer.get_or_insert_with(|| PassTimer::install(rs)));
+        if let (true, Some(rs)) = (timed, rs) {
+            self.ui_gpu_ms = PassTimer::last(rs);
+            ui.ctx()
+                .layer_painter(egui::LayerId::background())
+                .add(PassTimer::callback());
+        }
         self.tick(ui);
         self.keys(ui);
         egui::Panel::top("menu").show(ui, |ui| self.top_bar_ui(ui));
@@ -1640,11 +1681,16 @@ impl ViewerApp {
                 },
                 _ => "GPU not timed".to_string(),
             };
+            let ui_gpu = match (self.ui_timer, self.ui_gpu_ms) {
+                (Some(true), Some((_, ms))) => format!("; panels {} ms GPU", self.timing(ms, 1)),
+                (Some(true), None) => "; panels GPU …".to_string(),
+                _ => String::new(),
+            };
             if self.busy {
                 // Work, not the interval: what this program spends per frame
                 // (the rest is the window system and the GPU driver).
                 ui.label(format!(
-                    "work {} ms/frame (p99 {}), 3D {} ms CPU, {gpu}; {} fps",
+                    "work {} ms/frame (p99 {}), 3D {} ms CPU, {gpu}{ui_gpu}; {} fps",
                     self.timing(t.work_ms[0], 1),
                     self.timing(t.work_ms[2], 1),
                     self.timing(render, 1),
@@ -1654,8 +1700,9 @@ impl ViewerApp {
                     "CPU time of each frame in glovemap (inputs, contact checks, panels, the 3D \
                      encode), median and 99th percentile of the last 120 frames; the 3D view's \
                      GPU time from timestamp queries (a frame or two late; 'not timed' where the \
-                     device has none; egui's own pass is not included); fps from the median \
-                     interval between frames",
+                     device has none); the GPU time of egui's own pass (panels, text and the copy \
+                     of the 3D view), from timestamps inside it, one frame in a few, where the \
+                     device can time inside a pass; fps from the median interval between frames",
                 );
             } else {
                 ui.label(format!(

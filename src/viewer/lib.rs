@@ -6,6 +6,7 @@
 mod app;
 pub mod history;
 mod live;
+mod pass_timer;
 pub mod recording;
 mod viewport;
 
