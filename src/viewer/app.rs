@@ -1671,7 +1671,9 @@ impl ViewerApp {
     }
 
     fn status_bar_ui(&mut self, ui: &mut egui::Ui) {
-        ui.horizontal(|ui| {
+        // Wraps in a narrow window rather than cutting off the status, which
+        // comes before the adapter's long name.
+        ui.horizontal_wrapped(|ui| {
             let t = self.frame_times();
             let render = self.viewport.as_ref().map_or(0.0, |v| v.last_render_ms);
             let gpu = match self.viewport.as_ref() {
@@ -1712,11 +1714,13 @@ impl ViewerApp {
                 .on_hover_text("Nothing moves, so nothing is redrawn until you act.");
             }
             ui.separator();
-            if let Some(v) = &self.viewport {
-                ui.label(v.describe());
+            if !self.status.is_empty() {
+                ui.label(&self.status);
                 ui.separator();
             }
-            ui.label(&self.status);
+            if let Some(v) = &self.viewport {
+                ui.label(v.describe());
+            }
         });
     }
 
