@@ -116,6 +116,21 @@ fn frames() -> Vec<(&'static str, Frame)> {
     ]
 }
 
+/// A WGSL file's text and module, parsed and validated by naga (a failure
+/// names the file and shows naga's message).
+fn validated(path: &std::path::Path) -> (String, naga::Module) {
+    let src = std::fs::read_to_string(path).unwrap();
+    let module = naga::front::wgsl::parse_str(&src)
+        .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(&src)));
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::empty(),
+    )
+    .validate(&module)
+    .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(&src)));
+    (src, module)
+}
+
 #[test]
 fn every_shader_validates_with_naga() {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("shaders");
@@ -125,15 +140,7 @@ fn every_shader_validates_with_naga() {
         if p.extension().and_then(|x| x.to_str()) != Some("wgsl") {
             continue;
         }
-        let src = std::fs::read_to_string(&p).unwrap();
-        let module = naga::front::wgsl::parse_str(&src)
-            .unwrap_or_else(|e| panic!("{}: {}", p.display(), e.emit_to_string(&src)));
-        naga::valid::Validator::new(
-            naga::valid::ValidationFlags::all(),
-            naga::valid::Capabilities::empty(),
-        )
-        .validate(&module)
-        .unwrap_or_else(|e| panic!("{}: {}", p.display(), e.emit_to_string(&src)));
+        validated(&p);
         n += 1;
     }
     assert_eq!(n, 4, "mesh, points, lines and blit shaders");
@@ -166,16 +173,7 @@ fn the_viewer_draws_egui_with_the_patched_shader() {
         !entry.contains("source ="),
         "egui-wgpu must come from vendor/ (the [patch.crates-io] entry), not the registry:\n{entry}"
     );
-    let path = root.join("vendor/egui-wgpu/src/egui.wgsl");
-    let src = std::fs::read_to_string(&path).unwrap();
-    let module = naga::front::wgsl::parse_str(&src)
-        .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(&src)));
-    naga::valid::Validator::new(
-        naga::valid::ValidationFlags::all(),
-        naga::valid::Capabilities::empty(),
-    )
-    .validate(&module)
-    .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(&src)));
+    let (src, module) = validated(&root.join("vendor/egui-wgpu/src/egui.wgsl"));
     let overrides: Vec<&str> = module
         .overrides
         .iter()

@@ -21,6 +21,7 @@ use glam::{DMat3, DMat4, DVec3};
 use wgpu::util::DeviceExt;
 
 pub use gpu::{Gpu, GpuError};
+pub use timing::GpuTimer;
 
 use glovemap_core::error::{Blame, Blamed};
 use glovemap_core::visual::TriMesh;

@@ -1,6 +1,7 @@
-//! The GPU time of the renderer's passes, from timestamp queries, read back
-//! without waiting: a frame's time arrives a frame or two after it was drawn.
-//! Only on devices created with [`wgpu::Features::TIMESTAMP_QUERY`].
+//! The GPU time of a pass, from timestamp queries, read back without waiting:
+//! a frame's time arrives a frame or two after it was drawn. Only on devices
+//! created with [`wgpu::Features::TIMESTAMP_QUERY`]. The renderer times its 3D
+//! passes with it, the viewer egui's pass.
 
 use std::sync::atomic::{AtomicU8, Ordering};
 use std::sync::Arc;
@@ -14,7 +15,15 @@ const MAPPED: u8 = 2;
 /// goes unmeasured (the last figure stays).
 const SLOTS: usize = 3;
 
-pub(crate) struct GpuTimer {
+/// A pass's two timestamps (entries 0 and 1 of [`GpuTimer::query_set`]) and
+/// the read-back buffers they are resolved into, one per frame in flight.
+///
+/// Per measured frame: [`GpuTimer::start`] picks a free read-back slot (the
+/// pass then writes the query set), [`GpuTimer::resolve`] records the resolve
+/// into that slot in an encoder recorded after the pass, [`GpuTimer::submitted`]
+/// maps the slot once that encoder has been submitted, and
+/// [`GpuTimer::collect`] reads every finished slot.
+pub struct GpuTimer {
     set: wgpu::QuerySet,
     resolve: wgpu::Buffer,
     reads: Vec<(wgpu::Buffer, Arc<AtomicU8>)>,
@@ -24,11 +33,13 @@ pub(crate) struct GpuTimer {
     /// Nanoseconds a tick.
     period_ns: f64,
     last_ms: Option<f64>,
+    /// How many pass times have been read.
+    measured: u64,
 }
 
 impl GpuTimer {
     /// A timer, when the device can write timestamps.
-    pub(crate) fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Option<GpuTimer> {
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Option<GpuTimer> {
         if !device.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
             return None;
         }
@@ -68,11 +79,12 @@ impl GpuTimer {
             submitted: 0,
             period_ns: queue.get_timestamp_period() as f64,
             last_ms: None,
+            measured: 0,
         })
     }
 
     /// The query set, when a read-back buffer is free for this frame.
-    pub(crate) fn start(&self) -> Option<(&wgpu::QuerySet, usize)> {
+    pub fn start(&self) -> Option<(&wgpu::QuerySet, usize)> {
         let slot = self
             .reads
             .iter()
@@ -80,14 +92,19 @@ impl GpuTimer {
         Some((&self.set, slot))
     }
 
+    /// The two-entry query set the pass writes (begin, end).
+    pub fn query_set(&self) -> &wgpu::QuerySet {
+        &self.set
+    }
+
     /// Records the resolve of the frame's two stamps into its slot.
-    pub(crate) fn resolve(&self, encoder: &mut wgpu::CommandEncoder, slot: usize) {
+    pub fn resolve(&self, encoder: &mut wgpu::CommandEncoder, slot: usize) {
         encoder.resolve_query_set(&self.set, 0..2, &self.resolve, 0);
         encoder.copy_buffer_to_buffer(&self.resolve, 0, &self.reads[slot].0, 0, 16);
     }
 
     /// After the frame's submission: maps its slot when the GPU is done.
-    pub(crate) fn submitted(&mut self, slot: usize) {
+    pub fn submitted(&mut self, slot: usize) {
         self.submitted += 1;
         self.frames[slot] = self.submitted;
         let (buffer, state) = &self.reads[slot];
@@ -100,7 +117,7 @@ impl GpuTimer {
 
     /// Reads the slots the GPU has finished (without waiting) and returns the
     /// newest pass time, ms.
-    pub(crate) fn collect(&mut self, device: &wgpu::Device) -> Option<f64> {
+    pub fn collect(&mut self, device: &wgpu::Device) -> Option<f64> {
         let _ = device.poll(wgpu::PollType::Poll);
         let mut order: Vec<usize> = (0..self.reads.len()).collect();
         order.sort_by_key(|&k| self.frames[k]);
@@ -124,9 +141,20 @@ impl GpuTimer {
             if let Some([t0, t1]) = stamps {
                 if t1 >= t0 {
                     self.last_ms = Some((t1 - t0) as f64 * self.period_ns / 1e6);
+                    self.measured += 1;
                 }
             }
         }
         self.last_ms
+    }
+
+    /// The newest pass time read, ms.
+    pub fn last_ms(&self) -> Option<f64> {
+        self.last_ms
+    }
+
+    /// How many pass times have been read so far.
+    pub fn measured(&self) -> u64 {
+        self.measured
     }
 }
