@@ -21,7 +21,7 @@ use glam::{DMat3, DMat4, DVec3};
 use wgpu::util::DeviceExt;
 
 pub use gpu::{Gpu, GpuError};
-pub use timing::GpuTimer;
+pub use timing::{GpuReading, GpuTimer};
 
 use glovemap_core::error::{Blame, Blamed};
 use glovemap_core::visual::TriMesh;
@@ -547,6 +547,12 @@ impl Renderer {
     /// start of its first pass to the end of its last. `None` before the first
     /// or without timestamp queries.
     pub fn gpu_ms(&mut self, gpu: &Gpu) -> Option<f64> {
+        self.gpu_reading(gpu).map(|r| r.ms)
+    }
+
+    /// [`Renderer::gpu_ms`] with the reading's number, for callers that poll
+    /// every frame and count each reading once.
+    pub fn gpu_reading(&mut self, gpu: &Gpu) -> Option<GpuReading> {
         self.timer.as_mut()?.collect(&gpu.device)
     }
 

@@ -15,6 +15,16 @@ const MAPPED: u8 = 2;
 /// goes unmeasured (the last figure stays).
 const SLOTS: usize = 3;
 
+/// One pass time read back: its duration and its number among the readings
+/// (1 for the first), so that a caller polling every frame counts each once.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GpuReading {
+    /// The pass's GPU time, ms.
+    pub ms: f64,
+    /// How many readings there have been, this one included.
+    pub number: u64,
+}
+
 /// A pass's two timestamps (entries 0 and 1 of [`GpuTimer::query_set`]) and
 /// the read-back buffers they are resolved into, one per frame in flight.
 ///
@@ -32,9 +42,7 @@ pub struct GpuTimer {
     submitted: u64,
     /// Nanoseconds a tick.
     period_ns: f64,
-    last_ms: Option<f64>,
-    /// How many pass times have been read.
-    measured: u64,
+    last: Option<GpuReading>,
 }
 
 impl GpuTimer {
@@ -78,8 +86,7 @@ impl GpuTimer {
             frames: vec![0; SLOTS],
             submitted: 0,
             period_ns: queue.get_timestamp_period() as f64,
-            last_ms: None,
-            measured: 0,
+            last: None,
         })
     }
 
@@ -116,8 +123,8 @@ impl GpuTimer {
     }
 
     /// Reads the slots the GPU has finished (without waiting) and returns the
-    /// newest pass time, ms.
-    pub fn collect(&mut self, device: &wgpu::Device) -> Option<f64> {
+    /// newest reading.
+    pub fn collect(&mut self, device: &wgpu::Device) -> Option<GpuReading> {
         let _ = device.poll(wgpu::PollType::Poll);
         let mut order: Vec<usize> = (0..self.reads.len()).collect();
         order.sort_by_key(|&k| self.frames[k]);
@@ -140,21 +147,18 @@ impl GpuTimer {
             state.store(IDLE, Ordering::Release);
             if let Some([t0, t1]) = stamps {
                 if t1 >= t0 {
-                    self.last_ms = Some((t1 - t0) as f64 * self.period_ns / 1e6);
-                    self.measured += 1;
+                    self.last = Some(GpuReading {
+                        ms: (t1 - t0) as f64 * self.period_ns / 1e6,
+                        number: self.last.map_or(1, |r| r.number + 1),
+                    });
                 }
             }
         }
-        self.last_ms
+        self.last
     }
 
-    /// The newest pass time read, ms.
-    pub fn last_ms(&self) -> Option<f64> {
-        self.last_ms
-    }
-
-    /// How many pass times have been read so far.
-    pub fn measured(&self) -> u64 {
-        self.measured
+    /// The newest reading, without polling.
+    pub fn latest(&self) -> Option<GpuReading> {
+        self.last
     }
 }

@@ -20,6 +20,7 @@ use glovemap_core::glove::{fmt_num, Grasp, Profile, Session, SENSORS};
 use glovemap_core::hand::Hand;
 use glovemap_core::mapping::ThumbMap;
 use glovemap_core::pose::RobotHand;
+use glovemap_render::GpuReading;
 use glovemap_scene::figures::{self, ShadowLimits};
 use glovemap_scene::{
     Camera, Colormap, Frame, Legend, PointCloud, PointData, Scene, View, BACKGROUND,
@@ -129,9 +130,9 @@ pub struct FrameTimes {
     /// where the device has none.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gpu_3d_ms: Option<[f64; 3]>,
-    /// The GPU time of egui's own pass (panels, text and the copy of the 3D
-    /// view; timestamps inside the pass, one frame in a few): p50, p90, p99,
-    /// ms; absent where the device cannot time inside a pass.
+    /// The GPU time of egui's own pass (its clear, panels, text and the copy
+    /// of the 3D view; timestamps around the pass, one frame in a few): p50,
+    /// p90, p99, ms; absent where the device has no timestamp queries.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gpu_ui_ms: Option<[f64; 3]>,
     /// The adapter that drew the frames (as the status bar names it).
@@ -147,13 +148,33 @@ struct Bench {
     interval: Vec<f64>,
     /// Every frame's CPU work, s.
     work: Vec<f64>,
-    /// The 3D view's GPU time as it came back, ms (none without timestamp
-    /// queries).
-    gpu: Vec<f64>,
-    /// egui's pass's GPU time, each measurement once, ms.
-    gpu_ui: Vec<f64>,
-    /// The number of the last measurement taken into `gpu_ui`.
-    gpu_ui_seen: u64,
+    /// The 3D view's GPU time (none without timestamp queries).
+    gpu: Readings,
+    /// egui's pass's GPU time.
+    gpu_ui: Readings,
+}
+
+/// GPU times as they come back, each reading once, ms: the timers are polled
+/// every frame and a reading stays the newest for a frame or several.
+#[derive(Default)]
+struct Readings {
+    ms: Vec<f64>,
+    /// The number of the last reading taken.
+    seen: u64,
+}
+
+impl Readings {
+    fn take(&mut self, r: Option<GpuReading>) {
+        if let Some(r) = r.filter(|r| r.number != self.seen) {
+            self.seen = r.number;
+            self.ms.push(r.ms);
+        }
+    }
+
+    /// p50, p90, p99, when there was a reading.
+    fn percentiles(&self) -> Option<[f64; 3]> {
+        (!self.ms.is_empty()).then(|| percentiles(&self.ms))
+    }
 }
 
 /// p50, p90, p99 of samples (the stream's nearest-rank percentiles); NaN
@@ -287,8 +308,8 @@ pub struct ViewerApp {
     /// Whether egui's own pass is timed on the GPU (`None` until the first
     /// frame with a device; see [`PassTimer`]).
     ui_timer: Option<bool>,
-    /// The newest GPU time of egui's pass, ms, with its number.
-    ui_gpu_ms: Option<(u64, f64)>,
+    /// The newest GPU time of egui's pass.
+    ui_gpu: Option<GpuReading>,
     /// The robot grasp of the current input (updated before the panels
     /// that show it are drawn, see [`ViewerApp::update`]).
     pub robot: Option<figures::RobotGrasp>,
@@ -456,7 +477,7 @@ impl ViewerApp {
             msaa: true,
             viewport: None,
             ui_timer: None,
-            ui_gpu_ms: None,
+            ui_gpu: None,
             robot: None,
             robot_b: None,
             frame_times: VecDeque::new(),
@@ -465,9 +486,8 @@ impl ViewerApp {
                 frames,
                 interval: Vec::new(),
                 work: Vec::new(),
-                gpu: Vec::new(),
-                gpu_ui: Vec::new(),
-                gpu_ui_seen: 0,
+                gpu: Readings::default(),
+                gpu_ui: Readings::default(),
             }),
             busy: false,
             last_frame: None,
@@ -1498,16 +1518,8 @@ impl ViewerApp {
             ui.ctx().send_viewport_cmd(egui::ViewportCommand::Close);
         }
         if let Some(b) = &mut self.bench {
-            if let Some(ms) = self.viewport.as_ref().and_then(|v| v.last_gpu_ms) {
-                b.gpu.push(ms);
-            }
-            // One frame in a few is measured: each measurement counts once.
-            if let Some((n, ms)) = self.ui_gpu_ms {
-                if b.gpu_ui_seen != n {
-                    b.gpu_ui_seen = n;
-                    b.gpu_ui.push(ms);
-                }
-            }
+            b.gpu.take(self.viewport.as_ref().and_then(|v| v.last_gpu));
+            b.gpu_ui.take(self.ui_gpu);
         }
         if let Some(b) = &self.bench {
             if self.frames > b.frames {
@@ -1516,8 +1528,8 @@ impl ViewerApp {
                     renders_3d: self.renders_3d(),
                     interval_ms: percentiles(&b.interval).map(|x| x * 1e3),
                     work_ms: percentiles(&b.work).map(|x| x * 1e3),
-                    gpu_3d_ms: (!b.gpu.is_empty()).then(|| percentiles(&b.gpu)),
-                    gpu_ui_ms: (!b.gpu_ui.is_empty()).then(|| percentiles(&b.gpu_ui)),
+                    gpu_3d_ms: b.gpu.percentiles(),
+                    gpu_ui_ms: b.gpu_ui.percentiles(),
                     adapter: self.viewport.as_ref().map(|v| v.describe()),
                 };
                 println!("{}", serde_json::to_string(&t).unwrap_or_default());
@@ -1572,7 +1584,7 @@ impl ViewerApp {
         let timed =
             rs.is_some_and(|rs| *self.ui_timer.get_or_insert_with(|| PassTimer::install(rs)));
         if let (true, Some(rs)) = (timed, rs) {
-            self.ui_gpu_ms = PassTimer::last(rs);
+            self.ui_gpu = PassTimer::last(rs);
             ui.ctx()
                 .layer_painter(egui::LayerId::background())
                 .add(PassTimer::callback());
@@ -1677,14 +1689,14 @@ impl ViewerApp {
             let t = self.frame_times();
             let render = self.viewport.as_ref().map_or(0.0, |v| v.last_render_ms);
             let gpu = match self.viewport.as_ref() {
-                Some(v) if v.times_gpu() => match v.last_gpu_ms {
-                    Some(ms) => format!("{} ms GPU", self.timing(ms, 1)),
+                Some(v) if v.times_gpu() => match v.last_gpu {
+                    Some(r) => format!("{} ms GPU", self.timing(r.ms, 1)),
                     None => "GPU …".to_string(),
                 },
                 _ => "GPU not timed".to_string(),
             };
-            let ui_gpu = match (self.ui_timer, self.ui_gpu_ms) {
-                (Some(true), Some((_, ms))) => format!("; panels {} ms GPU", self.timing(ms, 1)),
+            let ui_gpu = match (self.ui_timer, self.ui_gpu) {
+                (Some(true), Some(r)) => format!("; panels {} ms GPU", self.timing(r.ms, 1)),
                 (Some(true), None) => "; panels GPU …".to_string(),
                 _ => String::new(),
             };
@@ -1702,9 +1714,9 @@ impl ViewerApp {
                     "CPU time of each frame in glovemap (inputs, contact checks, panels, the 3D \
                      encode), median and 99th percentile of the last 120 frames; the 3D view's \
                      GPU time from timestamp queries (a frame or two late; 'not timed' where the \
-                     device has none); the GPU time of egui's own pass (panels, text and the copy \
-                     of the 3D view), from timestamps inside it, one frame in a few, where the \
-                     device can time inside a pass; fps from the median interval between frames",
+                     device has none); the GPU time of egui's own pass (its clear, panels, text \
+                     and the copy of the 3D view), from timestamps around it, one frame in a few; \
+                     fps from the median interval between frames",
                 );
             } else {
                 ui.label(format!(
@@ -2150,7 +2162,6 @@ fn method_color32(m: Metric) -> egui::Color32 {
     egui::Color32::from_rgb(r, g, b)
 }
 
-/// A labelled one-line text field (the label names it for screen readers too).
 /// A number to drag, with its tooltip and the label after it.
 fn number<N: egui::emath::Numeric>(
     ui: &mut egui::Ui,
@@ -2164,6 +2175,7 @@ fn number<N: egui::emath::Numeric>(
     ui.label(label);
 }
 
+/// A labelled one-line text field (the label names it for screen readers too).
 fn field(ui: &mut egui::Ui, label: &str, value: &mut String) {
     ui.horizontal(|ui| {
         let l = ui.label(label);

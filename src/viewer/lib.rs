@@ -125,7 +125,8 @@ fn unfilled_panels(ctx: &egui::Context) {
 }
 
 /// eframe's wgpu setup with timestamp queries where the adapter has them, so
-/// that the status bar can give the 3D view's GPU time.
+/// that the status bar can give the GPU time of the 3D view and of egui's
+/// pass.
 fn timed_device() -> egui_wgpu::WgpuConfiguration {
     let mut w = egui_wgpu::WgpuConfiguration::default();
     if let egui_wgpu::WgpuSetup::CreateNew(c) = &mut w.wgpu_setup {

@@ -14,7 +14,7 @@
 //! adapter has it, see `timed_device`).
 
 use egui_wgpu::{CallbackResources, CallbackTrait, RenderState, ScreenDescriptor};
-use glovemap_render::GpuTimer;
+use glovemap_render::{GpuReading, GpuTimer};
 
 /// The timer and where its current measurement is, kept in egui-wgpu's
 /// callback resources.
@@ -49,12 +49,10 @@ impl PassTimer {
         true
     }
 
-    /// The newest measured pass time, ms, with its number (1 for the first).
-    pub(crate) fn last(rs: &RenderState) -> Option<(u64, f64)> {
+    /// The newest reading of egui's pass.
+    pub(crate) fn last(rs: &RenderState) -> Option<GpuReading> {
         let r = rs.renderer.read();
-        let t = &r.callback_resources.get::<PassTimer>()?.timer;
-        let n = t.measured();
-        t.last_ms().filter(|_| n > 0).map(|ms| (n, ms))
+        r.callback_resources.get::<PassTimer>()?.timer.latest()
     }
 
     /// The paint callback that advances the read-back each frame (it draws

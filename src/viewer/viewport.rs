@@ -16,10 +16,10 @@ pub struct Viewport3d {
     target: Option<(wgpu::Texture, wgpu::TextureView, [u32; 2])>,
     /// Milliseconds the last 3D render took on the CPU side (encode + submit).
     pub last_render_ms: f64,
-    /// The GPU time of the 3D view's passes in a recent frame, ms (see
-    /// [`Renderer::gpu_ms`], read once a drawn frame); `None` until one came
-    /// back or where the device has no timestamp queries.
-    pub last_gpu_ms: Option<f64>,
+    /// The GPU time of the 3D view's passes in a recent frame (see
+    /// [`Renderer::gpu_reading`], read once a drawn frame); `None` until one
+    /// came back or where the device has no timestamp queries.
+    pub last_gpu: Option<glovemap_render::GpuReading>,
     /// What the texture shows: a frame that has not changed is not drawn again.
     shown: Option<(Frame, bool)>,
     /// 3D renders so far (frames that changed).
@@ -133,7 +133,7 @@ impl Viewport3d {
             renderer,
             target: None,
             last_render_ms: 0.0,
-            last_gpu_ms: None,
+            last_gpu: None,
             shown: None,
             renders: 0,
         }
@@ -231,7 +231,7 @@ impl Viewport3d {
             self.renders += 1;
             self.last_render_ms = t0.elapsed().as_secs_f64() * 1e3;
         }
-        self.last_gpu_ms = self.renderer.gpu_ms(&self.gpu);
+        self.last_gpu = self.renderer.gpu_reading(&self.gpu);
         callback
     }
 }
