@@ -1565,7 +1565,10 @@ impl ViewerApp {
         }
     }
 
-    /// The frame times of the last frames (up to 120).
+    /// The frame times of the last frames (up to 120), for the status bar,
+    /// which draws every frame: without the GPU series a benchmark gathers or
+    /// the adapter's name (formatted anew each call; the status bar shows it
+    /// itself).
     pub fn frame_times(&self) -> FrameTimes {
         let iv: Vec<f64> = self.frame_times.iter().copied().collect();
         let work: Vec<f64> = self.work_times.iter().copied().collect();
@@ -1576,7 +1579,7 @@ impl ViewerApp {
             work_ms: percentiles(&work).map(|x| x * 1e3),
             gpu_3d_ms: None,
             gpu_ui_ms: None,
-            adapter: self.viewport.as_ref().map(|v| v.describe()),
+            adapter: None,
         }
     }
 
