@@ -4,14 +4,23 @@
 //! median time of each stage. The benchmark (`cargo bench --bench core`) is
 //! the measure of record; this is the quick loop for changing the search.
 //!
+//! With `--settling`, a second table says what the settling stage bought on
+//! each case (minimax with and without it): the worst error, the squared
+//! distance to the initial map in the solvers' units (A in 0.01 rad/count,
+//! offsets in 10 counts) and the largest quarter-turn swing of a joint. On the
+//! bundled session `tests/calibrate.rs` requires the settled distance below
+//! half the unsettled one and the swing below 250°, so a change to settling
+//! can be judged against those bars here first.
+//!
 //! ```text
-//! cargo run --release --example sweep [-- RUNS]
+//! cargo run --release --example sweep [-- RUNS] [--settling]
 //! ```
 #![allow(clippy::unwrap_used)]
 
-use glovemap::calibrate::{calibrate, Calibration, Metric, Options, Problem};
+use glovemap::calibrate::{calibrate, calibrate_from, Calibration, Metric, Options, Problem};
 use glovemap::glove::{Profile, Session};
 use glovemap::hand::{Hand, SHADOW_E_2013};
+use glovemap::mapping::ThumbMap;
 
 /// A case: its name, the problem, the glove profile and the best known
 /// (minimax, least-squares RMS), mm.
@@ -23,10 +32,9 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 fn main() {
-    let runs: usize = std::env::args()
-        .nth(1)
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(5);
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let settling = args.iter().any(|a| a == "--settling");
+    let runs: usize = args.iter().find_map(|s| s.parse().ok()).unwrap_or(5);
     let dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/operators");
     let best: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("best-known.json")).unwrap())
@@ -107,4 +115,58 @@ fn main() {
         median(all_ls[..12].to_vec()),
         all_mm[12]
     );
+    if settling {
+        settling_table(&cases);
+    }
+}
+
+/// Squared distance between two maps in the solvers' units: A entries (the
+/// first 13 parameters) in 0.01 rad/count, offsets in 10 counts.
+fn distance2(m: &ThumbMap, to: &ThumbMap) -> f64 {
+    let (x, x0) = (m.params(), to.params());
+    (0..x.len())
+        .map(|k| {
+            let s = if k < 13 { 0.01 } else { 10.0 };
+            ((x[k] - x0[k]) / s).powi(2)
+        })
+        .sum()
+}
+
+/// The largest quarter-turn swing of a joint under a calibration, degrees.
+fn swing(c: &Calibration) -> f64 {
+    c.joint_motion
+        .iter()
+        .map(|m| m.quarter_turn_deg)
+        .fold(0.0, f64::max)
+}
+
+/// Minimax with and without settling on every case.
+fn settling_table(cases: &[Case]) {
+    println!();
+    println!("case      worst mm (free -> settled)  distance² to initial (ratio)   swing ° (free -> settled)  settle ms");
+    for (id, p, profile, _) in cases {
+        let initial = Problem::initial_map(profile);
+        let free = Options {
+            settle: false,
+            ..Options::default()
+        };
+        let raw = calibrate_from(p, Metric::Minimax, initial, &free);
+        let set = calibrate_from(p, Metric::Minimax, initial, &Options::default());
+        let (d0, d1) = (distance2(&raw.map, &initial), distance2(&set.map, &initial));
+        let ms = set
+            .search
+            .stage_ms
+            .iter()
+            .filter(|s| s.stage.name() == "settle")
+            .map(|s| s.ms)
+            .sum::<f64>();
+        println!(
+            "{id:8} {:9.4} -> {:9.4}  {d0:10.1} -> {d1:10.1} ({:.2})  {:8.1} -> {:8.1}  {ms:9.1}",
+            raw.worst_error_mm,
+            set.worst_error_mm,
+            d1 / d0.max(1e-12),
+            swing(&raw),
+            swing(&set),
+        );
+    }
 }
