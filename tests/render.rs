@@ -466,7 +466,7 @@ fn frames_drawn_for_the_viewer_report_their_gpu_time() {
         .features()
         .contains(wgpu::Features::TIMESTAMP_QUERY);
     assert_eq!(r.times_gpu(), timed);
-    assert_eq!(r.gpu_ms(&gpu), None, "nothing drawn yet");
+    assert_eq!(r.gpu_reading(&gpu).map(|g| g.ms), None, "nothing drawn yet");
     let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
         label: Some("viewer-like target"),
         size: wgpu::Extent3d {
@@ -487,7 +487,7 @@ fn frames_drawn_for_the_viewer_report_their_gpu_time() {
         r.render_to(&gpu, &f, &view, W, H, false);
     }
     let _ = gpu.device.poll(wgpu::PollType::wait_indefinitely());
-    let ms = r.gpu_ms(&gpu);
+    let ms = r.gpu_reading(&gpu).map(|g| g.ms);
     if !timed {
         assert_eq!(ms, None);
         eprintln!("adapter has no timestamp queries: GPU time not measured");

@@ -543,15 +543,10 @@ impl Renderer {
     }
 
     /// The GPU time of the newest [`Renderer::render_to`] frame whose time has
-    /// come back (a frame or two late; nothing waits for it), ms: from the
-    /// start of its first pass to the end of its last. `None` before the first
-    /// or without timestamp queries.
-    pub fn gpu_ms(&mut self, gpu: &Gpu) -> Option<f64> {
-        self.gpu_reading(gpu).map(|r| r.ms)
-    }
-
-    /// [`Renderer::gpu_ms`] with the reading's number, for callers that poll
-    /// every frame and count each reading once.
+    /// come back (a frame or two late; nothing waits for it): from the start
+    /// of its first pass to the end of its last, with the reading's number so
+    /// that a caller polling every frame counts each reading once. `None`
+    /// before the first or without timestamp queries.
     pub fn gpu_reading(&mut self, gpu: &Gpu) -> Option<GpuReading> {
         self.timer.as_mut()?.collect(&gpu.device)
     }
