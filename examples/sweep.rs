@@ -17,10 +17,11 @@
 //! ```
 #![allow(clippy::unwrap_used)]
 
-use glovemap::calibrate::{calibrate, calibrate_from, Calibration, Metric, Options, Problem};
+use glovemap::calibrate::{
+    calibrate, calibrate_from, scaled_distance2, Calibration, Metric, Options, Problem,
+};
 use glovemap::glove::{Profile, Session};
 use glovemap::hand::{Hand, SHADOW_E_2013};
-use glovemap::mapping::ThumbMap;
 
 /// A case: its name, the problem, the glove profile and the best known
 /// (minimax, least-squares RMS), mm.
@@ -120,18 +121,6 @@ fn main() {
     }
 }
 
-/// Squared distance between two maps in the solvers' units: A entries (the
-/// first 13 parameters) in 0.01 rad/count, offsets in 10 counts.
-fn distance2(m: &ThumbMap, to: &ThumbMap) -> f64 {
-    let (x, x0) = (m.params(), to.params());
-    (0..x.len())
-        .map(|k| {
-            let s = if k < 13 { 0.01 } else { 10.0 };
-            ((x[k] - x0[k]) / s).powi(2)
-        })
-        .sum()
-}
-
 /// The largest quarter-turn swing of a joint under a calibration, degrees.
 fn swing(c: &Calibration) -> f64 {
     c.joint_motion
@@ -152,7 +141,10 @@ fn settling_table(cases: &[Case]) {
         };
         let raw = calibrate_from(p, Metric::Minimax, initial, &free);
         let set = calibrate_from(p, Metric::Minimax, initial, &Options::default());
-        let (d0, d1) = (distance2(&raw.map, &initial), distance2(&set.map, &initial));
+        let (d0, d1) = (
+            scaled_distance2(&raw.map, &initial),
+            scaled_distance2(&set.map, &initial),
+        );
         let ms = set
             .search
             .stage_ms

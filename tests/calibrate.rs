@@ -5,7 +5,7 @@
 mod common;
 
 use glovemap::calibrate::{
-    calibrate_from, CalibError, Calibration, Metric, Options, Problem, CONE_COS,
+    calibrate_from, scaled_distance2, CalibError, Calibration, Metric, Options, Problem, CONE_COS,
 };
 use glovemap::glove::{Profile, Session};
 use glovemap::hand::Hand;
@@ -295,13 +295,7 @@ fn bundled_problem() -> Problem {
 /// Squared distance to the initial map in the solvers' units (A in 0.01
 /// rad/count, offsets in 10 counts).
 fn distance_to_initial(m: &ThumbMap) -> f64 {
-    let (x, x0) = (m.params(), initial().params());
-    (0..x.len())
-        .map(|k| {
-            let s = if k < 13 { 0.01 } else { 10.0 };
-            ((x[k] - x0[k]) / s).powi(2)
-        })
-        .sum()
+    scaled_distance2(m, &initial())
 }
 
 /// The search leaves the directions the session does not determine wherever

@@ -208,15 +208,23 @@ pub enum Subproblem {
 pub use trust::{subproblem_counts, SubproblemCounts};
 
 /// A quadratic pull toward a map, added to the metric's merit (mm for
-/// minimax, mm² for least squares): `weight · Σ ((x − x₀)/scale)²` over the 17
-/// parameters, with the solvers' scales (A entries in 0.01 rad/count, offsets
-/// in 10 counts).
+/// minimax, mm² for least squares): `weight ·` [`scaled_distance2`] to it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Prior {
     /// The map pulled toward.
     pub map: ThumbMap,
     /// The weight per squared scaled unit.
     pub weight: f64,
+}
+
+/// The squared distance between two maps in the solvers' units, `Σ ((x −
+/// x₀)/scale)²` over the 17 parameters (A entries in 0.01 rad/count, offsets
+/// in 10 counts): what a [`Prior`] weighs and settling shortens.
+pub fn scaled_distance2(map: &ThumbMap, to: &ThumbMap) -> f64 {
+    let (x, x0) = (map.params(), to.params());
+    (0..N_PARAMS)
+        .map(|k| ((x[k] - x0[k]) / SCALE[k]).powi(2))
+        .sum()
 }
 
 /// A floor on the J5 row's gain: IJ flexion over the human IJ's range (a
