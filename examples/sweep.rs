@@ -4,6 +4,13 @@
 //! median time of each stage. The benchmark (`cargo bench --bench core`) is
 //! the measure of record; this is the quick loop for changing the search.
 //!
+//! Wall times on a shared 2-core VM vary by half from one run to the next, so
+//! each minimax calibration's work is printed too: the exact solvers'
+//! subproblems (`subs`, interior-point solves, about 0.4 ms each here) and the
+//! iterations of every stage (`iters`, Levenberg–Marquardt steps included).
+//! Both depend only on the code and the input, not on the machine or the
+//! number of threads, so two versions of the search compare by them at once.
+//!
 //! With `--settling`, a second table says what the settling stage bought on
 //! each case (minimax with and without it): the worst error, the squared
 //! distance to the initial map in the solvers' units (A in 0.01 rad/count,
@@ -18,7 +25,8 @@
 #![allow(clippy::unwrap_used)]
 
 use glovemap::calibrate::{
-    calibrate, calibrate_from, scaled_distance2, Calibration, Metric, Options, Problem,
+    calibrate, calibrate_from, scaled_distance2, subproblem_counts, Calibration, Metric, Options,
+    Problem,
 };
 use glovemap::glove::{Profile, Session};
 use glovemap::hand::{Hand, SHADOW_E_2013};
@@ -59,15 +67,22 @@ fn main() {
     let session = Session::parse(text, path).unwrap();
     let p = Problem::from_session(&hand, &profile, &session, path).unwrap();
     cases.push(("bundled".into(), p, profile, None));
-    println!("case      mm-margin ls-margin  mm-ms  ls-ms  stages (minimax, median ms)");
+    println!(
+        "case      mm-margin ls-margin  mm-ms  ls-ms  subs  iters  stages (minimax, median ms)"
+    );
     let (mut all_mm, mut all_ls, mut bad) = (Vec::new(), Vec::new(), 0);
+    let (mut subs_mm, mut iters_mm) = (Vec::new(), Vec::new());
     for (id, p, profile, known) in &cases {
-        let timed = |metric| -> (Calibration, f64, Vec<(String, f64)>) {
+        let timed = |metric| -> (Calibration, f64, Vec<(String, f64)>, usize) {
             let mut ts = Vec::new();
             let mut stages: Vec<Vec<f64>> = Vec::new();
             let mut last = None;
+            let mut subs = 0;
             for _ in 0..runs {
+                let before = subproblem_counts();
                 let c = calibrate(p, profile, metric, &o);
+                let d = subproblem_counts().since(&before);
+                subs = d.own + d.clarabel;
                 ts.push(c.solve_ms);
                 for (k, s) in c.search.stage_ms.iter().enumerate() {
                     if stages.len() <= k {
@@ -85,12 +100,14 @@ fn main() {
                 .zip(stages)
                 .map(|(s, v)| (s.stage.name().to_string(), median(v)))
                 .collect();
-            (c, median(ts), names)
+            (c, median(ts), names, subs)
         };
-        let (mm, tm, st) = timed(Metric::Minimax);
-        let (ls, tl, _) = timed(Metric::LeastSquares);
+        let (mm, tm, st, sm) = timed(Metric::Minimax);
+        let (ls, tl, _, _) = timed(Metric::LeastSquares);
         all_mm.push(tm);
         all_ls.push(tl);
+        subs_mm.push(sm);
+        iters_mm.push(mm.iterations);
         let cone = mm.grasps.iter().all(|g| g.in_friction_cone)
             && ls.grasps.iter().all(|g| g.in_friction_cone);
         let (dm, dl) = known.map_or((0.0, 0.0), |(km, kl)| {
@@ -104,7 +121,8 @@ fn main() {
         };
         let stages: Vec<String> = st.iter().map(|(n, t)| format!("{n} {t:.1}")).collect();
         println!(
-            "{id:8} {dm:+9.3} {dl:+9.3} {tm:6.1} {tl:6.1}  {}{flag}",
+            "{id:8} {dm:+9.3} {dl:+9.3} {tm:6.1} {tl:6.1} {sm:5} {:6}  {}{flag}",
+            mm.iterations,
             stages.join(", ")
         );
     }
@@ -115,6 +133,12 @@ fn main() {
         ops_mm.iter().cloned().fold(0.0, f64::max),
         median(all_ls[..12].to_vec()),
         all_mm[12]
+    );
+    println!(
+        "minimax work over all {} cases (the same on every machine and thread count): {} exact subproblems, {} iterations",
+        subs_mm.len(),
+        subs_mm.iter().sum::<usize>(),
+        iters_mm.iter().sum::<usize>()
     );
     if settling {
         settling_table(&cases);
