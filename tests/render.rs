@@ -374,10 +374,15 @@ fn a_frame_drawn_over_the_kept_cloud_layer_matches_one_drawn_whole() {
     let mut kept = Renderer::new(&gpu);
     let mut whole = Renderer::new(&gpu);
     whole.set_static_layer(false);
+    // GL cannot copy the layer's depth: there the renderer draws every frame
+    // whole, and says so.
+    let gl = gpu.info.backend == wgpu::Backend::Gl;
+    assert_eq!(kept.static_layer_available(), !gl);
     let mut shown = Vec::new();
     for (name, f, layers) in [("a", &a, 1), ("b", &b, 1), ("a again", &a, 1), ("c", &c, 2)] {
         let x = kept.render_image(&gpu, f, W, H, false).unwrap();
         let y = whole.render_image(&gpu, f, W, H, false).unwrap();
+        let layers = if gl { 0 } else { layers };
         assert_eq!(kept.static_layer_renders(), layers, "{name}");
         let d = changed_share(&x, &y);
         assert!(

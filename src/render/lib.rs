@@ -430,6 +430,11 @@ pub struct Renderer {
     /// The static layer, when it is in use (see [`Renderer::set_static_layer`]).
     layer: Option<Layer>,
     use_layer: bool,
+    /// Whether the backend can keep the layer: wgpu's GL backend copies a
+    /// texture by attaching it as a colour attachment, so a depth texture
+    /// does not copy (the solids drawn over the copy then fail the depth test
+    /// everywhere and vanish).
+    layer_available: bool,
     layer_renders: u64,
     /// The passes' GPU time, where the device writes timestamps.
     timer: Option<timing::GpuTimer>,
@@ -531,7 +536,8 @@ impl Renderer {
             custom: HashMap::new(),
             clouds: HashMap::new(),
             layer: None,
-            use_layer: true,
+            use_layer: gpu.info.backend != wgpu::Backend::Gl,
+            layer_available: gpu.info.backend != wgpu::Backend::Gl,
             layer_renders: 0,
             timer: timing::GpuTimer::new(device, &gpu.queue),
         }
@@ -552,12 +558,21 @@ impl Renderer {
     }
 
     /// Whether frames with point clouds keep their static layer (see
-    /// [`Layer`]; on by default). Off, every frame is drawn whole.
+    /// [`Layer`]; on by default where the backend can, see
+    /// [`Renderer::static_layer_available`]). Off, every frame is drawn whole.
     pub fn set_static_layer(&mut self, on: bool) {
-        self.use_layer = on;
-        if !on {
+        self.use_layer = on && self.layer_available;
+        if !self.use_layer {
             self.layer = None;
         }
+    }
+
+    /// Whether this backend can keep the static layer: not on GL, whose
+    /// texture copies cannot copy the layer's depth. There every frame with
+    /// clouds is drawn whole, the same pictures at the cost of drawing the
+    /// clouds again.
+    pub fn static_layer_available(&self) -> bool {
+        self.layer_available
     }
 
     /// How many times the static layer has been drawn (a frame that could not
