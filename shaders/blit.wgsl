@@ -4,6 +4,10 @@
 // costs a software rasterizer about as much per pixel as a filled panel, and
 // the viewport is half the window.
 //
+// `fs_encode` is for a gamma (non-sRGB) window on a device that cannot give the
+// sRGB texture a plain view (GL: no view formats): it reads the decoded value
+// and encodes it again, which gives back the stored byte.
+//
 // The render pass's viewport is the 3D view's rectangle: one triangle covers
 // it, and `uv` runs over 0..1 across it.
 
@@ -30,4 +34,19 @@ fn fs_main(in: Out) -> @location(0) vec4<f32> {
     let size = vec2<f32>(textureDimensions(src));
     let texel = clamp(floor(in.uv * size), vec2<f32>(0.0), size - vec2<f32>(1.0));
     return textureLoad(src, vec2<i32>(texel), 0);
+}
+
+fn encode(c: f32) -> f32 {
+    if c <= 0.0031308 {
+        return 12.92 * c;
+    }
+    return 1.055 * pow(c, 1.0 / 2.4) - 0.055;
+}
+
+@fragment
+fn fs_encode(in: Out) -> @location(0) vec4<f32> {
+    let size = vec2<f32>(textureDimensions(src));
+    let texel = clamp(floor(in.uv * size), vec2<f32>(0.0), size - vec2<f32>(1.0));
+    let c = textureLoad(src, vec2<i32>(texel), 0);
+    return vec4<f32>(encode(c.r), encode(c.g), encode(c.b), c.a);
 }

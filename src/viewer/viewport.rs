@@ -12,6 +12,8 @@ use glovemap_scene::{Camera, Frame};
 pub struct Viewport3d {
     gpu: Gpu,
     renderer: Renderer,
+    /// Whether the copy encodes to sRGB itself (see [`Blit::new`]).
+    encode: bool,
     /// The texture, the sRGB view the renderer draws into, size.
     target: Option<(wgpu::Texture, wgpu::TextureView, [u32; 2])>,
     /// Milliseconds the last 3D render took on the CPU side (encode + submit).
@@ -36,7 +38,9 @@ struct Blit {
 }
 
 impl Blit {
-    fn new(device: &wgpu::Device, target: wgpu::TextureFormat) -> Blit {
+    /// `encode`: the target is plain and the texture is read through its
+    /// sRGB view, so the shader encodes (see `shaders/blit.wgsl`).
+    fn new(device: &wgpu::Device, target: wgpu::TextureFormat, encode: bool) -> Blit {
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("blit"),
             entries: &[wgpu::BindGroupLayoutEntry {
@@ -70,7 +74,7 @@ impl Blit {
             },
             fragment: Some(wgpu::FragmentState {
                 module: &shader,
-                entry_point: Some("fs_main"),
+                entry_point: Some(if encode { "fs_encode" } else { "fs_main" }),
                 compilation_options: Default::default(),
                 targets: &[Some(wgpu::ColorTargetState {
                     format: target,
@@ -126,11 +130,20 @@ impl Viewport3d {
             Detail::Figure
         };
         let renderer = Renderer::with_detail(&gpu, detail);
-        let blit = Blit::new(&rs.device, rs.target_format);
+        // A plain window reads the texture's bytes through a plain view,
+        // where the device has view formats (not GL); else the copy encodes.
+        let encode = !rs.target_format.is_srgb()
+            && !rs
+                .adapter
+                .get_downlevel_capabilities()
+                .flags
+                .contains(wgpu::DownlevelFlags::VIEW_FORMATS);
+        let blit = Blit::new(&rs.device, rs.target_format, encode);
         rs.renderer.write().callback_resources.insert(blit);
         Viewport3d {
             gpu,
             renderer,
+            encode,
             target: None,
             last_render_ms: 0.0,
             last_gpu: None,
@@ -147,6 +160,12 @@ impl Viewport3d {
     /// The adapter, for the status line.
     pub fn describe(&self) -> String {
         self.gpu.describe()
+    }
+
+    /// Whether frames with clouds start from the renderer's kept layer (not
+    /// on GL: see [`Renderer::static_layer_available`]).
+    pub fn keeps_cloud_layer(&self) -> bool {
+        self.renderer.static_layer_available()
     }
 
     /// Whether the device times the 3D passes.
@@ -171,9 +190,10 @@ impl Viewport3d {
         if fresh {
             // The window's format decides which view the copy reads: a
             // plain (gamma) target takes the encoded bytes as they are, an
-            // sRGB target the decoded values, which it encodes again.
+            // sRGB target the decoded values, which it encodes again (and so
+            // does the copy's shader for a plain target without view formats).
             let plain = wgpu::TextureFormat::Rgba8Unorm;
-            let read = if rs.target_format.is_srgb() {
+            let read = if rs.target_format.is_srgb() || self.encode {
                 FORMAT
             } else {
                 plain
