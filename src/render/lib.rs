@@ -526,6 +526,7 @@ impl Renderer {
             };
             meshes.insert(s, GpuMesh::upload(device, &unit, "mesh"));
         }
+        let layer_available = gpu.info.backend != wgpu::Backend::Gl;
         Renderer {
             view_layout,
             cloud_layout,
@@ -536,8 +537,8 @@ impl Renderer {
             custom: HashMap::new(),
             clouds: HashMap::new(),
             layer: None,
-            use_layer: gpu.info.backend != wgpu::Backend::Gl,
-            layer_available: gpu.info.backend != wgpu::Backend::Gl,
+            use_layer: layer_available,
+            layer_available,
             layer_renders: 0,
             timer: timing::GpuTimer::new(device, &gpu.queue),
         }
