@@ -670,6 +670,8 @@ impl Profile {
     }
 }
 
+/// A TOML basic string: quotes, backslashes and every control character
+/// (which TOML does not allow raw in one, tab aside) escaped.
 fn toml_str(s: &str) -> String {
     let mut out = String::from("\"");
     for ch in s.chars() {
@@ -677,6 +679,11 @@ fn toml_str(s: &str) -> String {
             '"' => out.push_str("\\\""),
             '\\' => out.push_str("\\\\"),
             '\n' => out.push_str("\\n"),
+            '\r' => out.push_str("\\r"),
+            '\t' => out.push_str("\\t"),
+            c if c.is_control() => {
+                let _ = write!(out, "\\u{:04X}", c as u32);
+            }
             c => out.push(c),
         }
     }
@@ -689,6 +696,20 @@ mod tests {
     use super::*;
 
     const HEADER: &str = "object_mm,trial,sample,thumb_rotation,thumb_abduction,thumb_mpj,thumb_ij,index_abduction,index_mpj,index_pij,index_dij";
+
+    /// A profile name with any character TOML can hold (here: every control
+    /// character, quotes, backslashes, non-ASCII) is written so that it reads
+    /// back the same; a raw carriage return once made the file unreadable.
+    #[test]
+    fn a_profile_name_with_control_characters_round_trips() {
+        let mut p = Profile::bundled().unwrap();
+        let mut name: String = (0u32..0x20).filter_map(char::from_u32).collect();
+        name.push_str("\u{7f}\u{85} \"quoted\" back\\slash Δd °");
+        p.name = name;
+        let text = p.to_toml();
+        let again = Profile::parse(&text, "again.toml").unwrap();
+        assert_eq!(again, p);
+    }
 
     #[test]
     fn parses_and_averages_grasps() {
