@@ -670,25 +670,10 @@ impl Profile {
     }
 }
 
-/// A TOML basic string: quotes, backslashes and every control character
-/// (which TOML does not allow raw in one, tab aside) escaped.
+/// A TOML string, by the `toml` crate that reads the file back: it escapes
+/// whatever TOML does not allow raw (quotes, backslashes, control characters).
 fn toml_str(s: &str) -> String {
-    let mut out = String::from("\"");
-    for ch in s.chars() {
-        match ch {
-            '"' => out.push_str("\\\""),
-            '\\' => out.push_str("\\\\"),
-            '\n' => out.push_str("\\n"),
-            '\r' => out.push_str("\\r"),
-            '\t' => out.push_str("\\t"),
-            c if c.is_control() => {
-                let _ = write!(out, "\\u{:04X}", c as u32);
-            }
-            c => out.push(c),
-        }
-    }
-    out.push('"');
-    out
+    toml::Value::String(s.to_owned()).to_string()
 }
 
 #[cfg(test)]

@@ -1735,8 +1735,7 @@ impl ViewerApp {
             }
             if let Some(v) = &self.viewport {
                 ui.label(v.describe());
-                let clouds = self.show_human_ws || self.show_shadow_ws || self.show_mapped_ws;
-                if clouds && !v.keeps_cloud_layer() {
+                if v.redraws_clouds() {
                     ui.label("clouds redrawn")
                         .on_hover_text("This backend (GL) cannot copy depth textures, so the workspace clouds are not kept as a layer between frames: the pictures are the same, the frames slower.");
                 }

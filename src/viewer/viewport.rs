@@ -162,10 +162,15 @@ impl Viewport3d {
         self.gpu.describe()
     }
 
-    /// Whether frames with clouds start from the renderer's kept layer (not
-    /// on GL: see [`Renderer::static_layer_available`]).
-    pub fn keeps_cloud_layer(&self) -> bool {
-        self.renderer.static_layer_available()
+    /// Whether the frame shown has point clouds that every redraw draws
+    /// again, for want of the renderer's kept layer (GL: see
+    /// [`Renderer::static_layer_available`]).
+    pub fn redraws_clouds(&self) -> bool {
+        !self.renderer.static_layer_available()
+            && self
+                .shown
+                .as_ref()
+                .is_some_and(|(f, _)| f.views.iter().any(|v| !v.scene.clouds.is_empty()))
     }
 
     /// Whether the device times the 3D passes.
