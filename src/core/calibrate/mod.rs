@@ -655,6 +655,11 @@ fn fast_phase(p: &Problem, start: ThumbMap, o: &Options) -> (ThumbMap, usize) {
 /// Iterations of the exact solver every chosen start gets before the best
 /// [`FINALISTS`] go on to convergence.
 const SCREEN_ITERATIONS: usize = 15;
+/// The screen's first round: iterations every chosen start gets, after which
+/// the best [`SCREEN_KEEP`] (and the least-squares start) get the rest.
+const SCREEN_FIRST: usize = 5;
+/// How many starts the screen's second round continues.
+const SCREEN_KEEP: usize = 4;
 /// How many screened starts the exact solver takes to convergence.
 const FINALISTS: usize = 3;
 
@@ -669,10 +674,14 @@ const SAME_POSE: f64 = 0.02;
 /// initial map (with its restarts).
 ///
 /// Every start gets the fast phase (in parallel). The best few distinct results
-/// by the metric's merit are refined by the exact least-squares trust region,
-/// and for minimax each of those by the exact minimax trust region; the best
-/// refined map wins. Deterministic: each start is computed on its own and ties
-/// go to the earlier start, whatever the number of threads.
+/// by the metric's merit are screened by the exact solver of the metric (a few
+/// iterations each, then more for the better of them: successive halving),
+/// and the best screened go on to convergence; for minimax the exact
+/// least-squares optimum is a finalist too. The best refined map wins; with
+/// settling on, among the refined maps within half the settling tolerance of
+/// the best, the one nearest the initial map. Deterministic: each start is
+/// computed on its own and ties go to the earlier start, whatever the number
+/// of threads.
 pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Options) -> Calibration {
     if metric == Metric::Initial {
         return summarize(p, metric, initial, initial, 0.0, 0);
@@ -778,14 +787,44 @@ pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Option
         POLISH_RADIUS
     };
     let short = Options {
-        max_iterations: SCREEN_ITERATIONS.min(o.max_iterations),
+        max_iterations: (SCREEN_ITERATIONS - SCREEN_FIRST).min(o.max_iterations),
         ..o.clone()
     };
-    let screened: Vec<(usize, ThumbMap, usize)> = chosen
+    // Successive halving: every chosen start gets a few iterations, the
+    // better half of them the rest of the screen's.
+    let first_round = Options {
+        max_iterations: SCREEN_FIRST.min(o.max_iterations),
+        ..o.clone()
+    };
+    let mut screened: Vec<(usize, ThumbMap, usize)> = chosen
         .par_iter()
         .map(|&i| {
-            let (m, it) = run(p, fast[i].0, metric, &short, radius);
+            let (m, it) = run(p, fast[i].0, metric, &first_round, radius);
             (i, m, it)
+        })
+        .collect();
+    let mut ranked: Vec<(f64, usize)> = screened
+        .iter()
+        .enumerate()
+        .map(|(k, (_, m, _))| (merit(p, m, metric, o), k))
+        .collect();
+    ranked.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let mut go_on: Vec<usize> = ranked.iter().take(SCREEN_KEEP).map(|&(_, k)| k).collect();
+    if let Some(f) = forced.and_then(|f| screened.iter().position(|(i, _, _)| *i == f)) {
+        if !go_on.contains(&f) {
+            go_on.push(f);
+        }
+    }
+    screened = screened
+        .par_iter()
+        .enumerate()
+        .map(|(k, &(i, m, it))| {
+            if go_on.contains(&k) {
+                let (m2, it2) = run(p, m, metric, &short, radius);
+                (i, m2, it + it2)
+            } else {
+                (i, m, it)
+            }
         })
         .collect();
     laps.lap(Stage::Screen);
@@ -818,17 +857,21 @@ pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Option
     // the lowest merit.
     let mut best: Option<(usize, ThumbMap, (bool, f64))> = None;
     let mut values: Vec<f64> = Vec::new();
+    // (start, map, outside the cone, metric in mm) of every refined result.
+    let mut finished: Vec<(usize, ThumbMap, bool, f64)> = Vec::new();
     for (i, map, it) in refined {
         iters += it;
         let f = merit(p, &map, metric, o);
         let key = (!p.in_cone(&map, o.cone_cos()), f);
         let g = p.report(&map);
         let (worst, rms) = worst_rms(&g);
-        reports[i].refined_mm = Some(if metric == Metric::Minimax {
+        let mm = if metric == Metric::Minimax {
             worst
         } else {
             rms
-        });
+        };
+        reports[i].refined_mm = Some(mm);
+        finished.push((i, map, key.0, mm));
         if values
             .iter()
             .all(|v: &f64| (v - f).abs() > 1e-4 * (1.0 + f.abs()))
@@ -841,13 +884,42 @@ pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Option
             best = Some((i, map, key));
         }
     }
-    let (winner, map) = best.map_or((0, initial), |(i, m, _)| (i, m));
+    let (mut winner, mut map) = best.map_or((0, initial), |(i, m, _)| (i, m));
+    // The metric the settling stage may spend from: the best map's.
+    let best_mm = metric_mm(p, metric, &map);
+    if o.settle {
+        // Refined maps all but as good as the best (within half the settling
+        // tolerance) are one optimum for the calibration: settling starts
+        // from the one nearest the initial map, which is often far nearer
+        // than the best (on the bundled session, distance² 51 against 13,885),
+        // so that its walk is short.
+        let outside = !p.in_cone(&map, o.cone_cos());
+        if let Some(&(i, m, _, _)) = finished
+            .iter()
+            .filter(|f| f.2 == outside && f.3 <= best_mm + 0.5 * SETTLE_TOLERANCE_MM)
+            .min_by(|a, b| {
+                scaled_distance2(&a.1, &initial)
+                    .total_cmp(&scaled_distance2(&b.1, &initial))
+                    .then(a.0.cmp(&b.0))
+            })
+        {
+            (winner, map) = (i, m);
+        }
+    }
+    let chosen_map = map;
     let (map, thj1, o_final, it) = keep_thj1(p, metric, map, o, radius);
     iters += it;
     laps.lap(Stage::Thj1);
+    // Settling spends its tolerance from the best optimum, or from the THJ1
+    // stage's map when that stage moved it.
+    let before = if map == chosen_map {
+        best_mm
+    } else {
+        metric_mm(p, metric, &map)
+    };
     // Where the session leaves the map undetermined, it goes towards the
     // initial map (physically meaningful), the metric all but unchanged.
-    let (map, settled, it) = settle(p, metric, map, &initial, &o_final, radius);
+    let (map, settled, it) = settle(p, metric, map, before, &initial, &o_final, radius);
     iters += it;
     laps.lap(Stage::Settle);
     let mut cal = summarize(p, metric, map, initial, 0.0, iters);
@@ -898,10 +970,10 @@ pub const SETTLE_TOLERANCE_MM: f64 = 0.005;
 /// counts away from the initial map).
 const SETTLE_WEIGHTS: [f64; 2] = [1e-2, 1e-3];
 
-/// Among the maps as good as `map` (to [`SETTLE_TOLERANCE_MM`]), the one
-/// nearest `prior`: the exact solver from `map` with a quadratic pull toward
-/// the prior added to the merit, the heaviest pull whose result keeps the
-/// metric, the cone and the J5 floor. A minimax optimum over nine grasps is a
+/// Among the maps whose metric is within [`SETTLE_TOLERANCE_MM`] of `before`
+/// (the optimum's), the one nearest `prior`: the exact solver from `map` with
+/// a quadratic pull toward the prior added to the merit, the heaviest pull
+/// whose result keeps the metric, the cone and the J5 floor. A minimax optimum over nine grasps is a
 /// set of dimension at least 17 − 9 (every direction that leaves the active
 /// grasps' errors down), so most of the pull is free; the directions the
 /// session does not determine go to the initial map instead of wherever the
@@ -911,6 +983,7 @@ fn settle(
     p: &Problem,
     metric: Metric,
     map: ThumbMap,
+    before: f64,
     prior: &ThumbMap,
     o: &Options,
     radius: f64,
@@ -918,7 +991,6 @@ fn settle(
     if metric == Metric::Initial || !o.settle {
         return (map, Vec::new(), 0);
     }
-    let before = metric_mm(p, metric, &map);
     let in_cone = p.in_cone(&map, o.cone_cos());
     let base = merit(p, &map, metric, o).abs().max(1e-6);
     let check = |m: &ThumbMap| {
