@@ -292,50 +292,75 @@ fn bundled_problem() -> Problem {
     Problem::from_session(&hand, &profile, &session, file).unwrap()
 }
 
-/// Squared distance to the initial map in the solvers' units (A in 0.01
-/// rad/count, offsets in 10 counts).
-fn distance_to_initial(m: &ThumbMap) -> f64 {
-    scaled_distance2(m, &initial())
-}
-
 /// The search leaves the directions the session does not determine wherever
-/// it stopped (on the bundled session, a row of A that turns a quarter turn
-/// of the human thumb into 900° of THJ3). Settling keeps the worst error to
-/// 0.005 mm and the cone, and brings the map nearer the initial one and its
-/// gains down.
+/// it stopped (on op25 and op27, distance² to the initial map 48,000 and
+/// 123,000 scaled units; on the bundled session it has been a row of A that
+/// turned a quarter turn of the human thumb into 900° of THJ3). Settling keeps
+/// the metric to 0.005 mm and the cone, never moves the map away from the
+/// initial one, and where the search left it far (distance² above 10,000)
+/// at least halves the distance; on the bundled session the largest
+/// quarter-turn swing ends below 250°.
 #[test]
 fn settling_keeps_the_optimum_and_tames_the_gains() {
-    let p = bundled_problem();
+    let hand = Hand::load("shadow-e-2013").unwrap();
+    let dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/operators");
+    let mut cases: Vec<(String, Problem, ThumbMap)> =
+        vec![("bundled".into(), bundled_problem(), initial())];
+    for n in 21..=32 {
+        let id = format!("op{n}");
+        let profile = Profile::from_file(&dir.join(format!("{id}-glove.toml"))).unwrap();
+        let session = Session::from_file(&dir.join(format!("{id}-calibration.csv"))).unwrap();
+        let p = Problem::from_session(&hand, &profile, &session, &id).unwrap();
+        cases.push((id, p, Problem::initial_map(&profile)));
+    }
     let free = Options {
         settle: false,
         ..Options::default()
     };
-    let raw = calibrate_from(&p, Metric::Minimax, initial(), &free);
-    let settled = calibrate_from(&p, Metric::Minimax, initial(), &Options::default());
-    assert!(
-        settled.worst_error_mm <= raw.worst_error_mm + glovemap::calibrate::SETTLE_TOLERANCE_MM,
-        "{} vs {}",
-        settled.worst_error_mm,
-        raw.worst_error_mm
-    );
-    assert!(settled.grasps.iter().all(|g| g.in_friction_cone));
-    let (d_raw, d_set) = (
-        distance_to_initial(&raw.map),
-        distance_to_initial(&settled.map),
-    );
-    assert!(
-        d_set < 0.5 * d_raw,
-        "distance² to the initial map {d_set} vs {d_raw}"
-    );
     let swing = |c: &Calibration| {
         c.joint_motion
             .iter()
             .map(|m| m.quarter_turn_deg)
             .fold(0.0, f64::max)
     };
-    assert!(swing(&raw) > 500.0, "raw swing {}", swing(&raw));
-    assert!(swing(&settled) < 250.0, "settled swing {}", swing(&settled));
-    assert!(!settled.identifiability.settled.is_empty());
+    let mut far = 0;
+    for (id, p, start) in &cases {
+        let raw = calibrate_from(p, Metric::Minimax, *start, &free);
+        let settled = calibrate_from(p, Metric::Minimax, *start, &Options::default());
+        assert!(
+            settled.worst_error_mm
+                <= raw.worst_error_mm + glovemap::calibrate::SETTLE_TOLERANCE_MM + 1e-9,
+            "{id}: {} vs {}",
+            settled.worst_error_mm,
+            raw.worst_error_mm
+        );
+        if raw.grasps.iter().all(|g| g.in_friction_cone) {
+            assert!(settled.grasps.iter().all(|g| g.in_friction_cone), "{id}");
+        }
+        let (d_raw, d_set) = (
+            scaled_distance2(&raw.map, start),
+            scaled_distance2(&settled.map, start),
+        );
+        assert!(
+            d_set <= d_raw * (1.0 + 1e-9),
+            "{id}: distance² to the initial map {d_set} vs {d_raw}"
+        );
+        if d_raw > 10_000.0 {
+            far += 1;
+            assert!(
+                d_set < 0.5 * d_raw,
+                "{id}: distance² to the initial map {d_set} vs {d_raw}"
+            );
+            assert!(!settled.identifiability.settled.is_empty(), "{id}");
+        }
+        if id == "bundled" {
+            assert!(swing(&settled) < 250.0, "settled swing {}", swing(&settled));
+        }
+    }
+    assert!(
+        far >= 1,
+        "no case where the search leaves the map far from the initial one: this test needs one"
+    );
 }
 
 /// THJ1 stays controllable: on the bundled session, least squares' optimum
