@@ -502,7 +502,7 @@ pub struct Search {
     /// Distinct local optima among the refined starts.
     pub distinct: usize,
     /// Wall time of each stage, ms, in order: where the calibration's time
-    /// went.
+    /// went (they add up to the whole; see [`Stage::ViaLeastSquares`]).
     #[serde(default)]
     pub stage_ms: Vec<StageTime>,
 }
@@ -526,7 +526,8 @@ pub enum Stage {
     Fast,
     /// Kicks of the best distinct results, and their fast phase.
     Kicks,
-    /// The least-squares optimum as a minimax start.
+    /// The least-squares optimum as a minimax start (it runs beside the
+    /// screen's first round; its time is its own, and the screen's the rest).
     ViaLeastSquares,
     /// A few exact iterations from each chosen start.
     Screen,
@@ -569,6 +570,13 @@ impl Laps {
             last: Instant::now(),
             laps: Vec::new(),
         }
+    }
+
+    /// Records a stage that ran beside the next one: its own `ms`, taken from
+    /// the next lap.
+    fn lap_of(&mut self, stage: Stage, ms: f64) {
+        self.laps.push(StageTime { stage, ms });
+        self.last += std::time::Duration::from_secs_f64(ms * 1e-3);
     }
 
     fn lap(&mut self, stage: Stage) {
@@ -754,31 +762,7 @@ pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Option
         })
         .collect();
     let order = merits_order(p, &fast, metric, o);
-    let mut chosen = distinct(p, &fast, &order, REFINED);
-    // For minimax, the least-squares optimum from the best fast result (by
-    // least squares) is a start too, and always goes to the end: so minimax's
-    // worst error is not above what least squares reaches from there.
-    let mut forced: Option<usize> = None;
-    if metric == Metric::Minimax {
-        if let Some(&best_ls) = merits_order(p, &fast, Metric::LeastSquares, o).first() {
-            let (ls, it) = run(p, fast[best_ls].0, Metric::LeastSquares, o, POLISH_RADIUS);
-            let g = p.report(&ls);
-            let (worst, rms) = worst_rms(&g);
-            kinds.push(StartKind::ViaLeastSquares { of: best_ls });
-            reports.push(StartReport {
-                kind: StartKind::ViaLeastSquares { of: best_ls },
-                fast_worst_mm: worst,
-                fast_rms_mm: rms,
-                fast_in_cone: g.iter().all(|g| g.in_friction_cone),
-                refined_mm: None,
-            });
-            fast.push((ls, it));
-            iters += it;
-            forced = Some(fast.len() - 1);
-            chosen.push(fast.len() - 1);
-        }
-        laps.lap(Stage::ViaLeastSquares);
-    }
+    let chosen = distinct(p, &fast, &order, REFINED);
     // The exact solver of the metric, in two stages: a few iterations from
     // every chosen start, then to convergence from the best of those.
     let radius = if metric == Metric::Minimax {
@@ -796,13 +780,56 @@ pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Option
         max_iterations: SCREEN_FIRST.min(o.max_iterations),
         ..o.clone()
     };
-    let mut screened: Vec<(usize, ThumbMap, usize)> = chosen
-        .par_iter()
-        .map(|&i| {
-            let (m, it) = run(p, fast[i].0, metric, &first_round, radius);
-            (i, m, it)
-        })
-        .collect();
+    // For minimax, the least-squares optimum from the best fast result (by
+    // least squares) is a start too, and always goes to the end: so minimax's
+    // worst error is not above what least squares reaches from there. Its one
+    // long serial run goes beside the screen's first round of the others.
+    let best_ls = if metric == Metric::Minimax {
+        merits_order(p, &fast, Metric::LeastSquares, o)
+            .first()
+            .copied()
+    } else {
+        None
+    };
+    let (via, mut screened) = rayon::join(
+        || {
+            best_ls.map(|b| {
+                let t = Instant::now();
+                let (ls, it) = run(p, fast[b].0, Metric::LeastSquares, o, POLISH_RADIUS);
+                let ms = t.elapsed().as_secs_f64() * 1e3;
+                let (m1, it1) = run(p, ls, metric, &first_round, radius);
+                (b, ls, it, m1, it1, ms)
+            })
+        },
+        || {
+            chosen
+                .par_iter()
+                .map(|&i| {
+                    let (m, it) = run(p, fast[i].0, metric, &first_round, radius);
+                    (i, m, it)
+                })
+                .collect::<Vec<(usize, ThumbMap, usize)>>()
+        },
+    );
+    let mut forced: Option<usize> = None;
+    let mut via_ms = None;
+    if let Some((best_ls, ls, it, m1, it1, ms)) = via {
+        let g = p.report(&ls);
+        let (worst, rms) = worst_rms(&g);
+        kinds.push(StartKind::ViaLeastSquares { of: best_ls });
+        reports.push(StartReport {
+            kind: StartKind::ViaLeastSquares { of: best_ls },
+            fast_worst_mm: worst,
+            fast_rms_mm: rms,
+            fast_in_cone: g.iter().all(|g| g.in_friction_cone),
+            refined_mm: None,
+        });
+        fast.push((ls, it));
+        iters += it;
+        forced = Some(fast.len() - 1);
+        screened.push((fast.len() - 1, m1, it1));
+        via_ms = Some(ms);
+    }
     let mut ranked: Vec<(f64, usize)> = screened
         .iter()
         .enumerate()
@@ -827,6 +854,9 @@ pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Option
             }
         })
         .collect();
+    if let Some(ms) = via_ms {
+        laps.lap_of(Stage::ViaLeastSquares, ms);
+    }
     laps.lap(Stage::Screen);
     let mut by_merit: Vec<(f64, usize)> = screened
         .iter()
