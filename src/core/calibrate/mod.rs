@@ -1027,6 +1027,9 @@ fn settle(
         metric_mm(p, metric, m) <= before + SETTLE_TOLERANCE_MM
             && (!in_cone || p.in_cone(m, o.cone_cos()))
             && p.ij_shortfall(m, o.ij_floor.as_ref()) <= p.ij_shortfall(&map, o.ij_floor.as_ref())
+            // The pull trades distance for metric: a run that bought a better
+            // metric with a map farther from the prior has not settled.
+            && scaled_distance2(m, prior) <= scaled_distance2(&map, prior)
     };
     let moved = |m: &ThumbMap| -> Vec<String> {
         let (x, x1) = (map.params(), m.params());
@@ -1050,7 +1053,7 @@ fn settle(
                 max_iterations: SETTLE_ITERATIONS,
                 ..o.clone()
             };
-            run(p, map, metric, &oi, radius)
+            run(p, map, metric, &oi, SETTLE_RADIUS * radius)
         })
         .collect();
     let iters = tried.iter().map(|t| t.1).sum();
@@ -1061,7 +1064,14 @@ fn settle(
 }
 
 /// Iterations of each settling run.
-const SETTLE_ITERATIONS: usize = 30;
+const SETTLE_ITERATIONS: usize = 22;
+
+/// The settling runs' first trust radius, in multiples of the minimax one:
+/// on the bundled session their steps are accepted up to about 8, so
+/// starting at 1 spent two of their iterations growing the radius. From 4,
+/// 22 iterations settle as far as 30 did from 1 (the sweep's settling table, to
+/// a few percent on every case).
+const SETTLE_RADIUS: f64 = 4.0;
 
 /// The metric of a map, mm: worst Δd for minimax, RMS otherwise.
 fn metric_mm(p: &Problem, metric: Metric, map: &ThumbMap) -> f64 {
