@@ -190,11 +190,13 @@ fn subproblem(
     }
     // Constraint generation: the rows a step can reach are many, the ones it
     // meets are few. Solve with the rows already near their bound (slack
-    // below a fifth of their reach), then add any the step violates and solve
-    // again.
+    // below a fiftieth of their reach), then add any the step violates and
+    // solve again. Against a fifth, the smaller subproblems save more than
+    // the extra solves cost: 9 % fewer instructions over six hard cases
+    // (callgrind); with none near, the solves again take 13 % more.
     let reach_of =
         |g: &[f64; N_PARAMS]| -> f64 { g.iter().zip(bound).map(|(v, b)| v.abs() * b).sum() };
-    let near = |g: &[f64; N_PARAMS], h: f64| h < 0.2 * reach_of(g);
+    let near = |g: &[f64; N_PARAMS], h: f64| h < 0.02 * reach_of(g);
     let mut use_e: Vec<bool> = elastic.iter().map(|(g, h)| near(g, *h)).collect();
     let mut use_h: Vec<bool> = hard.iter().map(|(g, h)| near(g, *h)).collect();
     for _ in 0..6 {
