@@ -238,8 +238,23 @@ pub fn calibrate_eq8(
     if metric == Metric::Initial {
         return (eq9, None);
     }
-    // Starts: the Eq. 9 optimum and the initial map, projected.
-    let starts = [project(&eq9.map), project(&initial)];
+    // Starts: the Eq. 9 optimum, as settled and as the search left it (two
+    // points of one flat optimum of Eq. 9 project to different Eq. 8 maps),
+    // and the initial map, projected.
+    let free = Options {
+        settle: false,
+        ..o.clone()
+    };
+    let unsettled = if o.settle {
+        Some(calibrate_from(p, metric, initial, &free).map)
+    } else {
+        None
+    };
+    let starts: Vec<Eq8> = std::iter::once(eq9.map)
+        .chain(unsettled)
+        .chain(std::iter::once(initial))
+        .map(|m| project(&m))
+        .collect();
     let mut best: Option<(f64, Eq8, ThumbMap)> = None;
     for e in starts.into_iter().flat_map(|s| polish(p, s, metric, o)) {
         let Ok(m) = e.to_map() else {
