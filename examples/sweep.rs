@@ -6,10 +6,12 @@
 //!
 //! Wall times on a shared 2-core VM vary by half from one run to the next, so
 //! each minimax calibration's work is printed too: the exact solvers'
-//! subproblems (`subs`, interior-point solves, about 0.4 ms each here) and the
-//! iterations of every stage (`iters`, Levenberg–Marquardt steps included).
-//! Both depend only on the code and the input, not on the machine or the
-//! number of threads, so two versions of the search compare by them at once.
+//! subproblems (`subs`, interior-point solves, of 0.1 to 1 ms each here as their
+//! rows vary) and the iterations of every stage (`iters`, Levenberg–Marquardt
+//! steps included). Both depend only on the code and the input, not on the
+//! machine or the number of threads, so two versions of the search compare by
+//! them at once; for changes to the subproblems' size, count instructions
+//! (`valgrind --tool=callgrind`, see the README's speed section).
 //!
 //! With `--settling`, a second table says what the settling stage bought on
 //! each case (minimax with and without it): the worst error, the squared
