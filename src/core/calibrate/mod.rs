@@ -671,6 +671,32 @@ const SCREEN_KEEP: usize = 4;
 /// How many screened starts the exact solver takes to convergence.
 const FINALISTS: usize = 3;
 
+/// Indices into `screened` (start, map, iterations) of the `k` lowest merits,
+/// ties to the earlier, and of the start `forced` (the least-squares one)
+/// wherever it ranks.
+fn leaders(
+    p: &Problem,
+    screened: &[(usize, ThumbMap, usize)],
+    k: usize,
+    forced: Option<usize>,
+    metric: Metric,
+    o: &Options,
+) -> Vec<usize> {
+    let mut ranked: Vec<(f64, usize)> = screened
+        .iter()
+        .enumerate()
+        .map(|(j, (_, m, _))| (merit(p, m, metric, o), j))
+        .collect();
+    ranked.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let mut out: Vec<usize> = ranked.iter().take(k).map(|&(_, j)| j).collect();
+    if let Some(f) = forced.and_then(|f| screened.iter().position(|(i, _, _)| *i == f)) {
+        if !out.contains(&f) {
+            out.push(f);
+        }
+    }
+    out
+}
+
 /// How many distinct fast-phase results go on to the exact solvers.
 const REFINED: usize = 6;
 
@@ -830,18 +856,7 @@ pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Option
         screened.push((fast.len() - 1, m1, it1));
         via_ms = Some(ms);
     }
-    let mut ranked: Vec<(f64, usize)> = screened
-        .iter()
-        .enumerate()
-        .map(|(k, (_, m, _))| (merit(p, m, metric, o), k))
-        .collect();
-    ranked.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    let mut go_on: Vec<usize> = ranked.iter().take(SCREEN_KEEP).map(|&(_, k)| k).collect();
-    if let Some(f) = forced.and_then(|f| screened.iter().position(|(i, _, _)| *i == f)) {
-        if !go_on.contains(&f) {
-            go_on.push(f);
-        }
-    }
+    let go_on = leaders(p, &screened, SCREEN_KEEP, forced, metric, o);
     screened = screened
         .par_iter()
         .enumerate()
@@ -858,18 +873,7 @@ pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Option
         laps.lap_of(Stage::ViaLeastSquares, ms);
     }
     laps.lap(Stage::Screen);
-    let mut by_merit: Vec<(f64, usize)> = screened
-        .iter()
-        .enumerate()
-        .map(|(k, (_, m, _))| (merit(p, m, metric, o), k))
-        .collect();
-    by_merit.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    let mut finals: Vec<usize> = by_merit.iter().take(FINALISTS).map(|&(_, k)| k).collect();
-    if let Some(f) = forced.and_then(|f| screened.iter().position(|(i, _, _)| *i == f)) {
-        if !finals.contains(&f) {
-            finals.push(f);
-        }
-    }
+    let finals = leaders(p, &screened, FINALISTS, forced, metric, o);
     let refined: Vec<(usize, ThumbMap, usize)> = screened
         .par_iter()
         .enumerate()
@@ -920,9 +924,9 @@ pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Option
     if o.settle {
         // Refined maps all but as good as the best (within half the settling
         // tolerance) are one optimum for the calibration: settling starts
-        // from the one nearest the initial map, which is often far nearer
-        // than the best (on the bundled session, distance² 51 against 13,885),
-        // so that its walk is short.
+        // from the one nearest the initial map, which can be far nearer than
+        // the best (on the bundled session, when the subproblems were solved
+        // to 1e-5, distance² 51 against 13,885), so that its walk is short.
         let outside = !p.in_cone(&map, o.cone_cos());
         if let Some(&(i, m, _, _)) = finished
             .iter()
@@ -1001,14 +1005,15 @@ pub const SETTLE_TOLERANCE_MM: f64 = 0.005;
 const SETTLE_WEIGHTS: [f64; 2] = [1e-2, 1e-3];
 
 /// Among the maps whose metric is within [`SETTLE_TOLERANCE_MM`] of `before`
-/// (the optimum's), the one nearest `prior`: the exact solver from `map` with
-/// a quadratic pull toward the prior added to the merit, the heaviest pull
-/// whose result keeps the metric, the cone and the J5 floor. A minimax optimum over nine grasps is a
-/// set of dimension at least 17 − 9 (every direction that leaves the active
-/// grasps' errors down), so most of the pull is free; the directions the
-/// session does not determine go to the initial map instead of wherever the
-/// search left them. Returns the map, the parameters that moved (by more than
-/// 0.001 rad/count or 1 count) and the iterations spent.
+/// (the optimum's), the one nearest `prior`: the exact solver from `map` with a
+/// quadratic pull toward the prior added to the merit, the heaviest pull whose
+/// result keeps the metric, the cone and the J5 floor and is no farther from
+/// the prior. A minimax optimum over nine grasps is a set of dimension at least
+/// 17 − 9 (every direction that leaves the active grasps' errors down), so most
+/// of the pull is free; the directions the session does not determine go to the
+/// initial map instead of wherever the search left them. Returns the map, the
+/// parameters that moved (by more than 0.001 rad/count or 1 count) and the
+/// iterations spent.
 fn settle(
     p: &Problem,
     metric: Metric,
