@@ -17,7 +17,7 @@
 //! Eq. 9 through central differences of the Eq. 8 → Eq. 9 reduction.
 
 use super::problem::{Clamp, Problem};
-use super::{calibrate_from, summarize, Calibration, Metric, Options};
+use super::{calibrate_keeping, summarize, Calibration, Metric, Options};
 use crate::mapping::{Eq8, ThumbMap, N_PARAMS};
 
 /// Number of Eq. 8 parameters.
@@ -234,22 +234,13 @@ pub fn calibrate_eq8(
     o: &Options,
 ) -> (Calibration, Option<Eq8>) {
     let t0 = std::time::Instant::now();
-    let eq9 = calibrate_from(p, metric, initial, o);
+    let (eq9, unsettled) = calibrate_keeping(p, metric, initial, o, true);
     if metric == Metric::Initial {
         return (eq9, None);
     }
     // Starts: the Eq. 9 optimum, as settled and as the search left it (two
     // points of one flat optimum of Eq. 9 project to different Eq. 8 maps),
     // and the initial map, projected.
-    let free = Options {
-        settle: false,
-        ..o.clone()
-    };
-    let unsettled = if o.settle {
-        Some(calibrate_from(p, metric, initial, &free).map)
-    } else {
-        None
-    };
     let starts: Vec<Eq8> = std::iter::once(eq9.map)
         .chain(unsettled)
         .chain(std::iter::once(initial))

@@ -717,8 +717,22 @@ const SAME_POSE: f64 = 0.02;
 /// computed on its own and ties go to the earlier start, whatever the number
 /// of threads.
 pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Options) -> Calibration {
+    calibrate_keeping(p, metric, initial, o, false).0
+}
+
+/// [`calibrate_from`], and with `unsettled` (and settling on) also the map the
+/// same search gives with settling off: the best refined map through the
+/// THJ1 stage. The Eq. 8 calibration starts from both, without a second
+/// search.
+pub(super) fn calibrate_keeping(
+    p: &Problem,
+    metric: Metric,
+    initial: ThumbMap,
+    o: &Options,
+    unsettled: bool,
+) -> (Calibration, Option<ThumbMap>) {
     if metric == Metric::Initial {
-        return summarize(p, metric, initial, initial, 0.0, 0);
+        return (summarize(p, metric, initial, initial, 0.0, 0), None);
     }
     let t0 = Instant::now();
     let mut laps = Laps::new();
@@ -918,7 +932,8 @@ pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Option
             best = Some((i, map, key));
         }
     }
-    let (mut winner, mut map) = best.map_or((0, initial), |(i, m, _)| (i, m));
+    let (mut winner, best_map, outside) = best.map_or((0, initial, false), |(i, m, k)| (i, m, k.0));
+    let mut map = best_map;
     // The metric the settling stage may spend from: the best map's.
     let best_mm = metric_mm(p, metric, &map);
     if o.settle {
@@ -927,7 +942,6 @@ pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Option
         // from the one nearest the initial map, which can be far nearer than
         // the best (on the bundled session, when the subproblems were solved
         // to 1e-5, distance² 51 against 13,885), so that its walk is short.
-        let outside = !p.in_cone(&map, o.cone_cos());
         if let Some(&(i, m, _, _)) = finished
             .iter()
             .filter(|f| f.2 == outside && f.3 <= best_mm + 0.5 * SETTLE_TOLERANCE_MM)
@@ -940,16 +954,17 @@ pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Option
             (winner, map) = (i, m);
         }
     }
-    let chosen_map = map;
+    let tied = map != best_map;
     let (map, thj1, o_final, it) = keep_thj1(p, metric, map, o, radius);
     iters += it;
     laps.lap(Stage::Thj1);
+    let free_map = map;
     // Settling spends its tolerance from the best optimum, or from the THJ1
     // stage's map when that stage moved it.
-    let before = if map == chosen_map {
-        best_mm
-    } else {
+    let before = if thj1.as_ref().is_some_and(|s| s.applied) {
         metric_mm(p, metric, &map)
+    } else {
+        best_mm
     };
     // Where the session leaves the map undetermined, it goes towards the
     // initial map (physically meaningful), the metric all but unchanged.
@@ -968,7 +983,16 @@ pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Option
         distinct: values.len(),
         stage_ms: laps.laps,
     };
-    cal
+    // Settling off would have taken the best map (not the nearest tied one)
+    // through the THJ1 stage; after the calibration's own timing.
+    let unsettled = (unsettled && o.settle).then(|| {
+        if tied {
+            keep_thj1(p, metric, best_map, o, radius).0
+        } else {
+            free_map
+        }
+    });
+    (cal, unsettled)
 }
 
 impl Thj1Stage {
