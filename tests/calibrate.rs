@@ -3,6 +3,8 @@
 #![allow(clippy::unwrap_used)]
 
 mod common;
+#[path = "common/operators.rs"]
+mod operators;
 
 use glovemap::calibrate::{
     calibrate_from, scaled_distance2, CalibError, Calibration, Metric, Options, Problem, CONE_COS,
@@ -303,14 +305,10 @@ fn bundled_problem() -> Problem {
 #[test]
 fn settling_keeps_the_optimum_and_tames_the_gains() {
     let hand = Hand::load("shadow-e-2013").unwrap();
-    let dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/operators");
     let mut cases: Vec<(String, Problem, ThumbMap)> =
         vec![("bundled".into(), bundled_problem(), initial())];
-    for n in 21..=32 {
-        let id = format!("op{n}");
-        let profile = Profile::from_file(&dir.join(format!("{id}-glove.toml"))).unwrap();
-        let session = Session::from_file(&dir.join(format!("{id}-calibration.csv"))).unwrap();
-        let p = Problem::from_session(&hand, &profile, &session, &id).unwrap();
+    for id in operators::ids() {
+        let (p, profile) = operators::problem(&hand, &id);
         cases.push((id, p, Problem::initial_map(&profile)));
     }
     let free = Options {

@@ -6,24 +6,12 @@
 //! joints inside the limits, whatever the number of threads.
 #![allow(clippy::unwrap_used)]
 
-use std::path::PathBuf;
+#[path = "common/operators.rs"]
+mod operators;
 
 use glovemap::calibrate::{calibrate, Calibration, Metric, Options, Problem};
-use glovemap::glove::{Profile, Session};
 use glovemap::hand::{Hand, SHADOW_E_2013};
-
-fn dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/operators")
-}
-
-fn problem(hand: &Hand, id: &str) -> (Problem, Profile) {
-    let profile = Profile::from_file(&dir().join(format!("{id}-glove.toml"))).unwrap();
-    let session = Session::from_file(&dir().join(format!("{id}-calibration.csv"))).unwrap();
-    (
-        Problem::from_session(hand, &profile, &session, id).unwrap(),
-        profile,
-    )
-}
+use operators::{dir, ids, problem};
 
 fn check(p: &Problem, c: &Calibration, id: &str, what: &str) {
     assert!(
@@ -45,8 +33,7 @@ fn every_operator_reaches_the_best_known_optimum() {
     let hand = Hand::load(SHADOW_E_2013).unwrap();
     let o = Options::default();
     let mut failures = Vec::new();
-    for n in 21..=32 {
-        let id = format!("op{n}");
+    for id in ids() {
         let (p, profile) = problem(&hand, &id);
         let mm = calibrate(&p, &profile, Metric::Minimax, &o);
         let ls = calibrate(&p, &profile, Metric::LeastSquares, &o);
