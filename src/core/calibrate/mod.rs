@@ -40,7 +40,7 @@ pub mod eq8;
 mod file;
 pub mod identify;
 pub mod lift;
-mod lm;
+pub mod lm;
 mod problem;
 mod trust;
 
@@ -48,7 +48,7 @@ use crate::mapping::N_PARAMS;
 pub use file::CALIBRATION_FORMAT;
 use lm::{lm, LM_CONE_WEIGHT};
 pub use problem::{CouplingConflict, FingerPose, Problem, Target, LIMIT_MARGIN};
-use trust::{merit, run, MINIMAX_RADIUS, POLISH_RADIUS, SCALE};
+use trust::{merit, run, run_observed, MINIMAX_RADIUS, POLISH_RADIUS, SCALE};
 
 pub use crate::pose::CONE_COS;
 /// The fewest grasps a calibration accepts (17 parameters need 6 grasps of three
@@ -1030,9 +1030,9 @@ const SETTLE_WEIGHTS: [f64; 2] = [1e-2, 1e-3];
 
 /// Among the maps whose metric is within [`SETTLE_TOLERANCE_MM`] of `before`
 /// (the optimum's), the one nearest `prior`: the exact solver from `map` with a
-/// quadratic pull toward the prior added to the merit, the heaviest pull whose
-/// result keeps the metric, the cone and the J5 floor and is no farther from
-/// the prior. A minimax optimum over nine grasps is a set of dimension at least
+/// quadratic pull toward the prior added to the merit (two weights), and of
+/// the maps those runs pass through, the nearest to the prior that keeps the
+/// metric, the cone and the J5 floor. A minimax optimum over nine grasps is a set of dimension at least
 /// 17 − 9 (every direction that leaves the active grasps' errors down), so most
 /// of the pull is free; the directions the session does not determine go to the
 /// initial map instead of wherever the search left them. Returns the map, the
@@ -1067,9 +1067,13 @@ fn settle(
             .map(|k| identify::PARAM_NAMES[k].to_string())
             .collect()
     };
-    // Every weight in parallel (the heavier is often refused); the heaviest
-    // that keeps the metric wins.
-    let tried: Vec<(ThumbMap, usize)> = SETTLE_WEIGHTS
+    // Every weight in parallel. A run's walk along the optimum is not
+    // monotone in the metric (the pull trades a little of it for distance
+    // and pays it back later), so each run keeps the nearest of the maps it
+    // accepted that pass the check, not only its last: judged at the end
+    // alone, op23's and op26's runs were refused outright though both had
+    // passed through maps 30 % and 6 % nearer. The nearest kept map wins.
+    let tried: Vec<(Option<(f64, ThumbMap)>, usize)> = SETTLE_WEIGHTS
         .par_iter()
         .map(|share| {
             let oi = Options {
@@ -1082,11 +1086,24 @@ fn settle(
                 max_iterations: SETTLE_ITERATIONS,
                 ..o.clone()
             };
-            run(p, map, metric, &oi, SETTLE_RADIUS * radius)
+            let mut kept: Option<(f64, ThumbMap)> = None;
+            let mut keep = |m: &ThumbMap| {
+                let d = scaled_distance2(m, prior);
+                if kept.as_ref().is_none_or(|(k, _)| d < *k) && check(m) {
+                    kept = Some((d, *m));
+                }
+                false
+            };
+            let (_, it) = run_observed(p, map, metric, &oi, SETTLE_RADIUS * radius, &mut keep);
+            (kept, it)
         })
         .collect();
     let iters = tried.iter().map(|t| t.1).sum();
-    if let Some((m, _)) = tried.iter().find(|(m, _)| check(m)) {
+    let nearest = tried
+        .iter()
+        .filter_map(|(k, _)| k.as_ref())
+        .min_by(|a, b| a.0.total_cmp(&b.0));
+    if let Some((_, m)) = nearest {
         return (*m, moved(m), iters);
     }
     (map, Vec::new(), iters)

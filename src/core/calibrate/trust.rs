@@ -724,6 +724,19 @@ pub(super) fn run(
     o: &Options,
     radius0: f64,
 ) -> (ThumbMap, usize) {
+    run_observed(p, start, metric, o, radius0, &mut |_| false)
+}
+
+/// [`run`], calling `accepted` with the map after every accepted step; the
+/// run ends when it returns true.
+pub(super) fn run_observed(
+    p: &Problem,
+    start: ThumbMap,
+    metric: Metric,
+    o: &Options,
+    radius0: f64,
+    accepted: &mut dyn FnMut(&ThumbMap) -> bool,
+) -> (ThumbMap, usize) {
     let lims: [(f64, f64); 5] =
         std::array::from_fn(|k| (p.thumb.chain.joints[k].lower, p.thumb.chain.joints[k].upper));
     let mut map = start;
@@ -920,6 +933,9 @@ pub(super) fn run(
             }
             if rho > 0.5 && size > 0.9 * radius {
                 radius = (radius * 2.0).min(1e3);
+            }
+            if accepted(&map) {
+                break;
             }
         }
         if rho < 0.25 {
