@@ -50,10 +50,17 @@ pub(super) fn lm_width(
     // the front, and returns their count and the cost Σ w |r|² + W Σ max(0,
     // c − cone)² = |rv|². A trial is evaluated this way too, so that an
     // accepted one brings its Jacobian along.
-    let fill = |m: &ThumbMap, jt: &mut [f64], rv: &mut [f64]| -> (f64, usize) {
+    //
+    // `limit`: a trial whose cost already exceeds it after some grasps is
+    // rejected whatever the rest adds (every term is a square), so its
+    // evaluation stops there and returns an infinite cost. Two in five trials
+    // are rejected, most of them by far.
+    let fill = |m: &ThumbMap, jt: &mut [f64], rv: &mut [f64], limit: f64| -> (f64, usize) {
         let swc = wc.sqrt();
         let mut row = 0;
+        let partial = std::cell::Cell::new(0.0);
         let mut put = |jt: &mut [f64], rv: &mut [f64], value: f64, grad: [f64; N_PARAMS]| {
+            partial.set(partial.get() + value * value);
             rv[row] = value;
             for (k, g) in grad.iter().enumerate() {
                 jt[k * rb + row] = *g;
@@ -95,6 +102,11 @@ pub(super) fn lm_width(
                     swl * excess,
                     std::array::from_fn(|k| swl * e.draw[r][k] * SCALE[k]),
                 );
+            }
+            // The partial sum is ordered unlike the final one: the margin
+            // keeps the cut exact.
+            if partial.get() > limit * (1.0 + 1e-9) {
+                return (f64::INFINITY, 0);
             }
         }
         // The mean prediction against its band: raw and d raw/dx at β̄.
@@ -146,7 +158,7 @@ pub(super) fn lm_width(
     let mut jt_trial = jt.clone();
     let mut rv_trial = rv.clone();
     let mut map = start;
-    let (mut cost, mut used) = fill(&map, &mut jt, &mut rv);
+    let (mut cost, mut used) = fill(&map, &mut jt, &mut rv, f64::INFINITY);
     let mut lambda = 1e-3;
     let mut steps = 0;
     while steps < max_steps {
@@ -178,7 +190,7 @@ pub(super) fn lm_width(
                 x[k] += SCALE[k] * step[k];
             }
             let trial = ThumbMap::from_params(&x);
-            let (c_new, n_new) = fill(&trial, &mut jt_trial, &mut rv_trial);
+            let (c_new, n_new) = fill(&trial, &mut jt_trial, &mut rv_trial, cost);
             if c_new < cost {
                 let gain = cost - c_new;
                 map = trial;
