@@ -1109,14 +1109,16 @@ fn settle(
     (map, Vec::new(), iters)
 }
 
-/// Iterations of each settling run.
-const SETTLE_ITERATIONS: usize = 22;
+/// Iterations of each settling run. Since each run keeps the nearest map it
+/// passed through, 16 settle as far as 22 did (the sweep's settling table:
+/// within 7 % of 22's distance on eleven of the thirteen cases; op28 and
+/// op31 end at 0.53 and 0.49 of the unsettled distance instead of 0.44 and
+/// 0.33) for a third less of the stage's work.
+const SETTLE_ITERATIONS: usize = 16;
 
 /// The settling runs' first trust radius, in multiples of the minimax one:
 /// on the bundled session their steps are accepted up to about 8, so
-/// starting at 1 spent two of their iterations growing the radius. From 4,
-/// 22 iterations settle as far as 30 did from 1 (the sweep's settling table, to
-/// a few percent on every case).
+/// starting at 1 spent two of their iterations growing the radius.
 const SETTLE_RADIUS: f64 = 4.0;
 
 /// The metric of a map, mm: worst Δd for minimax, RMS otherwise.
