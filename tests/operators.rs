@@ -78,3 +78,50 @@ fn the_result_does_not_depend_on_the_number_of_threads() {
     assert_eq!(many.map, one.map);
     assert_eq!(many.search.winner, one.search.winner);
 }
+
+/// The paper's second model (Eq. 8, `--model eq8`) on three operators where it
+/// can reach Eq. 9's optimum: the calibration is an Eq. 8 map (its 22
+/// parameters give the map written, whose J1..J3 block over the RT, ABD and
+/// MPJ sensors has rank two), inside the cone and the limits, and its worst
+/// error is within 0.05 mm of Eq. 9's (on these three today: 0.000, −0.001 and
+/// −0.002 mm). It searches from the Eq. 9 search's refined optima, so a weaker
+/// search or a lost start shows here.
+#[test]
+fn the_eq8_model_reaches_eq9s_optimum_where_it_can() {
+    use glovemap::calibrate::{calibrate_model, Model};
+    let hand = Hand::load(SHADOW_E_2013).unwrap();
+    let o = Options::default();
+    for id in ["op21", "op25", "op29"] {
+        let (p, profile) = problem(&hand, id);
+        let eq9 = calibrate(&p, &profile, Metric::Minimax, &o);
+        let eq8 = calibrate_model(&p, &profile, Model::Eq8, Metric::Minimax, &o);
+        check(&p, &eq8, id, "eq8 minimax");
+        let e = eq8
+            .eq8
+            .as_ref()
+            .expect("an Eq. 8 calibration reports its parameters");
+        let m = e.to_map().unwrap();
+        for r in 0..5 {
+            for c in 0..4 {
+                assert!(
+                    (m.a[r][c] - eq8.map.a[r][c]).abs() <= 1e-12 * (1.0 + m.a[r][c].abs()),
+                    "{id}: A[{r}][{c}] {} written, {} from the 22 parameters",
+                    eq8.map.a[r][c],
+                    m.a[r][c]
+                );
+            }
+        }
+        let block = nalgebra::Matrix3::from_fn(|r, c| eq8.map.a[r][c]);
+        let sv = block.singular_values();
+        assert!(
+            sv.min() <= 1e-9 * sv.max(),
+            "{id}: the J1..J3 block has singular values {sv:?}, not rank two"
+        );
+        assert!(
+            eq8.worst_error_mm <= eq9.worst_error_mm + 0.05,
+            "{id}: Eq. 8 {:.3} mm against Eq. 9 {:.3} mm",
+            eq8.worst_error_mm,
+            eq9.worst_error_mm
+        );
+    }
+}

@@ -234,15 +234,16 @@ pub fn calibrate_eq8(
     o: &Options,
 ) -> (Calibration, Option<Eq8>) {
     let t0 = std::time::Instant::now();
-    let (eq9, unsettled) = calibrate_keeping(p, metric, initial, o, true);
+    let (eq9, others) = calibrate_keeping(p, metric, initial, o, true);
     if metric == Metric::Initial {
         return (eq9, None);
     }
     // Starts: the Eq. 9 optimum, as settled and as the search left it (two
     // points of one flat optimum of Eq. 9 project to different Eq. 8 maps),
-    // and the initial map, projected.
+    // the search's other refined optima (Eq. 8's best is not always near
+    // Eq. 9's), and the initial map, projected.
     let starts: Vec<Eq8> = std::iter::once(eq9.map)
-        .chain(unsettled)
+        .chain(others)
         .chain(std::iter::once(initial))
         .map(|m| project(&m))
         .collect();

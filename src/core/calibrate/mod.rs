@@ -720,9 +720,10 @@ pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Option
     calibrate_keeping(p, metric, initial, o, false).0
 }
 
-/// [`calibrate_from`], and with `unsettled` (and settling on) also the map the
-/// same search gives with settling off: the best refined map through the
-/// THJ1 stage. The Eq. 8 calibration starts from both, without a second
+/// [`calibrate_from`], and with `unsettled` also the other maps the search
+/// found: first the one it gives with settling off (the best refined map
+/// through the THJ1 stage, when settling is on), then every other refined
+/// map, best first. The Eq. 8 calibration starts from them, without a second
 /// search.
 pub(super) fn calibrate_keeping(
     p: &Problem,
@@ -730,9 +731,9 @@ pub(super) fn calibrate_keeping(
     initial: ThumbMap,
     o: &Options,
     unsettled: bool,
-) -> (Calibration, Option<ThumbMap>) {
+) -> (Calibration, Vec<ThumbMap>) {
     if metric == Metric::Initial {
-        return (summarize(p, metric, initial, initial, 0.0, 0), None);
+        return (summarize(p, metric, initial, initial, 0.0, 0), Vec::new());
     }
     let t0 = Instant::now();
     let mut laps = Laps::new();
@@ -985,14 +986,24 @@ pub(super) fn calibrate_keeping(
     };
     // Settling off would have taken the best map (not the nearest tied one)
     // through the THJ1 stage; after the calibration's own timing.
-    let unsettled = (unsettled && o.settle).then(|| {
-        if tied {
-            keep_thj1(p, metric, best_map, o, radius).0
-        } else {
-            free_map
+    let mut others = Vec::new();
+    if unsettled {
+        if o.settle {
+            others.push(if tied {
+                keep_thj1(p, metric, best_map, o, radius).0
+            } else {
+                free_map
+            });
         }
-    });
-    (cal, unsettled)
+        finished.sort_by(|a, b| {
+            (a.2, a.3)
+                .partial_cmp(&(b.2, b.3))
+                .unwrap_or(std::cmp::Ordering::Equal)
+                .then(a.0.cmp(&b.0))
+        });
+        others.extend(finished.iter().map(|f| f.1).filter(|m| *m != best_map));
+    }
+    (cal, others)
 }
 
 impl Thj1Stage {
