@@ -40,7 +40,7 @@ pub mod eq8;
 mod file;
 pub mod identify;
 pub mod lift;
-pub mod lm;
+mod lm;
 mod problem;
 mod trust;
 
@@ -1043,8 +1043,9 @@ const SETTLE_WEIGHTS: [f64; 2] = [1e-2, 1e-3];
 /// (the optimum's), the one nearest `prior`: the exact solver from `map` with a
 /// quadratic pull toward the prior added to the merit (two weights), and of
 /// the maps those runs pass through, the nearest to the prior that keeps the
-/// metric, the cone and the J5 floor. A minimax optimum over nine grasps is a set of dimension at least
-/// 17 − 9 (every direction that leaves the active grasps' errors down), so most
+/// metric, the cone and the J5 floor. A minimax optimum over nine grasps is a
+/// set of dimension at least 17 − 9 (every direction that leaves the active
+/// grasps' errors down), so most
 /// of the pull is free; the directions the session does not determine go to the
 /// initial map instead of wherever the search left them. Returns the map, the
 /// parameters that moved (by more than 0.001 rad/count or 1 count) and the
@@ -1103,7 +1104,6 @@ fn settle(
                 if kept.as_ref().is_none_or(|(k, _)| d < *k) && check(m) {
                     kept = Some((d, *m));
                 }
-                false
             };
             let (_, it) = run_observed(p, map, metric, &oi, SETTLE_RADIUS * radius, &mut keep);
             (kept, it)
@@ -1121,7 +1121,7 @@ fn settle(
 }
 
 /// Iterations of each settling run. Since each run keeps the nearest map it
-/// passed through, 16 settle as far as 22 did (the sweep's settling table:
+/// passed through, 16 settle about as far as 22 did (the sweep's settling table:
 /// within 7 % of 22's distance on eleven of the thirteen cases; op28 and
 /// op31 end at 0.53 and 0.49 of the unsettled distance instead of 0.44 and
 /// 0.33) for a third less of the stage's work.

@@ -724,18 +724,17 @@ pub(super) fn run(
     o: &Options,
     radius0: f64,
 ) -> (ThumbMap, usize) {
-    run_observed(p, start, metric, o, radius0, &mut |_| false)
+    run_observed(p, start, metric, o, radius0, &mut |_| {})
 }
 
-/// [`run`], calling `accepted` with the map after every accepted step; the
-/// run ends when it returns true.
+/// [`run`], calling `accepted` with the map after every accepted step.
 pub(super) fn run_observed(
     p: &Problem,
     start: ThumbMap,
     metric: Metric,
     o: &Options,
     radius0: f64,
-    accepted: &mut dyn FnMut(&ThumbMap) -> bool,
+    accepted: &mut dyn FnMut(&ThumbMap),
 ) -> (ThumbMap, usize) {
     let lims: [(f64, f64); 5] =
         std::array::from_fn(|k| (p.thumb.chain.joints[k].lower, p.thumb.chain.joints[k].upper));
@@ -934,9 +933,7 @@ pub(super) fn run_observed(
             if rho > 0.5 && size > 0.9 * radius {
                 radius = (radius * 2.0).min(1e3);
             }
-            if accepted(&map) {
-                break;
-            }
+            accepted(&map);
         }
         if rho < 0.25 {
             radius = 0.25 * size.min(radius);
