@@ -242,11 +242,18 @@ pub fn calibrate_eq8(
     // points of one flat optimum of Eq. 9 project to different Eq. 8 maps),
     // the search's other refined optima (Eq. 8's best is not always near
     // Eq. 9's), and the initial map, projected.
-    let starts: Vec<Eq8> = std::iter::once(eq9.map)
+    // (A map met twice, as when settling left the optimum where it was, is
+    // polished once.)
+    let mut maps: Vec<ThumbMap> = Vec::new();
+    for m in std::iter::once(eq9.map)
         .chain(others)
         .chain(std::iter::once(initial))
-        .map(|m| project(&m))
-        .collect();
+    {
+        if !maps.contains(&m) {
+            maps.push(m);
+        }
+    }
+    let starts: Vec<Eq8> = maps.iter().map(project).collect();
     let mut best: Option<(f64, Eq8, ThumbMap)> = None;
     for e in starts.into_iter().flat_map(|s| polish(p, s, metric, o)) {
         let Ok(m) = e.to_map() else {

@@ -720,7 +720,7 @@ pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Option
     calibrate_keeping(p, metric, initial, o, false).0
 }
 
-/// [`calibrate_from`], and with `unsettled` also the other maps the search
+/// [`calibrate_from`], and with `keep_others` also the other maps the search
 /// found: first the one it gives with settling off (the best refined map
 /// through the THJ1 stage, when settling is on), then every other refined
 /// map, best first. The Eq. 8 calibration starts from them, without a second
@@ -730,7 +730,7 @@ pub(super) fn calibrate_keeping(
     metric: Metric,
     initial: ThumbMap,
     o: &Options,
-    unsettled: bool,
+    keep_others: bool,
 ) -> (Calibration, Vec<ThumbMap>) {
     if metric == Metric::Initial {
         return (summarize(p, metric, initial, initial, 0.0, 0), Vec::new());
@@ -987,7 +987,7 @@ pub(super) fn calibrate_keeping(
     // Settling off would have taken the best map (not the nearest tied one)
     // through the THJ1 stage; after the calibration's own timing.
     let mut others = Vec::new();
-    if unsettled {
+    if keep_others {
         if o.settle {
             others.push(if tied {
                 keep_thj1(p, metric, best_map, o, radius).0
@@ -995,12 +995,8 @@ pub(super) fn calibrate_keeping(
                 free_map
             });
         }
-        finished.sort_by(|a, b| {
-            (a.2, a.3)
-                .partial_cmp(&(b.2, b.3))
-                .unwrap_or(std::cmp::Ordering::Equal)
-                .then(a.0.cmp(&b.0))
-        });
+        // Inside the cone first, then by the metric, ties to the earlier start.
+        finished.sort_by(|a, b| a.2.cmp(&b.2).then(a.3.total_cmp(&b.3)).then(a.0.cmp(&b.0)));
         others.extend(finished.iter().map(|f| f.1).filter(|m| *m != best_map));
     }
     (cal, others)
@@ -1045,11 +1041,10 @@ const SETTLE_WEIGHTS: [f64; 2] = [1e-2, 1e-3];
 /// the maps those runs pass through, the nearest to the prior that keeps the
 /// metric, the cone and the J5 floor. A minimax optimum over nine grasps is a
 /// set of dimension at least 17 − 9 (every direction that leaves the active
-/// grasps' errors down), so most
-/// of the pull is free; the directions the session does not determine go to the
-/// initial map instead of wherever the search left them. Returns the map, the
-/// parameters that moved (by more than 0.001 rad/count or 1 count) and the
-/// iterations spent.
+/// grasps' errors down), so most of the pull is free; the directions the
+/// session does not determine go to the initial map instead of wherever the
+/// search left them. Returns the map, the parameters that moved (by more than
+/// 0.001 rad/count or 1 count) and the iterations spent.
 fn settle(
     p: &Problem,
     metric: Metric,
