@@ -21,7 +21,10 @@
 //!   with its Gram matrix computed once per solve;
 //! - trailing slack-like variables are eliminated in closed form (`Elim`),
 //!   and the rest is factored by an in-place Cholesky;
-//! - every buffer is allocated once per solve.
+//! - every buffer is allocated once per solve;
+//! - the caller may give a start ([`Start`]): a point it knows to be nearly
+//!   feasible, with the duals set on the central path, instead of the
+//!   default least-squares point shifted into the cone.
 //!
 //! The caller falls back to Clarabel when this returns an error.
 
@@ -70,6 +73,71 @@ pub struct Program<'a> {
     pub h: &'a [f64],
     /// The cone over the rows.
     pub cone: &'a Cone,
+    /// Where to start, if the caller knows better than the default.
+    pub start: Option<Start<'a>>,
+}
+
+/// A start for the interior-point method. Without one it starts from the
+/// least-squares point of `Gx + s = h` (with P), s and z both shifted into
+/// the cone by the worst violation: where a few rows are far outside (a
+/// priced slack at its start), every row gets that shift, and the first gap
+/// can be 10⁴ times the last.
+#[derive(Debug, Clone, Copy)]
+pub struct Start<'a> {
+    /// The primal point x (n entries).
+    pub x: &'a [f64],
+    /// The slacks' floor: a nonnegative row whose slack `h − Gx` is below it
+    /// starts there, and a second-order block's first entry is raised to
+    /// this above the norm of the rest (the point is then a little
+    /// infeasible, which the method corrects as it goes).
+    pub floor: f64,
+    /// The duality measure to start at: `z = μ s⁻¹` block by block (the
+    /// Jordan inverse; `1/s` on a nonnegative row), so that `s ∘ z = μ e`:
+    /// the start is on the central path.
+    pub mu: f64,
+}
+
+/// The start's (x, s, z), or `None` where its sizes or values are unusable.
+fn start_point(
+    st: &Start,
+    g: &Rows,
+    h: &[f64],
+    cone: &Cone,
+    n: usize,
+) -> Option<(Vec<f64>, Vec<f64>, Vec<f64>)> {
+    let ok = st.x.len() == n
+        && st.x.iter().all(|v| v.is_finite())
+        && st.floor > 0.0
+        && st.floor.is_finite()
+        && st.mu > 0.0
+        && st.mu.is_finite();
+    if !ok {
+        return None;
+    }
+    let rows = cone.rows();
+    let x = st.x.to_vec();
+    let mut s = vec![0.0; rows];
+    g.mul(&x, &mut s);
+    for (si, hi) in s.iter_mut().zip(h) {
+        *si = hi - *si;
+    }
+    let mut z = vec![0.0; rows];
+    for i in 0..cone.l {
+        s[i] = s[i].max(st.floor);
+        z[i] = st.mu / s[i];
+    }
+    let mut o = cone.l;
+    for &m in &cone.soc {
+        let rest = norm(&s[o + 1..o + m]);
+        s[o] = s[o].max(rest + st.floor);
+        let det = soc_det(&s[o..o + m]);
+        z[o] = st.mu * s[o] / det;
+        for j in 1..m {
+            z[o + j] = -st.mu * s[o + j] / det;
+        }
+        o += m;
+    }
+    Some((x, s, z))
 }
 
 fn soc_det(u: &[f64]) -> f64 {
@@ -791,17 +859,23 @@ pub fn solve_with_duals(
     let qn = norm(q);
     let hn = norm(h);
     let mut w = Scaling::identity(cone);
-    // Initial point (W = I): (P + GᵀG) x = −q + Gᵀh, s = h − Gx, z = Gx − h, shifted inside.
-    kkt.factor(&w)?;
-    let mut x: Vec<f64> = q.iter().map(|v| -v).collect();
-    g.tmul_add(h, &mut x);
-    kkt.solve(&mut x);
     let mut gx = vec![0.0; rows];
-    g.mul(&x, &mut gx);
-    let mut s: Vec<f64> = (0..rows).map(|i| h[i] - gx[i]).collect();
-    let mut z: Vec<f64> = (0..rows).map(|i| gx[i] - h[i]).collect();
-    shift_inside(cone, &e, &mut s);
-    shift_inside(cone, &e, &mut z);
+    let (mut x, mut s, mut z) = match prog.start {
+        Some(st) => start_point(&st, g, h, cone, n).ok_or(ConicFailure::Shape)?,
+        None => {
+            // Initial point (W = I): (P + GᵀG) x = −q + Gᵀh, s = h − Gx, z = Gx − h, shifted inside.
+            kkt.factor(&w)?;
+            let mut x: Vec<f64> = q.iter().map(|v| -v).collect();
+            g.tmul_add(h, &mut x);
+            kkt.solve(&mut x);
+            g.mul(&x, &mut gx);
+            let mut s: Vec<f64> = (0..rows).map(|i| h[i] - gx[i]).collect();
+            let mut z: Vec<f64> = (0..rows).map(|i| gx[i] - h[i]).collect();
+            shift_inside(cone, &e, &mut s);
+            shift_inside(cone, &e, &mut z);
+            (x, s, z)
+        }
+    };
     let deg = cone.degree();
     let mut px = vec![0.0; n];
     let mut rx = vec![0.0; n];
@@ -951,7 +1025,29 @@ mod tests {
         cone: &Cone,
         tolerance: f64,
     ) -> Result<Vec<f64>, ConicFailure> {
-        solve(&Program { p, q, g, h, cone }, tolerance)
+        solve(
+            &Program {
+                p,
+                q,
+                g,
+                h,
+                cone,
+                start: None,
+            },
+            tolerance,
+        )
+    }
+
+    /// Dense rows `±x_i ≤ bound` for the first `nx` of `n` variables.
+    fn box_rows(n: usize, nx: usize, bound: f64, rows: &mut Vec<Vec<f64>>, h: &mut Vec<f64>) {
+        for i in 0..nx {
+            for sign in [1.0, -1.0] {
+                let mut r = vec![0.0; n];
+                r[i] = sign;
+                rows.push(r);
+                h.push(bound);
+            }
+        }
     }
 
     /// Uniform numbers in [−1, 1) from a fixed seed (a 64-bit LCG).
@@ -1150,6 +1246,135 @@ mod tests {
         }
     }
 
+    /// A minimax program as the calibrator writes it (the epigraph t over
+    /// three residual cones, elastic rows priced per unit of slack, a box on
+    /// x) solved from a start: the natural one (no step, t above every
+    /// residual, each slack covering its row), one far outside every row, and
+    /// the default start all reach Clarabel's optimum; a start of the wrong
+    /// size or with unusable values is refused.
+    #[test]
+    fn a_start_inside_or_far_outside_reaches_the_same_optimum() {
+        use clarabel::solver::SupportedConeT;
+        let mut rnd = lcg(9090);
+        let (nx, k, cones) = (5, 3, 3);
+        let (it, iv) = (nx, nx + 1);
+        let n = iv + k;
+        for _ in 0..20 {
+            let mut p = vec![0.0; n * n];
+            for i in 0..nx {
+                p[i * n + i] = 1e-9;
+            }
+            let mut q = vec![0.0; n];
+            q[it] = 1.0;
+            for qv in &mut q[iv..] {
+                *qv = 50.0;
+            }
+            let mut dense: Vec<Vec<f64>> = Vec::new();
+            let mut h = Vec::new();
+            // Elastic rows a·x − v ≤ h (some violated at x = 0), v ≥ 0, |x| ≤ 1.
+            for j in 0..k {
+                let mut d: Vec<f64> = (0..n).map(|c| if c < nx { rnd() } else { 0.0 }).collect();
+                d[iv + j] = -1.0;
+                dense.push(d);
+                h.push(0.3 * rnd());
+            }
+            for j in 0..k {
+                let mut d = vec![0.0; n];
+                d[iv + j] = -1.0;
+                dense.push(d);
+                h.push(0.0);
+            }
+            box_rows(n, nx, 1.0, &mut dense, &mut h);
+            let l = dense.len();
+            // (t, r + J x) in the second-order cone: rows −t and −J, h = (0, r).
+            let mut resid = Vec::new();
+            for _ in 0..cones {
+                let mut d = vec![0.0; n];
+                d[it] = -1.0;
+                dense.push(d);
+                h.push(0.0);
+                let r: Vec<f64> = (0..3).map(|_| 2.0 * rnd()).collect();
+                for rc in &r {
+                    let d: Vec<f64> = (0..n).map(|c| if c < nx { -rnd() } else { 0.0 }).collect();
+                    dense.push(d);
+                    h.push(*rc);
+                }
+                resid.push(r);
+            }
+            let g: Vec<Vec<(usize, f64)>> = dense
+                .iter()
+                .map(|d| (0..n).filter(|&c| d[c] != 0.0).map(|c| (c, d[c])).collect())
+                .collect();
+            let cone = Cone {
+                l,
+                soc: vec![4; cones],
+            };
+            let theirs_x = clarabel_x(
+                &p,
+                &q,
+                &dense,
+                &h,
+                &[
+                    SupportedConeT::NonnegativeConeT(l),
+                    SupportedConeT::SecondOrderConeT(4),
+                    SupportedConeT::SecondOrderConeT(4),
+                    SupportedConeT::SecondOrderConeT(4),
+                ],
+            );
+            let theirs = objective(&p, &q, &theirs_x);
+            let mut natural = vec![0.0; n];
+            natural[it] = resid
+                .iter()
+                .map(|r| r.iter().map(|v| v * v).sum::<f64>().sqrt())
+                .fold(0.0, f64::max)
+                * 1.05
+                + 1e-2;
+            for j in 0..k {
+                natural[iv + j] = (-h[j]).max(0.0) + 1e-2;
+            }
+            let far: Vec<f64> = (0..n).map(|c| if c < it { 5.0 } else { -3.0 }).collect();
+            let from = |start: Option<Start>| {
+                solve(
+                    &Program {
+                        p: &p,
+                        q: &q,
+                        g: &g,
+                        h: &h,
+                        cone: &cone,
+                        start,
+                    },
+                    1e-9,
+                )
+            };
+            for start in [Some(&natural), Some(&far), None] {
+                let x = from(start.map(|x| Start {
+                    x,
+                    floor: 1e-3,
+                    mu: 25.0,
+                }))
+                .unwrap();
+                let mine = objective(&p, &q, &x);
+                assert!(
+                    (mine - theirs).abs() < 1e-6 * (1.0 + theirs.abs()),
+                    "{mine} vs {theirs}"
+                );
+            }
+            let nan = {
+                let mut x = natural.clone();
+                x[0] = f64::NAN;
+                x
+            };
+            for (x, floor, mu) in [
+                (&natural[..n - 1], 1e-3, 25.0),
+                (&nan[..], 1e-3, 25.0),
+                (&natural[..], 0.0, 25.0),
+                (&natural[..], 1e-3, -1.0),
+            ] {
+                assert_eq!(from(Some(Start { x, floor, mu })), Err(ConicFailure::Shape));
+            }
+        }
+    }
+
     /// The in-place Cholesky factor and solve against a direct check A x = b.
     #[test]
     fn cholesky_solves_a_positive_definite_system() {
@@ -1185,6 +1410,7 @@ mod tests {
             g: &[vec![(3, 1.0)], vec![(0, -1.0)]],
             h: &[1.0, 1.0],
             cone: &cone,
+            start: None,
         };
         assert_eq!(solve(&prog, 1e-8), Err(ConicFailure::Shape));
     }
@@ -1215,14 +1441,7 @@ mod tests {
             let k = 5;
             let mut rows: Vec<Vec<f64>> = Vec::new();
             let mut h = Vec::new();
-            for i in 0..nx {
-                for sign in [1.0, -1.0] {
-                    let mut r = vec![0.0; n];
-                    r[i] = sign;
-                    rows.push(r);
-                    h.push(0.5);
-                }
-            }
+            box_rows(n, nx, 0.5, &mut rows, &mut h);
             for _ in 0..k {
                 let mut r = vec![0.0; n];
                 r[nx] = -1.0;
