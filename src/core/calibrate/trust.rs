@@ -382,6 +382,20 @@ fn solve_rows(
             cones.push(SupportedConeT::SecondOrderConeT(4));
         }
     }
+    // The interior-point start: no step, the epigraph a little above every
+    // residual, each elastic slack just covering its row.
+    let mut x0 = vec![0.0; n];
+    if minimax {
+        x0[it] = evals.iter().map(|e| e.r.length()).fold(0.0, f64::max) * 1.05 + START_MARGIN;
+    }
+    for (k, (_, h)) in elastic.iter().enumerate() {
+        x0[iv + k] = (-h).max(0.0) + START_MARGIN;
+    }
+    let start = crate::conic::Start {
+        x: &x0,
+        floor: START_FLOOR,
+        mu: 0.5 * penalty,
+    };
     let own = match o.subproblem {
         Subproblem::Own => {
             let r = dense_solve(
@@ -391,7 +405,7 @@ fn solve_rows(
                 &rhs,
                 n_nonneg,
                 minimax.then_some(evals.len()),
-                n,
+                start,
             );
             COUNTS.own.fetch_add(1, Ordering::Relaxed);
             if r.is_none() {
@@ -570,6 +584,19 @@ pub fn subproblem_counts() -> SubproblemCounts {
     }
 }
 
+/// The subproblems' interior-point start (see [`crate::conic::Start`]): the
+/// zero step with the epigraph and the elastic slacks this far inside their
+/// rows, every slack at least [`START_FLOOR`], and the duality measure half
+/// the elastic price (the elastic rows' multipliers lie between zero and the
+/// price). From the solver's default start, whose first gap on the priced
+/// rows can be 10⁴ times the last, the solves took 10.3 interior-point
+/// iterations on average over op21, op28 and the bundled session; from this
+/// one 6.7, and 10 % fewer instructions over the thirteen cases of the sweep
+/// (callgrind), 19 % on op28.
+const START_MARGIN: f64 = 1e-2;
+/// See [`START_MARGIN`].
+const START_FLOOR: f64 = 1e-3;
+
 /// The subproblem through the interior-point solver of [`crate::conic`]:
 /// `p_dense` covers the first `N_PARAMS` variables, `rows` are `A z + s = b`
 /// with `n_nonneg` nonnegative rows and then, for minimax, `socs` cones of 4.
@@ -580,8 +607,9 @@ fn dense_solve(
     rhs: &[f64],
     n_nonneg: usize,
     socs: Option<usize>,
-    n: usize,
+    start: crate::conic::Start,
 ) -> Option<(Vec<f64>, Vec<f64>)> {
+    let n = start.x.len();
     let mut p = vec![0.0; n * n];
     for (a, row) in p_dense.iter().enumerate() {
         p[a * n..a * n + row.len()].copy_from_slice(row);
@@ -596,6 +624,7 @@ fn dense_solve(
         g: rows,
         h: rhs,
         cone: &cone,
+        start: Some(start),
     };
     crate::conic::solve_with_duals(&prog, SUBPROBLEM_TOLERANCE).ok()
 }
