@@ -80,8 +80,8 @@ pub struct Program<'a> {
 /// A start for the interior-point method. Without one it starts from the
 /// least-squares point of `Gx + s = h` (with P), s and z both shifted into
 /// the cone by the worst violation: where a few rows are far outside (a
-/// priced slack at its start), every row gets that shift, and the first gap
-/// can be 10⁴ times the last.
+/// priced slack at its start), every row gets that shift, and the first
+/// duality gap can be 10⁴ where the tolerance asks for 10⁻³.
 #[derive(Debug, Clone, Copy)]
 pub struct Start<'a> {
     /// The primal point x (n entries).

@@ -588,8 +588,8 @@ pub fn subproblem_counts() -> SubproblemCounts {
 /// zero step with the epigraph and the elastic slacks this far inside their
 /// rows, every slack at least [`START_FLOOR`], and the duality measure half
 /// the elastic price (the elastic rows' multipliers lie between zero and the
-/// price). From the solver's default start, whose first gap on the priced
-/// rows can be 10⁴ times the last, the solves took 10.3 interior-point
+/// price). From the solver's default start, whose first duality gap can be
+/// 10⁴ (op28's first solve), the solves took 10.3 interior-point
 /// iterations on average over op21, op28 and the bundled session; from this
 /// one 6.7, and 10 % fewer instructions over the thirteen cases of the sweep
 /// (callgrind), 19 % on op28.
