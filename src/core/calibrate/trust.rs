@@ -382,22 +382,23 @@ fn solve_rows(
             cones.push(SupportedConeT::SecondOrderConeT(4));
         }
     }
-    // The interior-point start: no step, the epigraph a little above every
-    // residual, each elastic slack just covering its row.
-    let mut x0 = vec![0.0; n];
-    if minimax {
-        x0[it] = evals.iter().map(|e| e.r.length()).fold(0.0, f64::max) * 1.05 + START_MARGIN;
-    }
-    for (k, (_, h)) in elastic.iter().enumerate() {
-        x0[iv + k] = (-h).max(0.0) + START_MARGIN;
-    }
-    let start = crate::conic::Start {
-        x: &x0,
-        floor: START_FLOOR,
-        mu: 0.5 * penalty,
-    };
     let own = match o.subproblem {
         Subproblem::Own => {
+            // The interior-point start: no step, the epigraph a little above
+            // every residual, each elastic slack just covering its row.
+            let mut x0 = vec![0.0; n];
+            if minimax {
+                x0[it] =
+                    evals.iter().map(|e| e.r.length()).fold(0.0, f64::max) * 1.05 + START_MARGIN;
+            }
+            for (k, (_, h)) in elastic.iter().enumerate() {
+                x0[iv + k] = (-h).max(0.0) + START_MARGIN;
+            }
+            let start = crate::conic::Start {
+                x: &x0,
+                floor: START_FLOOR,
+                mu: 0.5 * penalty,
+            };
             let r = dense_solve(
                 &p_dense,
                 &q,
