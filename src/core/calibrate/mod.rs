@@ -934,6 +934,7 @@ pub(super) fn calibrate_keeping(
         }
     }
     let (mut winner, best_map, outside) = best.map_or((0, initial, false), |(i, m, k)| (i, m, k.0));
+    let best_start = winner;
     let mut map = best_map;
     // The metric the settling stage may spend from: the best map's.
     let best_mm = metric_mm(p, metric, &map);
@@ -956,8 +957,22 @@ pub(super) fn calibrate_keeping(
         }
     }
     let tied = map != best_map;
-    let (map, thj1, o_final, it) = keep_thj1(p, metric, map, o, radius);
+    let (mut map, mut thj1, mut o_final, it) = keep_thj1(p, metric, map, o, radius);
     iters += it;
+    // The best map through the THJ1 stage too, when the tie chose another:
+    // that stage can bring a map far nearer the initial one (on the bundled
+    // session it once took the best map's distance² from 2,488 to 79 while
+    // the tied map it was judged against went to 173), so settling starts
+    // from whichever of the two is nearer after it, and never ends farther
+    // from the initial map than the calibration without settling.
+    let best_through = tied.then(|| {
+        let (m, s, of, it) = keep_thj1(p, metric, best_map, o, radius);
+        iters += it;
+        if scaled_distance2(&m, &initial) < scaled_distance2(&map, &initial) {
+            (map, thj1, o_final, winner) = (m, s, of, best_start);
+        }
+        m
+    });
     laps.lap(Stage::Thj1);
     let free_map = map;
     // Settling spends its tolerance from the best optimum, or from the THJ1
@@ -985,15 +1000,11 @@ pub(super) fn calibrate_keeping(
         stage_ms: laps.laps,
     };
     // Settling off would have taken the best map (not the nearest tied one)
-    // through the THJ1 stage; after the calibration's own timing.
+    // through the THJ1 stage.
     let mut others = Vec::new();
     if keep_others {
         if o.settle {
-            others.push(if tied {
-                keep_thj1(p, metric, best_map, o, radius).0
-            } else {
-                free_map
-            });
+            others.push(best_through.unwrap_or(free_map));
         }
         // Inside the cone first, then by the metric, ties to the earlier start.
         finished.sort_by(|a, b| a.2.cmp(&b.2).then(a.3.total_cmp(&b.3)).then(a.0.cmp(&b.0)));
