@@ -962,13 +962,18 @@ pub(super) fn calibrate_keeping(
     // The best map through the THJ1 stage too, when the tie chose another:
     // that stage can bring a map far nearer the initial one (on the bundled
     // session it once took the best map's distance² from 2,488 to 79 while
-    // the tied map it was judged against went to 173), so settling starts
-    // from whichever of the two is nearer after it, and never ends farther
-    // from the initial map than the calibration without settling.
+    // the tied map it was judged against went to 173). Settling starts from
+    // the best map's when it is the nearer of the two after the stage and
+    // as good (within the tie's half tolerance), so that it does not end
+    // farther from the initial map than the calibration without settling
+    // for nothing; the stage may cost the best map more than the tied one
+    // (up to its own tolerance), and then the tied map stays.
     let best_through = tied.then(|| {
         let (m, s, of, it) = keep_thj1(p, metric, best_map, o, radius);
         iters += it;
-        if scaled_distance2(&m, &initial) < scaled_distance2(&map, &initial) {
+        if scaled_distance2(&m, &initial) < scaled_distance2(&map, &initial)
+            && metric_mm(p, metric, &m) <= metric_mm(p, metric, &map) + 0.5 * SETTLE_TOLERANCE_MM
+        {
             (map, thj1, o_final, winner) = (m, s, of, best_start);
         }
         m
