@@ -713,7 +713,8 @@ const SAME_POSE: f64 = 0.02;
 /// and the best screened go on to convergence; for minimax the exact
 /// least-squares optimum is a finalist too. The best refined map wins; with
 /// settling on, among the refined maps within half the settling tolerance of
-/// the best, the one nearest the initial map. Deterministic: each start is
+/// the best, the one nearest the initial map, or the best map when it is as good
+/// and nearer after the THJ1 stage. Deterministic: each start is
 /// computed on its own and ties go to the earlier start, whatever the number
 /// of threads.
 pub fn calibrate_from(p: &Problem, metric: Metric, initial: ThumbMap, o: &Options) -> Calibration {
@@ -946,7 +947,7 @@ pub(super) fn calibrate_keeping(
         // to 1e-5, distance² 51 against 13,885), so that its walk is short.
         if let Some(&(i, m, _, _)) = finished
             .iter()
-            .filter(|f| f.2 == outside && f.3 <= best_mm + 0.5 * SETTLE_TOLERANCE_MM)
+            .filter(|f| f.2 == outside && f.3 <= best_mm + TIE_TOLERANCE_MM)
             .min_by(|a, b| {
                 scaled_distance2(&a.1, &initial)
                     .total_cmp(&scaled_distance2(&b.1, &initial))
@@ -964,7 +965,7 @@ pub(super) fn calibrate_keeping(
     // session it once took the best map's distance² from 2,488 to 79 while
     // the tied map it was judged against went to 173). Settling starts from
     // the best map's when it is the nearer of the two after the stage and
-    // as good (within the tie's half tolerance), so that it does not end
+    // as good (within [`TIE_TOLERANCE_MM`]), so that it does not end
     // farther from the initial map than the calibration without settling
     // for nothing; the stage may cost the best map more than the tied one
     // (up to its own tolerance), and then the tied map stays.
@@ -972,7 +973,7 @@ pub(super) fn calibrate_keeping(
         let (m, s, of, it) = keep_thj1(p, metric, best_map, o, radius);
         iters += it;
         if scaled_distance2(&m, &initial) < scaled_distance2(&map, &initial)
-            && metric_mm(p, metric, &m) <= metric_mm(p, metric, &map) + 0.5 * SETTLE_TOLERANCE_MM
+            && metric_mm(p, metric, &m) <= metric_mm(p, metric, &map) + TIE_TOLERANCE_MM
         {
             (map, thj1, o_final, winner) = (m, s, of, best_start);
         }
@@ -1045,6 +1046,10 @@ impl Thj1Stage {
 
 /// How much of the metric (mm) the settling stage may spend.
 pub const SETTLE_TOLERANCE_MM: f64 = 0.005;
+
+/// Maps whose metric is within this (mm) of each other's are tied for the
+/// choice of the settling start: half of what settling may spend.
+const TIE_TOLERANCE_MM: f64 = 0.5 * SETTLE_TOLERANCE_MM;
 
 /// Prior weights the settling stage tries, heaviest first, as a share of the
 /// merit per 100 squared scaled units (a gain 0.1 rad/count or an offset 100
