@@ -7,7 +7,8 @@ mod common;
 mod operators;
 
 use glovemap::calibrate::{
-    calibrate_from, scaled_distance2, CalibError, Calibration, Metric, Options, Problem, CONE_COS,
+    calibrate_from, refine, scaled_distance2, CalibError, Calibration, Metric, Options, Problem,
+    CONE_COS,
 };
 use glovemap::glove::{Profile, Session};
 use glovemap::hand::Hand;
@@ -121,6 +122,53 @@ fn minimax_worst_and_least_squares_rms_each_win_their_own_metric() {
             ls.rms_error_mm,
             mm.rms_error_mm
         );
+    }
+}
+
+/// On problems whose true map sits near the initial one (the glove worn the
+/// way the profile assumes), the search does not end worse than the local
+/// calibrator it replaced: least squares refined from the initial map, and
+/// minimax refined from that. The fast phase alone lost these (before the
+/// initial map's least-squares start, by 0.06 to 3.3 mm on these seeds; on
+/// seed 53 minimax ended at 4.24 mm where this path reaches 0.89 mm). The
+/// THJ1 stage and settling are off: the property is the search's.
+#[test]
+fn the_search_does_not_end_worse_than_the_local_calibrator() {
+    let o = Options {
+        keep_thj1: None,
+        settle: false,
+        ..Options::default()
+    };
+    let cases = [
+        (
+            Metric::LeastSquares,
+            vec![2, 16, 18, 22, 32, 37, 39, 53, 57],
+        ),
+        (Metric::Minimax, vec![2, 32, 39, 44, 53, 57]),
+    ];
+    for (metric, seeds) in cases {
+        for seed in seeds {
+            let (p, _) = common::known_map_problem(seed, 2.0);
+            let ls = refine(&p, Metric::LeastSquares, initial(), &o);
+            let (local, search) = if metric == Metric::Minimax {
+                let local = refine(&p, metric, ls.map, &o).worst_error_mm;
+                (
+                    local,
+                    calibrate_from(&p, metric, initial(), &o).worst_error_mm,
+                )
+            } else {
+                (
+                    ls.rms_error_mm,
+                    calibrate_from(&p, metric, initial(), &o).rms_error_mm,
+                )
+            };
+            // The search's path to the minimax optimum restarts the trust
+            // region between its stages: within the issue's 0.05 mm.
+            assert!(
+                search <= local + 0.05,
+                "seed {seed}, {metric:?}: the search's {search:.3} mm against the local calibrator's {local:.3} mm"
+            );
+        }
     }
 }
 

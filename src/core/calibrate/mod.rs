@@ -440,6 +440,10 @@ pub enum StartKind {
     },
     /// The given initial map (the profile through the nominal correspondence).
     Initial,
+    /// The initial map with the exact least-squares solver in place of the
+    /// fast phase, screened and refined whatever its rank: the local
+    /// calibrator's path, so that the search does not end worse than it.
+    InitialLeastSquares,
     /// The initial map scaled and shifted (a deterministic restart).
     Restart {
         /// Which restart (0-based).
@@ -466,6 +470,7 @@ impl StartKind {
         match self {
             StartKind::Lifted { .. } => "lifted".into(),
             StartKind::Initial => "initial map".into(),
+            StartKind::InitialLeastSquares => "initial map, least squares".into(),
             StartKind::Restart { k } => format!("initial map, restart {}", k + 1),
             StartKind::Kick { of, k } => format!("kick {k} of start {}", of + 1),
             StartKind::ViaLeastSquares { of } => {
@@ -616,10 +621,18 @@ impl Search {
         let count = |f: fn(&StartKind) -> bool| self.starts.iter().filter(|r| f(&r.kind)).count();
         let [lo, mid, hi] = self.fast_worst_spread();
         format!(
-            "{} starts ({} lifted from reference poses, {} from the initial map, {} kicks{}); {} distinct optima refined; won by {}; worst error after the fast phase {:.2} / {:.2} / {:.2} mm (least / median / greatest)",
+            "{} starts ({} lifted from reference poses, {} from the initial map{}, {} kicks{}); {} distinct optima refined; won by {}; worst error after the fast phase {:.2} / {:.2} / {:.2} mm (least / median / greatest)",
             self.starts.len(),
             count(|k| matches!(k, StartKind::Lifted { .. })),
-            count(|k| matches!(k, StartKind::Initial | StartKind::Restart { .. })),
+            count(|k| matches!(
+                k,
+                StartKind::Initial | StartKind::InitialLeastSquares | StartKind::Restart { .. }
+            )),
+            if count(|k| matches!(k, StartKind::InitialLeastSquares)) > 0 {
+                " (one through least squares)"
+            } else {
+                ""
+            },
             count(|k| matches!(k, StartKind::Kick { .. })),
             if count(|k| matches!(k, StartKind::ViaLeastSquares { .. })) > 0 {
                 ", 1 least-squares optimum"
@@ -672,24 +685,31 @@ const SCREEN_KEEP: usize = 4;
 const FINALISTS: usize = 3;
 
 /// Indices into `screened` (start, map, iterations) of the `k` lowest merits,
-/// ties to the earlier, and of the start `forced` (the least-squares one)
-/// wherever it ranks.
+/// ties to the earlier, and of the start `forced` (the least-squares one from
+/// the best fast result) wherever it ranks; and of the start `beside` (the
+/// initial map's least-squares optimum), which takes no other's place.
 fn leaders(
     p: &Problem,
     screened: &[(usize, ThumbMap, usize)],
     k: usize,
     forced: Option<usize>,
+    beside: usize,
     metric: Metric,
     o: &Options,
 ) -> Vec<usize> {
     let mut ranked: Vec<(f64, usize)> = screened
         .iter()
         .enumerate()
+        .filter(|(_, (i, _, _))| *i != beside)
         .map(|(j, (_, m, _))| (merit(p, m, metric, o), j))
         .collect();
     ranked.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     let mut out: Vec<usize> = ranked.iter().take(k).map(|&(_, j)| j).collect();
-    if let Some(f) = forced.and_then(|f| screened.iter().position(|(i, _, _)| *i == f)) {
+    for f in forced
+        .into_iter()
+        .chain([beside])
+        .filter_map(|f| screened.iter().position(|(i, _, _)| *i == f))
+    {
         if !out.contains(&f) {
             out.push(f);
         }
@@ -758,11 +778,27 @@ pub(super) fn calibrate_keeping(
             }
             StartKind::Initial => restarts[0],
             StartKind::Restart { k } => restarts[k + 1],
-            StartKind::Kick { .. } | StartKind::ViaLeastSquares { .. } => initial,
+            StartKind::Kick { .. }
+            | StartKind::ViaLeastSquares { .. }
+            | StartKind::InitialLeastSquares => initial,
         })
         .collect();
     laps.lap(Stage::Lift);
-    let mut fast: Vec<(ThumbMap, usize)> = begun.par_iter().map(|s| fast_phase(p, *s, o)).collect();
+    // The local calibrator's path beside the search: the exact least-squares
+    // solver from the initial map itself (its result is then screened and
+    // refined by the metric's solver whatever its rank). The fast phase's long
+    // first steps can take a start far from consistent into the joint limits,
+    // where the smoothed clamp leaves no slope; the trust region keeps every
+    // prediction on its piece. On the near-nominal known-map problem of seed
+    // 53 the initial map's fast phase stopped after five steps at 41 mm worst
+    // with every grasp at a limit, while least squares from the same map
+    // reaches 0.76 mm RMS. Without this start, the search ended worse than
+    // the plain refinement of the initial map by more than 0.05 mm on 14 of
+    // 120 such problems (seeds 0–59, both metrics), by up to 3.3 mm.
+    let (mut fast, from_initial): (Vec<(ThumbMap, usize)>, (ThumbMap, usize)) = rayon::join(
+        || begun.par_iter().map(|s| fast_phase(p, *s, o)).collect(),
+        || run(p, initial, Metric::LeastSquares, o, POLISH_RADIUS),
+    );
     laps.lap(Stage::Fast);
     // Basin hopping: the best few distinct results, kicked (A scaled, b
     // shifted, as the restarts of the initial map are) and run again. Clamped
@@ -833,6 +869,25 @@ pub(super) fn calibrate_keeping(
     } else {
         None
     };
+    // The initial map's least-squares optimum goes through the screen and
+    // the finals whatever its rank (it is kept out of the choices above, so
+    // that it takes no other start's place).
+    let held = fast.len();
+    {
+        let g = p.report(&from_initial.0);
+        let (worst, rms) = worst_rms(&g);
+        kinds.push(StartKind::InitialLeastSquares);
+        reports.push(StartReport {
+            kind: StartKind::InitialLeastSquares,
+            fast_worst_mm: worst,
+            fast_rms_mm: rms,
+            fast_in_cone: g.iter().all(|g| g.in_friction_cone),
+            refined_mm: None,
+        });
+        iters += from_initial.1;
+        fast.push(from_initial);
+    }
+    let first: Vec<usize> = chosen.iter().copied().chain([held]).collect();
     let (via, mut screened) = rayon::join(
         || {
             best_ls.map(|b| {
@@ -844,7 +899,7 @@ pub(super) fn calibrate_keeping(
             })
         },
         || {
-            chosen
+            first
                 .par_iter()
                 .map(|&i| {
                     let (m, it) = run(p, fast[i].0, metric, &first_round, radius);
@@ -872,7 +927,7 @@ pub(super) fn calibrate_keeping(
         screened.push((fast.len() - 1, m1, it1));
         via_ms = Some(ms);
     }
-    let go_on = leaders(p, &screened, SCREEN_KEEP, forced, metric, o);
+    let go_on = leaders(p, &screened, SCREEN_KEEP, forced, held, metric, o);
     screened = screened
         .par_iter()
         .enumerate()
@@ -889,7 +944,7 @@ pub(super) fn calibrate_keeping(
         laps.lap_of(Stage::ViaLeastSquares, ms);
     }
     laps.lap(Stage::Screen);
-    let finals = leaders(p, &screened, FINALISTS, forced, metric, o);
+    let finals = leaders(p, &screened, FINALISTS, forced, held, metric, o);
     let refined: Vec<(usize, ThumbMap, usize)> = screened
         .par_iter()
         .enumerate()
