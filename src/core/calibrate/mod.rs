@@ -441,8 +441,9 @@ pub enum StartKind {
     /// The given initial map (the profile through the nominal correspondence).
     Initial,
     /// The initial map with the exact least-squares solver in place of the
-    /// fast phase, screened and refined whatever its rank: the local
-    /// calibrator's path, so that the search does not end worse than it.
+    /// fast phase: the local calibrator's path, so that the search does not
+    /// end worse than it. Screened and refined whatever its rank, unless it
+    /// was far behind the fast results after its first iterations.
     InitialLeastSquares,
     /// The initial map scaled and shifted (a deterministic restart).
     Restart {
@@ -717,6 +718,22 @@ fn leaders(
     out
 }
 
+/// Iterations of the exact least-squares solver from the initial map beside
+/// the fast phase, before it is judged against the fast results. With 10,
+/// the search gained on 22 of the 120 near-nominal known-map problems instead
+/// of 26.
+const PROBE_ITERATIONS: usize = 15;
+
+/// The initial map's least-squares run goes on, and into the screen and the
+/// finals, only while its least-squares merit is within this factor of the
+/// best fast result's (about twice the RMS). After its probe the ratio was at
+/// most 1.05 on the near-nominal known-map problems where the run helped
+/// (seeds 0–59), 1.36 on the bundled session, and 7 to 104 on the twelve
+/// operators, where the run never wins; only seed 45 (119) stops among the
+/// known-map problems, whose initial map is 12 mm from its least-squares
+/// optimum.
+const HOPE: f64 = 4.0;
+
 /// How many distinct fast-phase results go on to the exact solvers.
 const REFINED: usize = 6;
 
@@ -785,20 +802,30 @@ pub(super) fn calibrate_keeping(
         .collect();
     laps.lap(Stage::Lift);
     // The local calibrator's path beside the search: the exact least-squares
-    // solver from the initial map itself (its result is then screened and
-    // refined by the metric's solver whatever its rank). The fast phase's long
-    // first steps can take a start far from consistent into the joint limits,
-    // where the smoothed clamp leaves no slope; the trust region keeps every
-    // prediction on its piece. On the near-nominal known-map problem of seed
-    // 53 the initial map's fast phase stopped after five steps at 41 mm worst
-    // with every grasp at a limit, while least squares from the same map
-    // reaches 0.76 mm RMS. Without this start, the search ended worse than
-    // the plain refinement of the initial map by more than 0.05 mm on 14 of
-    // 120 such problems (seeds 0–59, both metrics), by up to 3.3 mm.
-    let (mut fast, from_initial): (Vec<(ThumbMap, usize)>, (ThumbMap, usize)) = rayon::join(
+    // solver from the initial map itself. The fast phase's long first steps
+    // can take a start far from consistent into the joint limits, where the
+    // smoothed clamp has no slope; the trust region keeps every prediction on
+    // its piece. On the near-nominal known-map problem of seed 53 the initial
+    // map's fast phase stopped after five steps at 41 mm worst with every
+    // grasp at a limit, while least squares from the same map reaches 0.76 mm
+    // RMS. Without this start, the search ended worse than the plain
+    // refinement of the initial map by more than 0.05 mm on 14 of 120 such
+    // problems (seeds 0–59, both metrics), by up to 3.3 mm. Its first
+    // iterations run beside the fast phase; it goes on (beside the kicks)
+    // only while it is within [`HOPE`] of the best fast result.
+    let probe = Options {
+        max_iterations: PROBE_ITERATIONS.min(o.max_iterations),
+        ..o.clone()
+    };
+    let (mut fast, probed): (Vec<(ThumbMap, usize)>, (ThumbMap, usize)) = rayon::join(
         || begun.par_iter().map(|s| fast_phase(p, *s, o)).collect(),
-        || run(p, initial, Metric::LeastSquares, o, POLISH_RADIUS),
+        || run(p, initial, Metric::LeastSquares, &probe, POLISH_RADIUS),
     );
+    let best_fast = fast
+        .iter()
+        .map(|(m, _)| merit(p, m, Metric::LeastSquares, o))
+        .fold(f64::INFINITY, f64::min);
+    let hopeful = merit(p, &probed.0, Metric::LeastSquares, o) <= HOPE * best_fast;
     laps.lap(Stage::Fast);
     // Basin hopping: the best few distinct results, kicked (A scaled, b
     // shifted, as the restarts of the initial map are) and run again. Clamped
@@ -816,10 +843,27 @@ pub(super) fn calibrate_keeping(
                 .map(move |(k, m)| (StartKind::Kick { of: i, k }, m))
         })
         .collect();
-    let more: Vec<(ThumbMap, usize)> = kicked
-        .par_iter()
-        .map(|(_, m)| fast_phase(p, *m, o))
-        .collect();
+    let rest = Options {
+        max_iterations: o.max_iterations.saturating_sub(probed.1),
+        ..o.clone()
+    };
+    let (more, from_initial): (Vec<(ThumbMap, usize)>, (ThumbMap, usize)) = rayon::join(
+        || {
+            kicked
+                .par_iter()
+                .map(|(_, m)| fast_phase(p, *m, o))
+                .collect()
+        },
+        || {
+            // A probe that stopped short of its iterations has converged.
+            if hopeful && probed.1 >= probe.max_iterations && rest.max_iterations > 0 {
+                let (m, it) = run(p, probed.0, Metric::LeastSquares, &rest, POLISH_RADIUS);
+                (m, probed.1 + it)
+            } else {
+                probed
+            }
+        },
+    );
     kinds.extend(kicked.iter().map(|(k, _)| *k));
     fast.extend(more);
     laps.lap(Stage::Kicks);
@@ -869,9 +913,9 @@ pub(super) fn calibrate_keeping(
     } else {
         None
     };
-    // The initial map's least-squares optimum goes through the screen and
-    // the finals whatever its rank (it is kept out of the choices above, so
-    // that it takes no other start's place).
+    // The initial map's least-squares optimum, when in the running, goes
+    // through the screen and the finals whatever its rank (it is kept out of
+    // the choices above, so that it takes no other start's place).
     let held = fast.len();
     {
         let g = p.report(&from_initial.0);
@@ -887,7 +931,13 @@ pub(super) fn calibrate_keeping(
         iters += from_initial.1;
         fast.push(from_initial);
     }
-    let first: Vec<usize> = chosen.iter().copied().chain([held]).collect();
+    // When it gave up after its probe it stays in the report, unscreened.
+    let held = if hopeful { held } else { usize::MAX };
+    let first: Vec<usize> = chosen
+        .iter()
+        .copied()
+        .chain([held].into_iter().filter(|_| hopeful))
+        .collect();
     let (via, mut screened) = rayon::join(
         || {
             best_ls.map(|b| {
