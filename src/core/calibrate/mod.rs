@@ -1063,7 +1063,13 @@ pub(super) fn calibrate_keeping(
         }
     }
     let tied = map != best_map;
-    let (mut map, mut thj1, mut o_final, it) = keep_thj1(p, metric, map, o, radius);
+    // Both THJ1 stages at once (each is computed on its own, so the result
+    // does not depend on the threads).
+    let (chosen_through, best_stage) = rayon::join(
+        || keep_thj1(p, metric, map, o, radius),
+        || tied.then(|| keep_thj1(p, metric, best_map, o, radius)),
+    );
+    let (mut map, mut thj1, mut o_final, it) = chosen_through;
     iters += it;
     // The best map through the THJ1 stage too, when the tie chose another:
     // that stage can bring a map far nearer the initial one (on the bundled
@@ -1074,8 +1080,7 @@ pub(super) fn calibrate_keeping(
     // farther from the initial map than the calibration without settling
     // for nothing; the stage may cost the best map more than the tied one
     // (up to its own tolerance), and then the tied map stays.
-    let best_through = tied.then(|| {
-        let (m, s, of, it) = keep_thj1(p, metric, best_map, o, radius);
+    let best_through = best_stage.map(|(m, s, of, it)| {
         iters += it;
         if scaled_distance2(&m, &initial) < scaled_distance2(&map, &initial)
             && metric_mm(p, metric, &m) <= metric_mm(p, metric, &map) + TIE_TOLERANCE_MM
