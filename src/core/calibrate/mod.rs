@@ -694,21 +694,21 @@ fn leaders(
     screened: &[(usize, ThumbMap, usize)],
     k: usize,
     forced: Option<usize>,
-    beside: usize,
+    beside: Option<usize>,
     metric: Metric,
     o: &Options,
 ) -> Vec<usize> {
     let mut ranked: Vec<(f64, usize)> = screened
         .iter()
         .enumerate()
-        .filter(|(_, (i, _, _))| *i != beside)
+        .filter(|(_, (i, _, _))| Some(*i) != beside)
         .map(|(j, (_, m, _))| (merit(p, m, metric, o), j))
         .collect();
     ranked.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     let mut out: Vec<usize> = ranked.iter().take(k).map(|&(_, j)| j).collect();
     for f in forced
         .into_iter()
-        .chain([beside])
+        .chain(beside)
         .filter_map(|f| screened.iter().position(|(i, _, _)| *i == f))
     {
         if !out.contains(&f) {
@@ -748,7 +748,9 @@ const SAME_POSE: f64 = 0.02;
 /// by the metric's merit are screened by the exact solver of the metric (a few
 /// iterations each, then more for the better of them: successive halving),
 /// and the best screened go on to convergence; for minimax the exact
-/// least-squares optimum is a finalist too. The best refined map wins; with
+/// least-squares optimum is a finalist too, and so, for either metric, is the
+/// exact least-squares optimum from the initial map itself unless its first
+/// iterations leave it far behind the fast results. The best refined map wins; with
 /// settling on, among the refined maps within half the settling tolerance of
 /// the best, the one nearest the initial map, or the best map when it is as good
 /// and nearer after the THJ1 stage. Deterministic: each start is
@@ -916,7 +918,7 @@ pub(super) fn calibrate_keeping(
     // The initial map's least-squares optimum, when in the running, goes
     // through the screen and the finals whatever its rank (it is kept out of
     // the choices above, so that it takes no other start's place).
-    let held = fast.len();
+    let slot = fast.len();
     {
         let g = p.report(&from_initial.0);
         let (worst, rms) = worst_rms(&g);
@@ -932,12 +934,8 @@ pub(super) fn calibrate_keeping(
         fast.push(from_initial);
     }
     // When it gave up after its probe it stays in the report, unscreened.
-    let held = if hopeful { held } else { usize::MAX };
-    let first: Vec<usize> = chosen
-        .iter()
-        .copied()
-        .chain([held].into_iter().filter(|_| hopeful))
-        .collect();
+    let held = hopeful.then_some(slot);
+    let first: Vec<usize> = chosen.iter().copied().chain(held).collect();
     let (via, mut screened) = rayon::join(
         || {
             best_ls.map(|b| {
