@@ -498,6 +498,21 @@ pub struct StartReport {
     pub refined_mm: Option<f64>,
 }
 
+impl StartReport {
+    /// A start's report from where its first stage left it (not yet refined).
+    fn reached(p: &Problem, kind: StartKind, map: &ThumbMap) -> StartReport {
+        let g = p.report(map);
+        let (worst, rms) = worst_rms(&g);
+        StartReport {
+            kind,
+            fast_worst_mm: worst,
+            fast_rms_mm: rms,
+            fast_in_cone: g.iter().all(|g| g.in_friction_cone),
+            refined_mm: None,
+        }
+    }
+}
+
 /// How the search went: every start, and which won.
 #[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Search {
@@ -873,17 +888,7 @@ pub(super) fn calibrate_keeping(
     let mut reports: Vec<StartReport> = kinds
         .iter()
         .zip(&fast)
-        .map(|(k, (m, _))| {
-            let g = p.report(m);
-            let (worst, rms) = worst_rms(&g);
-            StartReport {
-                kind: *k,
-                fast_worst_mm: worst,
-                fast_rms_mm: rms,
-                fast_in_cone: g.iter().all(|g| g.in_friction_cone),
-                refined_mm: None,
-            }
-        })
+        .map(|(k, (m, _))| StartReport::reached(p, *k, m))
         .collect();
     let order = merits_order(p, &fast, metric, o);
     let chosen = distinct(p, &fast, &order, REFINED);
@@ -920,16 +925,12 @@ pub(super) fn calibrate_keeping(
     // the choices above, so that it takes no other start's place).
     let slot = fast.len();
     {
-        let g = p.report(&from_initial.0);
-        let (worst, rms) = worst_rms(&g);
         kinds.push(StartKind::InitialLeastSquares);
-        reports.push(StartReport {
-            kind: StartKind::InitialLeastSquares,
-            fast_worst_mm: worst,
-            fast_rms_mm: rms,
-            fast_in_cone: g.iter().all(|g| g.in_friction_cone),
-            refined_mm: None,
-        });
+        reports.push(StartReport::reached(
+            p,
+            StartKind::InitialLeastSquares,
+            &from_initial.0,
+        ));
         iters += from_initial.1;
         fast.push(from_initial);
     }
@@ -959,16 +960,12 @@ pub(super) fn calibrate_keeping(
     let mut forced: Option<usize> = None;
     let mut via_ms = None;
     if let Some((best_ls, ls, it, m1, it1, ms)) = via {
-        let g = p.report(&ls);
-        let (worst, rms) = worst_rms(&g);
         kinds.push(StartKind::ViaLeastSquares { of: best_ls });
-        reports.push(StartReport {
-            kind: StartKind::ViaLeastSquares { of: best_ls },
-            fast_worst_mm: worst,
-            fast_rms_mm: rms,
-            fast_in_cone: g.iter().all(|g| g.in_friction_cone),
-            refined_mm: None,
-        });
+        reports.push(StartReport::reached(
+            p,
+            StartKind::ViaLeastSquares { of: best_ls },
+            &ls,
+        ));
         fast.push((ls, it));
         iters += it;
         forced = Some(fast.len() - 1);
