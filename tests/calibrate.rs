@@ -128,10 +128,13 @@ fn minimax_worst_and_least_squares_rms_each_win_their_own_metric() {
 /// On problems whose true map sits near the initial one (the glove worn the
 /// way the profile assumes), the search does not end worse than the local
 /// calibrator it replaced: least squares refined from the initial map, and
-/// minimax refined from that. The fast phase alone lost these (before the
+/// for minimax the better of minimax refined from that and minimax refined
+/// from the initial map itself. The fast phase alone lost these (before the
 /// initial map's least-squares start, by 0.06 to 3.3 mm on these seeds; on
-/// seed 53 minimax ended at 4.24 mm where this path reaches 0.89 mm). The
-/// THJ1 stage and settling are off: the property is the search's.
+/// seed 53 minimax ended at 4.24 mm where this path reaches 0.89 mm; before
+/// the minimax one, seed 31 ended at 1.43 mm where minimax from the initial
+/// map reaches 1.00 mm). The THJ1 stage and settling are off: the property
+/// is the search's.
 #[test]
 fn the_search_does_not_end_worse_than_the_local_calibrator() {
     let o = Options {
@@ -144,14 +147,16 @@ fn the_search_does_not_end_worse_than_the_local_calibrator() {
             Metric::LeastSquares,
             vec![2, 16, 18, 22, 32, 37, 39, 53, 57],
         ),
-        (Metric::Minimax, vec![2, 32, 39, 44, 53, 57]),
+        (Metric::Minimax, vec![2, 31, 32, 39, 44, 53, 57]),
     ];
     for (metric, seeds) in cases {
         for seed in seeds {
             let (p, _) = common::known_map_problem(seed, 2.0);
             let ls = refine(&p, Metric::LeastSquares, initial(), &o);
             let (local, search) = if metric == Metric::Minimax {
-                let local = refine(&p, metric, ls.map, &o).worst_error_mm;
+                let local = refine(&p, metric, ls.map, &o)
+                    .worst_error_mm
+                    .min(refine(&p, metric, initial(), &o).worst_error_mm);
                 (
                     local,
                     calibrate_from(&p, metric, initial(), &o).worst_error_mm,

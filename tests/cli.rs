@@ -94,8 +94,8 @@ fn calibrate_then_evaluate_on_the_bundled_defaults() {
     );
     // It says what the search did, and writes it down.
     for needle in [
-        "search: 28 starts (17 lifted",
-        "4 from the initial map (one through least squares)",
+        "search: 29 starts (17 lifted",
+        "5 from the initial map (one through least squares, one through minimax)",
         "won by",
         "time by stage: lift",
         "joints over the grasps: THJ5",
@@ -108,7 +108,7 @@ fn calibrate_then_evaluate_on_the_bundled_defaults() {
     )
     .unwrap();
     let starts = file["search"]["starts"].as_array().unwrap();
-    assert_eq!(starts.len(), 28);
+    assert_eq!(starts.len(), 29);
     let winner = file["search"]["winner"].as_u64().unwrap() as usize;
     assert!(winner < starts.len());
     assert_eq!(file["search"]["fast_worst_mm"].as_array().unwrap().len(), 3);

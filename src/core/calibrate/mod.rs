@@ -48,7 +48,7 @@ use crate::mapping::N_PARAMS;
 pub use file::CALIBRATION_FORMAT;
 use lm::{lm, LM_CONE_WEIGHT};
 pub use problem::{CouplingConflict, FingerPose, Problem, Target, LIMIT_MARGIN};
-use trust::{merit, run, run_observed, MINIMAX_RADIUS, POLISH_RADIUS, SCALE};
+use trust::{merit, run, run_observed, Walk, MINIMAX_RADIUS, POLISH_RADIUS, SCALE};
 
 pub use crate::pose::CONE_COS;
 /// The fewest grasps a calibration accepts (17 parameters need 6 grasps of three
@@ -445,6 +445,11 @@ pub enum StartKind {
     /// end worse than it. Screened and refined whatever its rank, unless it
     /// was far behind the fast results after its first iterations.
     InitialLeastSquares,
+    /// The initial map with the exact minimax solver in place of the fast
+    /// phase (minimax calibrations only): the local calibrator's other path.
+    /// Screened and refined whatever its rank when, after its first
+    /// iterations, it leads every fast result.
+    InitialMinimax,
     /// The initial map scaled and shifted (a deterministic restart).
     Restart {
         /// Which restart (0-based).
@@ -472,6 +477,7 @@ impl StartKind {
             StartKind::Lifted { .. } => "lifted".into(),
             StartKind::Initial => "initial map".into(),
             StartKind::InitialLeastSquares => "initial map, least squares".into(),
+            StartKind::InitialMinimax => "initial map, minimax".into(),
             StartKind::Restart { k } => format!("initial map, restart {}", k + 1),
             StartKind::Kick { of, k } => format!("kick {k} of start {}", of + 1),
             StartKind::ViaLeastSquares { of } => {
@@ -642,12 +648,19 @@ impl Search {
             count(|k| matches!(k, StartKind::Lifted { .. })),
             count(|k| matches!(
                 k,
-                StartKind::Initial | StartKind::InitialLeastSquares | StartKind::Restart { .. }
+                StartKind::Initial
+                    | StartKind::InitialLeastSquares
+                    | StartKind::InitialMinimax
+                    | StartKind::Restart { .. }
             )),
-            if count(|k| matches!(k, StartKind::InitialLeastSquares)) > 0 {
-                " (one through least squares)"
-            } else {
-                ""
+            match (
+                count(|k| matches!(k, StartKind::InitialLeastSquares)) > 0,
+                count(|k| matches!(k, StartKind::InitialMinimax)) > 0,
+            ) {
+                (true, true) => " (one through least squares, one through minimax)",
+                (true, false) => " (one through least squares)",
+                (false, true) => " (one through minimax)",
+                (false, false) => "",
             },
             count(|k| matches!(k, StartKind::Kick { .. })),
             if count(|k| matches!(k, StartKind::ViaLeastSquares { .. })) > 0 {
@@ -709,21 +722,21 @@ fn leaders(
     screened: &[(usize, ThumbMap, usize)],
     k: usize,
     forced: Option<usize>,
-    beside: Option<usize>,
+    beside: &[usize],
     metric: Metric,
     o: &Options,
 ) -> Vec<usize> {
     let mut ranked: Vec<(f64, usize)> = screened
         .iter()
         .enumerate()
-        .filter(|(_, (i, _, _))| Some(*i) != beside)
+        .filter(|(_, (i, _, _))| !beside.contains(i))
         .map(|(j, (_, m, _))| (merit(p, m, metric, o), j))
         .collect();
     ranked.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     let mut out: Vec<usize> = ranked.iter().take(k).map(|&(_, j)| j).collect();
     for f in forced
         .into_iter()
-        .chain(beside)
+        .chain(beside.iter().copied())
         .filter_map(|f| screened.iter().position(|(i, _, _)| *i == f))
     {
         if !out.contains(&f) {
@@ -749,6 +762,17 @@ const PROBE_ITERATIONS: usize = 15;
 /// optimum.
 const HOPE: f64 = 4.0;
 
+/// Iterations of the exact minimax solver from the initial map beside the
+/// fast phase (minimax calibrations), before it is judged against the fast
+/// results by [`HOPE`]; it then goes on to [`PROBE_ITERATIONS`] beside the
+/// kicks, and to the end, into the screen and the finals, only when it then
+/// leads every fast result. On the near-nominal known-map problems where it
+/// helps (seeds 0–159), its merit was at most 3.7 times the best fast
+/// result's after 5 iterations and at most 0.8 times after 15; on the twelve
+/// operators it was 8 to 120 times after 5, and on the bundled session 1.37
+/// after 5 and 1.11 after 15, where it would not have won.
+const MINIMAX_PROBE_ITERATIONS: usize = 5;
+
 /// How many distinct fast-phase results go on to the exact solvers.
 const REFINED: usize = 6;
 
@@ -765,7 +789,9 @@ const SAME_POSE: f64 = 0.02;
 /// and the best screened go on to convergence; for minimax the exact
 /// least-squares optimum is a finalist too, and so, for either metric, is the
 /// exact least-squares optimum from the initial map itself unless its first
-/// iterations leave it far behind the fast results. The best refined map wins; with
+/// iterations leave it far behind the fast results (and, for minimax, the
+/// exact minimax optimum from the initial map when its first iterations lead
+/// them). The best refined map wins; with
 /// settling on, among the refined maps within half the settling tolerance of
 /// the best, the one nearest the initial map, or the best map when it is as good
 /// and nearer after the THJ1 stage. Deterministic: each start is
@@ -814,35 +840,61 @@ pub(super) fn calibrate_keeping(
             StartKind::Restart { k } => restarts[k + 1],
             StartKind::Kick { .. }
             | StartKind::ViaLeastSquares { .. }
-            | StartKind::InitialLeastSquares => initial,
+            | StartKind::InitialLeastSquares
+            | StartKind::InitialMinimax => initial,
         })
         .collect();
     laps.lap(Stage::Lift);
-    // The local calibrator's path beside the search: the exact least-squares
-    // solver from the initial map itself. The fast phase's long first steps
-    // can take a start far from consistent into the joint limits, where the
-    // smoothed clamp has no slope; the trust region keeps every prediction on
-    // its piece. On the near-nominal known-map problem of seed 53 the initial
+    // The local calibrator's paths beside the search: the exact solvers from
+    // the initial map itself. The fast phase's long first steps can take a
+    // start far from consistent into the joint limits, where the smoothed
+    // clamp has no slope; the trust region keeps every prediction on its
+    // piece. On the near-nominal known-map problem of seed 53 the initial
     // map's fast phase stopped after five steps at 41 mm worst with every
     // grasp at a limit, while least squares from the same map reaches 0.76 mm
-    // RMS. Without this start, the search ended worse than the plain
-    // refinement of the initial map by more than 0.05 mm on 14 of 120 such
-    // problems (seeds 0–59, both metrics), by up to 3.3 mm. Its first
+    // RMS. Without the least-squares path, the search ended worse than the
+    // plain refinement of the initial map by more than 0.05 mm on 14 of 120
+    // such problems (seeds 0–59, both metrics), by up to 3.3 mm. Its first
     // iterations run beside the fast phase; it goes on (beside the kicks)
     // only while it is within [`HOPE`] of the best fast result.
-    let probe = Options {
-        max_iterations: PROBE_ITERATIONS.min(o.max_iterations),
-        ..o.clone()
-    };
-    let (mut fast, probed): (Vec<(ThumbMap, usize)>, (ThumbMap, usize)) = rayon::join(
+    //
+    // For minimax, the minimax solver from the initial map runs beside it
+    // too (see [`MINIMAX_PROBE_ITERATIONS`]): least squares and then minimax
+    // from the initial map can end in another basin than minimax alone (seed
+    // 31: 1.430 mm against 1.002 mm).
+    let (mut fast, (probed, mut minimax_walk)): (Vec<(ThumbMap, usize)>, _) = rayon::join(
         || begun.par_iter().map(|s| fast_phase(p, *s, o)).collect(),
-        || run(p, initial, Metric::LeastSquares, &probe, POLISH_RADIUS),
+        || {
+            rayon::join(
+                || {
+                    let probe = Options {
+                        max_iterations: PROBE_ITERATIONS.min(o.max_iterations),
+                        ..o.clone()
+                    };
+                    run(p, initial, Metric::LeastSquares, &probe, POLISH_RADIUS)
+                },
+                || {
+                    (metric == Metric::Minimax).then(|| {
+                        let mut w = Walk::new(p, initial, Metric::Minimax, o, MINIMAX_RADIUS);
+                        w.advance(p, o, MINIMAX_PROBE_ITERATIONS, &mut |_| {});
+                        w
+                    })
+                },
+            )
+        },
     );
-    let best_fast = fast
-        .iter()
-        .map(|(m, _)| merit(p, m, Metric::LeastSquares, o))
-        .fold(f64::INFINITY, f64::min);
-    let hopeful = merit(p, &probed.0, Metric::LeastSquares, o) <= HOPE * best_fast;
+    // The best fast merit by a metric.
+    let best_fast = |m: Metric| -> f64 {
+        fast.iter()
+            .map(|(f, _)| merit(p, f, m, o))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let hopeful =
+        merit(p, &probed.0, Metric::LeastSquares, o) <= HOPE * best_fast(Metric::LeastSquares);
+    let best_minimax = best_fast(Metric::Minimax);
+    let hopeful_minimax = minimax_walk
+        .as_ref()
+        .is_some_and(|w| merit(p, &w.map(), Metric::Minimax, o) <= HOPE * best_minimax);
     laps.lap(Stage::Fast);
     // Basin hopping: the best few distinct results, kicked (A scaled, b
     // shifted, as the restarts of the initial map are) and run again. Clamped
@@ -864,7 +916,10 @@ pub(super) fn calibrate_keeping(
         max_iterations: o.max_iterations.saturating_sub(probed.1),
         ..o.clone()
     };
-    let (more, from_initial): (Vec<(ThumbMap, usize)>, (ThumbMap, usize)) = rayon::join(
+    // (map, iterations) of a start; for the minimax path, whether it leads.
+    type Reached = (ThumbMap, usize);
+    type Locals = (Reached, Option<(Reached, bool)>);
+    let (more, (from_initial, minimax_reached)): (Vec<Reached>, Locals) = rayon::join(
         || {
             kicked
                 .par_iter()
@@ -872,13 +927,44 @@ pub(super) fn calibrate_keeping(
                 .collect()
         },
         || {
-            // A probe that stopped short of its iterations has converged.
-            if hopeful && probed.1 >= probe.max_iterations && rest.max_iterations > 0 {
-                let (m, it) = run(p, probed.0, Metric::LeastSquares, &rest, POLISH_RADIUS);
-                (m, probed.1 + it)
-            } else {
-                probed
-            }
+            rayon::join(
+                || {
+                    // A probe that stopped short of its iterations has
+                    // converged. The rest is a fresh run from the probe's
+                    // map (the first radius again, no multipliers):
+                    // carrying the run on instead, as the minimax path
+                    // does, gave a better least-squares figure on 5 of the
+                    // 280 near-nominal problems and a worse one on 2 (seeds
+                    // 63 and 107 of ±2 counts, by 0.26 and 0.03 mm).
+                    if hopeful
+                        && probed.1 >= PROBE_ITERATIONS.min(o.max_iterations)
+                        && rest.max_iterations > 0
+                    {
+                        let (m, it) = run(p, probed.0, Metric::LeastSquares, &rest, POLISH_RADIUS);
+                        (m, probed.1 + it)
+                    } else {
+                        probed
+                    }
+                },
+                || {
+                    // The minimax path goes on, where it stopped, to
+                    // [`PROBE_ITERATIONS`], and then to the end only
+                    // when it leads every fast result.
+                    minimax_walk.as_mut().map(|w| {
+                        if !hopeful_minimax {
+                            return ((w.map(), w.iterations()), false);
+                        }
+                        let lead = PROBE_ITERATIONS.saturating_sub(w.iterations());
+                        w.advance(p, o, lead, &mut |_| {});
+                        let leads = merit(p, &w.map(), Metric::Minimax, o) <= best_minimax;
+                        if leads {
+                            let rest = o.max_iterations.saturating_sub(w.iterations());
+                            w.advance(p, o, rest, &mut |_| {});
+                        }
+                        ((w.map(), w.iterations()), leads)
+                    })
+                },
+            )
         },
     );
     kinds.extend(kicked.iter().map(|(k, _)| *k));
@@ -920,23 +1006,23 @@ pub(super) fn calibrate_keeping(
     } else {
         None
     };
-    // The initial map's least-squares optimum, when in the running, goes
-    // through the screen and the finals whatever its rank (it is kept out of
-    // the choices above, so that it takes no other start's place).
-    let slot = fast.len();
-    {
-        kinds.push(StartKind::InitialLeastSquares);
-        reports.push(StartReport::reached(
-            p,
-            StartKind::InitialLeastSquares,
-            &from_initial.0,
-        ));
-        iters += from_initial.1;
-        fast.push(from_initial);
+    // The local paths' results, when in the running, go through the screen
+    // and the finals whatever their rank (they are kept out of the choices
+    // above, so that they take no other start's place). One that gave up
+    // after its probe stays in the report, unscreened.
+    let mut held: Vec<usize> = Vec::new();
+    let locals = std::iter::once((StartKind::InitialLeastSquares, from_initial, hopeful))
+        .chain(minimax_reached.map(|(reached, leads)| (StartKind::InitialMinimax, reached, leads)));
+    for (kind, reached, go) in locals {
+        kinds.push(kind);
+        reports.push(StartReport::reached(p, kind, &reached.0));
+        iters += reached.1;
+        fast.push(reached);
+        if go {
+            held.push(fast.len() - 1);
+        }
     }
-    // When it gave up after its probe it stays in the report, unscreened.
-    let held = hopeful.then_some(slot);
-    let first: Vec<usize> = chosen.iter().copied().chain(held).collect();
+    let first: Vec<usize> = chosen.iter().chain(&held).copied().collect();
     let (via, mut screened) = rayon::join(
         || {
             best_ls.map(|b| {
@@ -972,7 +1058,7 @@ pub(super) fn calibrate_keeping(
         screened.push((fast.len() - 1, m1, it1));
         via_ms = Some(ms);
     }
-    let go_on = leaders(p, &screened, SCREEN_KEEP, forced, held, metric, o);
+    let go_on = leaders(p, &screened, SCREEN_KEEP, forced, &held, metric, o);
     screened = screened
         .par_iter()
         .enumerate()
@@ -989,7 +1075,7 @@ pub(super) fn calibrate_keeping(
         laps.lap_of(Stage::ViaLeastSquares, ms);
     }
     laps.lap(Stage::Screen);
-    let finals = leaders(p, &screened, FINALISTS, forced, held, metric, o);
+    let finals = leaders(p, &screened, FINALISTS, forced, &held, metric, o);
     let refined: Vec<(usize, ThumbMap, usize)> = screened
         .par_iter()
         .enumerate()

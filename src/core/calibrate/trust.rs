@@ -766,210 +766,315 @@ pub(super) fn run_observed(
     radius0: f64,
     accepted: &mut dyn FnMut(&ThumbMap),
 ) -> (ThumbMap, usize) {
-    let lims: [(f64, f64); 5] =
-        std::array::from_fn(|k| (p.thumb.chain.joints[k].lower, p.thumb.chain.joints[k].upper));
-    let mut map = start;
-    let mut pieces: Vec<[Piece; 5]> = p
-        .targets
-        .iter()
-        .map(|t| {
-            let raw = map.apply(&t.beta);
-            std::array::from_fn(|k| piece_of(raw[k], lims[k], None))
-        })
-        .collect();
-    let (mut phi, mut viol) = merit_parts(p, &map, metric, o, None);
-    let mut radius = radius0;
-    let mut iters = 0;
-    let bounds = p.raw_bounds();
-    let mean_bounds = p.mean_bounds();
-    // The merit when kinks were last flipped: a flip that brings nothing ends
-    // the run.
-    let mut flipped_at: Option<f64> = None;
-    // Merit after each iteration, for the stall test below.
-    let mut history: Vec<f64> = Vec::with_capacity(o.max_iterations);
-    // The last subproblem's multipliers (per grasp: cone row, residual cone).
-    let mut duals: Option<(Vec<f64>, Vec<glam::DVec3>)> =
-        (metric == Metric::LeastSquares).then(|| (vec![0.0; p.targets.len()], Vec::new()));
+    let mut walk = Walk::new(p, start, metric, o, radius0);
+    walk.advance(p, o, o.max_iterations, accepted);
+    (walk.map, walk.iters)
+}
 
-    for _ in 0..o.max_iterations {
-        iters += 1;
-        let evals: Vec<Eval> = p
+/// A trust-region run ([`run`]) that can stop after some iterations and go on
+/// later exactly where it stopped (its radius, pieces, multipliers and stall
+/// history kept): a run advanced by `k` and then by `n − k` iterations is the
+/// same, bit for bit, as one of `n`. A fresh [`run`] from a paused run's map
+/// would instead start again at the first radius, with no multipliers.
+pub(super) struct Walk {
+    map: ThumbMap,
+    metric: Metric,
+    pieces: Vec<[Piece; 5]>,
+    phi: f64,
+    viol: f64,
+    radius: f64,
+    radius0: f64,
+    iters: usize,
+    /// The merit when kinks were last flipped: a flip that brings nothing
+    /// ends the run.
+    flipped_at: Option<f64>,
+    /// Merit after each iteration, for the stall test.
+    history: Vec<f64>,
+    /// The last subproblem's multipliers (per grasp: cone row, residual cone).
+    duals: Option<(Vec<f64>, Vec<glam::DVec3>)>,
+    /// The run has ended (converged, or a flip brought nothing): more
+    /// iterations would change nothing.
+    done: bool,
+}
+
+impl Walk {
+    /// A run of `metric` from `start` with first radius `radius0`, before its
+    /// first iteration.
+    pub(super) fn new(
+        p: &Problem,
+        start: ThumbMap,
+        metric: Metric,
+        o: &Options,
+        radius0: f64,
+    ) -> Walk {
+        let lims = limits(p);
+        let pieces: Vec<[Piece; 5]> = p
             .targets
             .iter()
-            .zip(&pieces)
-            .map(|(t, pc)| p.eval_with(&map, t, Clamp::Pieces(*pc)))
+            .map(|t| {
+                let raw = start.apply(&t.beta);
+                std::array::from_fn(|k| piece_of(raw[k], lims[k], None))
+            })
             .collect();
-        // The trust region is a box in coordinates scaled by the Gauss–Newton
-        // column norms (Moré's scaling): `radius` bounds how far each
-        // parameter may move the tips, in mm, whatever its units.
-        let mut d = [0.0f64; N_PARAMS];
-        for e in &evals {
-            for row in &e.dr {
-                for k in 0..N_PARAMS {
-                    d[k] += (row[k] * SCALE[k]).powi(2);
-                }
-            }
+        let (phi, viol) = merit_parts(p, &start, metric, o, None);
+        Walk {
+            map: start,
+            metric,
+            pieces,
+            phi,
+            viol,
+            radius: radius0,
+            radius0,
+            iters: 0,
+            flipped_at: None,
+            history: Vec::with_capacity(o.max_iterations),
+            duals: (metric == Metric::LeastSquares)
+                .then(|| (vec![0.0; p.targets.len()], Vec::new())),
+            done: false,
         }
-        let dmax = d.iter().fold(0.0f64, |a, v| a.max(v.sqrt()));
-        let dk: [f64; N_PARAMS] = std::array::from_fn(|k| d[k].sqrt().max(1e-3 * dmax).max(1e-12));
-        let bound: [f64; N_PARAMS] = std::array::from_fn(|k| radius / dk[k]);
-        // Stalled: the last `STALL_WINDOW` iterations gained less than
-        // `o.stall` of the merit with no violation left.
-        let stalled = viol == 0.0
-            && history.len() >= STALL_WINDOW
-            && history[history.len() - STALL_WINDOW] - phi < o.stall * phi.abs().max(1e-12);
-        history.push(phi);
-        // The Lagrangian's second-order terms, from the last multipliers: the
-        // residuals' curvature (weighted by the residuals for least squares,
-        // by the residual cones' multipliers for minimax) and the cones'.
-        let curvature = duals.is_some().then(|| {
-            let mut h = [[0.0; N_PARAMS]; N_PARAMS];
-            if let Some((cd, sd)) = &duals {
-                for (i, (t, pc)) in p.targets.iter().zip(&pieces).enumerate() {
-                    let wr = if metric == Metric::Minimax {
-                        -sd.get(i).copied().unwrap_or(glam::DVec3::ZERO)
-                    } else {
-                        2.0 * evals[i].r
-                    };
-                    p.add_curvature(&map, t, Clamp::Pieces(*pc), wr, cd[i], &[0.0; 5], &mut h);
-                }
-            }
-            for a in 0..N_PARAMS {
-                for b in 0..N_PARAMS {
-                    h[a][b] *= SCALE[a] * SCALE[b];
-                }
-            }
-            h
-        });
-        let sub = if stalled {
-            None
-        } else {
-            subproblem(
-                &evals,
-                (&bounds, &mean_bounds),
-                ij_of(p, &map, o),
-                reg_at(&map, o),
-                &lims,
-                &pieces,
-                metric,
-                o,
-                &bound,
-                curvature.as_ref(),
-            )
-        };
-        if let Some(sb) = &sub {
-            duals = Some((sb.cone_dual.clone(), sb.soc_dual.clone()));
+    }
+
+    /// Where the run is.
+    pub(super) fn map(&self) -> ThumbMap {
+        self.map
+    }
+
+    /// Iterations so far.
+    pub(super) fn iterations(&self) -> usize {
+        self.iters
+    }
+
+    /// Up to `iterations` more iterations (fewer when the run ends), calling
+    /// `accepted` with the map after every accepted step. `o` must be the
+    /// options the run was made with, but for `max_iterations`.
+    pub(super) fn advance(
+        &mut self,
+        p: &Problem,
+        o: &Options,
+        iterations: usize,
+        accepted: &mut dyn FnMut(&ThumbMap),
+    ) {
+        if self.done {
+            return;
         }
-        let step = match sub {
-            Some(sb) if phi - sb.model > o.tolerance * (1.0 + phi) => Some((sb.s, phi - sb.model)),
-            Some(_) => None,
-            None if !stalled && radius >= 1e-9 => {
-                radius *= 0.25;
-                continue;
-            }
-            None => None,
-        };
-        let Some((s, predicted)) = step else {
-            // Converged (or stalled) on these pieces: predictions sitting on
-            // a kink change sides, unless the last flip brought less than a
-            // stall's worth. A stalled run with a prediction on a kink would
-            // otherwise flip, reset its radius and stall again until its
-            // iterations ran out, gaining 1e-4 mm a cycle (op26: 60
-            // iterations for 0.0014 mm).
-            if flipped_at.is_some_and(|f| f - phi < o.tolerance * (1.0 + phi) + o.stall * phi.abs())
-            {
-                break;
-            }
-            let mut any = false;
-            for (t, pc) in p.targets.iter().zip(pieces.iter_mut()) {
-                let raw = map.apply(&t.beta);
-                for k in 0..5 {
-                    let (lo, hi) = lims[k];
-                    if (raw[k] - hi).abs() <= KINK_TOL {
-                        pc[k] = if pc[k] == Piece::Free {
-                            Piece::High
-                        } else {
-                            Piece::Free
-                        };
-                        any = true;
-                    } else if (raw[k] - lo).abs() <= KINK_TOL {
-                        pc[k] = if pc[k] == Piece::Free {
-                            Piece::Low
-                        } else {
-                            Piece::Free
-                        };
-                        any = true;
+        let lims = limits(p);
+        let bounds = p.raw_bounds();
+        let mean_bounds = p.mean_bounds();
+        let metric = self.metric;
+        let radius0 = self.radius0;
+        let mut map = self.map;
+        let mut pieces = std::mem::take(&mut self.pieces);
+        let (mut phi, mut viol) = (self.phi, self.viol);
+        let mut radius = self.radius;
+        let mut iters = self.iters;
+        let mut flipped_at = self.flipped_at;
+        let mut history = std::mem::take(&mut self.history);
+        let mut duals = self.duals.take();
+        let mut done = false;
+        for _ in 0..iterations {
+            iters += 1;
+            let evals: Vec<Eval> = p
+                .targets
+                .iter()
+                .zip(&pieces)
+                .map(|(t, pc)| p.eval_with(&map, t, Clamp::Pieces(*pc)))
+                .collect();
+            // The trust region is a box in coordinates scaled by the Gauss–Newton
+            // column norms (Moré's scaling): `radius` bounds how far each
+            // parameter may move the tips, in mm, whatever its units.
+            let mut d = [0.0f64; N_PARAMS];
+            for e in &evals {
+                for row in &e.dr {
+                    for k in 0..N_PARAMS {
+                        d[k] += (row[k] * SCALE[k]).powi(2);
                     }
                 }
             }
-            if !any {
-                break;
+            let dmax = d.iter().fold(0.0f64, |a, v| a.max(v.sqrt()));
+            let dk: [f64; N_PARAMS] =
+                std::array::from_fn(|k| d[k].sqrt().max(1e-3 * dmax).max(1e-12));
+            let bound: [f64; N_PARAMS] = std::array::from_fn(|k| radius / dk[k]);
+            // Stalled: the last `STALL_WINDOW` iterations gained less than
+            // `o.stall` of the merit with no violation left.
+            let stalled = viol == 0.0
+                && history.len() >= STALL_WINDOW
+                && history[history.len() - STALL_WINDOW] - phi < o.stall * phi.abs().max(1e-12);
+            history.push(phi);
+            // The Lagrangian's second-order terms, from the last multipliers: the
+            // residuals' curvature (weighted by the residuals for least squares,
+            // by the residual cones' multipliers for minimax) and the cones'.
+            let curvature = duals.is_some().then(|| {
+                let mut h = [[0.0; N_PARAMS]; N_PARAMS];
+                if let Some((cd, sd)) = &duals {
+                    for (i, (t, pc)) in p.targets.iter().zip(&pieces).enumerate() {
+                        let wr = if metric == Metric::Minimax {
+                            -sd.get(i).copied().unwrap_or(glam::DVec3::ZERO)
+                        } else {
+                            2.0 * evals[i].r
+                        };
+                        p.add_curvature(&map, t, Clamp::Pieces(*pc), wr, cd[i], &[0.0; 5], &mut h);
+                    }
+                }
+                for a in 0..N_PARAMS {
+                    for b in 0..N_PARAMS {
+                        h[a][b] *= SCALE[a] * SCALE[b];
+                    }
+                }
+                h
+            });
+            let sub = if stalled {
+                None
+            } else {
+                subproblem(
+                    &evals,
+                    (&bounds, &mean_bounds),
+                    ij_of(p, &map, o),
+                    reg_at(&map, o),
+                    &lims,
+                    &pieces,
+                    metric,
+                    o,
+                    &bound,
+                    curvature.as_ref(),
+                )
+            };
+            if let Some(sb) = &sub {
+                duals = Some((sb.cone_dual.clone(), sb.soc_dual.clone()));
             }
-            flipped_at = Some(phi);
-            history.clear();
-            radius = radius0;
-            continue;
+            let step = match sub {
+                Some(sb) if phi - sb.model > o.tolerance * (1.0 + phi) => {
+                    Some((sb.s, phi - sb.model))
+                }
+                Some(_) => None,
+                None if !stalled && radius >= 1e-9 => {
+                    radius *= 0.25;
+                    continue;
+                }
+                None => None,
+            };
+            let Some((s, predicted)) = step else {
+                // Converged (or stalled) on these pieces: predictions sitting on
+                // a kink change sides, unless the last flip brought less than a
+                // stall's worth. A stalled run with a prediction on a kink would
+                // otherwise flip, reset its radius and stall again until its
+                // iterations ran out, gaining 1e-4 mm a cycle (op26: 60
+                // iterations for 0.0014 mm).
+                if flipped_at
+                    .is_some_and(|f| f - phi < o.tolerance * (1.0 + phi) + o.stall * phi.abs())
+                {
+                    done = true;
+                    break;
+                }
+                let mut any = false;
+                for (t, pc) in p.targets.iter().zip(pieces.iter_mut()) {
+                    let raw = map.apply(&t.beta);
+                    for k in 0..5 {
+                        let (lo, hi) = lims[k];
+                        if (raw[k] - hi).abs() <= KINK_TOL {
+                            pc[k] = if pc[k] == Piece::Free {
+                                Piece::High
+                            } else {
+                                Piece::Free
+                            };
+                            any = true;
+                        } else if (raw[k] - lo).abs() <= KINK_TOL {
+                            pc[k] = if pc[k] == Piece::Free {
+                                Piece::Low
+                            } else {
+                                Piece::Free
+                            };
+                            any = true;
+                        }
+                    }
+                }
+                if !any {
+                    done = true;
+                    break;
+                }
+                flipped_at = Some(phi);
+                history.clear();
+                radius = radius0;
+                continue;
+            };
+            let mut x = map.params();
+            for k in 0..N_PARAMS {
+                x[k] += SCALE[k] * s[k];
+            }
+            let mut trial = ThumbMap::from_params(&x);
+            let (mut phi_new, mut viol_new) = merit_parts(p, &trial, metric, o, None);
+            let mut rho = (phi - phi_new) / predicted;
+            let mut s = s;
+            if rho < SOC_BELOW {
+                // Second-order correction: the subproblem again with the residuals,
+                // cones and predictions taken at the trial point (less their linear
+                // part), so that the step follows the curvature of the active
+                // constraints instead of being rejected for it (Maratos effect).
+                if let Some((s2, x2)) = second_order_step(
+                    p,
+                    &map,
+                    &evals,
+                    &s,
+                    &pieces,
+                    (&bounds, &lims),
+                    metric,
+                    o,
+                    &bound,
+                    curvature.as_ref(),
+                ) {
+                    let t2 = ThumbMap::from_params(&x2);
+                    let (phi2, viol2) = merit_parts(p, &t2, metric, o, None);
+                    if phi2 < phi_new {
+                        trial = t2;
+                        phi_new = phi2;
+                        viol_new = viol2;
+                        rho = (phi - phi_new) / predicted;
+                        s = s2;
+                    }
+                }
+            }
+            let size = s
+                .iter()
+                .zip(&dk)
+                .fold(0.0f64, |a, (v, d)| a.max(v.abs() * d));
+            if rho > 1e-4 && phi_new.is_finite() {
+                map = trial;
+                phi = phi_new;
+                viol = viol_new;
+                for (t, pc) in p.targets.iter().zip(pieces.iter_mut()) {
+                    let raw = map.apply(&t.beta);
+                    for k in 0..5 {
+                        pc[k] = piece_of(raw[k], lims[k], Some(pc[k]));
+                    }
+                }
+                if rho > 0.5 && size > 0.9 * radius {
+                    radius = (radius * 2.0).min(1e3);
+                }
+                accepted(&map);
+            }
+            if rho < 0.25 {
+                radius = 0.25 * size.min(radius);
+            }
+        }
+        *self = Walk {
+            map,
+            metric,
+            pieces,
+            phi,
+            viol,
+            radius,
+            radius0,
+            iters,
+            flipped_at,
+            history,
+            duals,
+            done,
         };
-        let mut x = map.params();
-        for k in 0..N_PARAMS {
-            x[k] += SCALE[k] * s[k];
-        }
-        let mut trial = ThumbMap::from_params(&x);
-        let (mut phi_new, mut viol_new) = merit_parts(p, &trial, metric, o, None);
-        let mut rho = (phi - phi_new) / predicted;
-        let mut s = s;
-        if rho < SOC_BELOW {
-            // Second-order correction: the subproblem again with the residuals,
-            // cones and predictions taken at the trial point (less their linear
-            // part), so that the step follows the curvature of the active
-            // constraints instead of being rejected for it (Maratos effect).
-            if let Some((s2, x2)) = second_order_step(
-                p,
-                &map,
-                &evals,
-                &s,
-                &pieces,
-                (&bounds, &lims),
-                metric,
-                o,
-                &bound,
-                curvature.as_ref(),
-            ) {
-                let t2 = ThumbMap::from_params(&x2);
-                let (phi2, viol2) = merit_parts(p, &t2, metric, o, None);
-                if phi2 < phi_new {
-                    trial = t2;
-                    phi_new = phi2;
-                    viol_new = viol2;
-                    rho = (phi - phi_new) / predicted;
-                    s = s2;
-                }
-            }
-        }
-        let size = s
-            .iter()
-            .zip(&dk)
-            .fold(0.0f64, |a, (v, d)| a.max(v.abs() * d));
-        if rho > 1e-4 && phi_new.is_finite() {
-            map = trial;
-            phi = phi_new;
-            viol = viol_new;
-            for (t, pc) in p.targets.iter().zip(pieces.iter_mut()) {
-                let raw = map.apply(&t.beta);
-                for k in 0..5 {
-                    pc[k] = piece_of(raw[k], lims[k], Some(pc[k]));
-                }
-            }
-            if rho > 0.5 && size > 0.9 * radius {
-                radius = (radius * 2.0).min(1e3);
-            }
-            accepted(&map);
-        }
-        if rho < 0.25 {
-            radius = 0.25 * size.min(radius);
-        }
     }
-    (map, iters)
+}
+
+/// The hardware limits the pieces refer to.
+fn limits(p: &Problem) -> [(f64, f64); 5] {
+    std::array::from_fn(|k| (p.thumb.chain.joints[k].lower, p.thumb.chain.joints[k].upper))
 }
 
 /// The second-order correction of a step `s` from `map` (see [`run`]): returns
