@@ -1139,3 +1139,49 @@ fn second_order_step(
     }
     Some((s2, x2))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::glove::{Profile, Session};
+    use crate::hand::Hand;
+
+    fn problem() -> (Problem, ThumbMap) {
+        let hand = Hand::load(crate::hand::SHADOW_E_2013).expect("hand");
+        let profile = Profile::bundled().expect("profile");
+        let (file, text) = crate::assets::CALIBRATION_SESSION;
+        let session = Session::parse(text, file).expect("session");
+        let p = Problem::from_session(&hand, &profile, &session, file).expect("problem");
+        (p, Problem::initial_map(&profile))
+    }
+
+    /// A walk paused and resumed is the run it would have been, bit for bit;
+    /// a fresh run from the paused map is not (it starts again at the first
+    /// radius, without multipliers), which is why the minimax path from the
+    /// initial map is a walk.
+    #[test]
+    fn a_paused_walk_goes_on_as_one_run() {
+        let (p, initial) = problem();
+        let o = Options::default();
+        for (metric, radius) in [
+            (Metric::Minimax, MINIMAX_RADIUS),
+            (Metric::LeastSquares, POLISH_RADIUS),
+        ] {
+            let (whole, n) = run(&p, initial, metric, &o, radius);
+            assert!(n > 6, "{metric:?}: the run took {n} iterations");
+            let mut w = Walk::new(&p, initial, metric, &o, radius);
+            w.advance(&p, &o, 5, &mut |_| {});
+            assert_eq!(w.iterations(), 5);
+            let paused = w.map();
+            w.advance(&p, &o, o.max_iterations - 5, &mut |_| {});
+            assert_eq!(w.map(), whole, "{metric:?}");
+            assert_eq!(w.iterations(), n, "{metric:?}");
+            let rest = Options {
+                max_iterations: o.max_iterations - 5,
+                ..o.clone()
+            };
+            let (fresh, _) = run(&p, paused, metric, &rest, radius);
+            assert_ne!(fresh, whole, "{metric:?}: a fresh run took the same path");
+        }
+    }
+}
