@@ -876,7 +876,12 @@ pub(super) fn calibrate_keeping(
                 || {
                     (metric == Metric::Minimax).then(|| {
                         let mut w = Walk::new(p, initial, Metric::Minimax, o, MINIMAX_RADIUS);
-                        w.advance(p, o, MINIMAX_PROBE_ITERATIONS, &mut |_| {});
+                        w.advance(
+                            p,
+                            o,
+                            MINIMAX_PROBE_ITERATIONS.min(o.max_iterations),
+                            &mut |_| {},
+                        );
                         w
                     })
                 },
@@ -954,7 +959,9 @@ pub(super) fn calibrate_keeping(
                         if !hopeful_minimax {
                             return ((w.map(), w.iterations()), false);
                         }
-                        let lead = PROBE_ITERATIONS.saturating_sub(w.iterations());
+                        let lead = PROBE_ITERATIONS
+                            .min(o.max_iterations)
+                            .saturating_sub(w.iterations());
                         w.advance(p, o, lead, &mut |_| {});
                         let leads = merit(p, &w.map(), Metric::Minimax, o) <= best_minimax;
                         if leads {
