@@ -48,7 +48,7 @@ use crate::mapping::N_PARAMS;
 pub use file::CALIBRATION_FORMAT;
 use lm::{lm, LM_CONE_WEIGHT};
 pub use problem::{CouplingConflict, FingerPose, Problem, Target, LIMIT_MARGIN};
-use trust::{merit, run, run_observed, Walk, MINIMAX_RADIUS, POLISH_RADIUS, SCALE};
+use trust::{first_radius, merit, run, run_observed, Walk, POLISH_RADIUS, SCALE};
 
 pub use crate::pose::CONE_COS;
 /// The fewest grasps a calibration accepts (17 parameters need 6 grasps of three
@@ -773,6 +773,14 @@ const HOPE: f64 = 4.0;
 /// after 5 and 1.11 after 15, where it would not have won.
 const MINIMAX_PROBE_ITERATIONS: usize = 5;
 
+/// The first `iterations` (at most `o.max_iterations`) of a local path: the
+/// exact solver of `metric` from the initial map, paused to be judged.
+fn probe(p: &Problem, metric: Metric, initial: ThumbMap, o: &Options, iterations: usize) -> Walk {
+    let mut w = Walk::new(p, initial, metric, o, first_radius(metric));
+    w.advance(p, o, iterations.min(o.max_iterations), &mut |_| {});
+    w
+}
+
 /// How many distinct fast-phase results go on to the exact solvers.
 const REFINED: usize = 6;
 
@@ -866,24 +874,10 @@ pub(super) fn calibrate_keeping(
         || begun.par_iter().map(|s| fast_phase(p, *s, o)).collect(),
         || {
             rayon::join(
+                || probe(p, Metric::LeastSquares, initial, o, PROBE_ITERATIONS),
                 || {
-                    let probe = Options {
-                        max_iterations: PROBE_ITERATIONS.min(o.max_iterations),
-                        ..o.clone()
-                    };
-                    run(p, initial, Metric::LeastSquares, &probe, POLISH_RADIUS)
-                },
-                || {
-                    (metric == Metric::Minimax).then(|| {
-                        let mut w = Walk::new(p, initial, Metric::Minimax, o, MINIMAX_RADIUS);
-                        w.advance(
-                            p,
-                            o,
-                            MINIMAX_PROBE_ITERATIONS.min(o.max_iterations),
-                            &mut |_| {},
-                        );
-                        w
-                    })
+                    (metric == Metric::Minimax)
+                        .then(|| probe(p, Metric::Minimax, initial, o, MINIMAX_PROBE_ITERATIONS))
                 },
             )
         },
@@ -894,12 +888,13 @@ pub(super) fn calibrate_keeping(
             .map(|(f, _)| merit(p, f, m, o))
             .fold(f64::INFINITY, f64::min)
     };
-    let hopeful =
-        merit(p, &probed.0, Metric::LeastSquares, o) <= HOPE * best_fast(Metric::LeastSquares);
-    let best_minimax = best_fast(Metric::Minimax);
+    let hopeful = probed.merit() <= HOPE * best_fast(Metric::LeastSquares);
+    let best_minimax = minimax_walk
+        .as_ref()
+        .map_or(f64::INFINITY, |_| best_fast(Metric::Minimax));
     let hopeful_minimax = minimax_walk
         .as_ref()
-        .is_some_and(|w| merit(p, &w.map(), Metric::Minimax, o) <= HOPE * best_minimax);
+        .is_some_and(|w| w.merit() <= HOPE * best_minimax);
     laps.lap(Stage::Fast);
     // Basin hopping: the best few distinct results, kicked (A scaled, b
     // shifted, as the restarts of the initial map are) and run again. Clamped
@@ -918,7 +913,7 @@ pub(super) fn calibrate_keeping(
         })
         .collect();
     let rest = Options {
-        max_iterations: o.max_iterations.saturating_sub(probed.1),
+        max_iterations: o.max_iterations.saturating_sub(probed.iterations()),
         ..o.clone()
     };
     // (map, iterations) of a start; for the minimax path, whether it leads.
@@ -941,14 +936,15 @@ pub(super) fn calibrate_keeping(
                     // does, gave a better least-squares figure on 5 of the
                     // 280 near-nominal problems and a worse one on 2 (seeds
                     // 63 and 107 of ±2 counts, by 0.26 and 0.03 mm).
+                    let reached = (probed.map(), probed.iterations());
                     if hopeful
-                        && probed.1 >= PROBE_ITERATIONS.min(o.max_iterations)
+                        && reached.1 >= PROBE_ITERATIONS.min(o.max_iterations)
                         && rest.max_iterations > 0
                     {
-                        let (m, it) = run(p, probed.0, Metric::LeastSquares, &rest, POLISH_RADIUS);
-                        (m, probed.1 + it)
+                        let (m, it) = run(p, reached.0, Metric::LeastSquares, &rest, POLISH_RADIUS);
+                        (m, reached.1 + it)
                     } else {
-                        probed
+                        reached
                     }
                 },
                 || {
@@ -963,7 +959,7 @@ pub(super) fn calibrate_keeping(
                             .min(o.max_iterations)
                             .saturating_sub(w.iterations());
                         w.advance(p, o, lead, &mut |_| {});
-                        let leads = merit(p, &w.map(), Metric::Minimax, o) <= best_minimax;
+                        let leads = w.merit() <= best_minimax;
                         if leads {
                             let rest = o.max_iterations.saturating_sub(w.iterations());
                             w.advance(p, o, rest, &mut |_| {});
@@ -987,11 +983,7 @@ pub(super) fn calibrate_keeping(
     let chosen = distinct(p, &fast, &order, REFINED);
     // The exact solver of the metric, in two stages: a few iterations from
     // every chosen start, then to convergence from the best of those.
-    let radius = if metric == Metric::Minimax {
-        MINIMAX_RADIUS
-    } else {
-        POLISH_RADIUS
-    };
+    let radius = first_radius(metric);
     let short = Options {
         max_iterations: (SCREEN_ITERATIONS - SCREEN_FIRST).min(o.max_iterations),
         ..o.clone()
@@ -1581,11 +1573,7 @@ impl Model {
 /// phase, no other starts): the local refinement of a given map.
 pub fn refine(p: &Problem, metric: Metric, start: ThumbMap, o: &Options) -> Calibration {
     let t0 = Instant::now();
-    let radius = if metric == Metric::Minimax {
-        MINIMAX_RADIUS
-    } else {
-        POLISH_RADIUS
-    };
+    let radius = first_radius(metric);
     let (map, iters) = if metric == Metric::Initial {
         (start, 0)
     } else {

@@ -708,6 +708,16 @@ pub(super) const POLISH_RADIUS: f64 = 0.5;
 /// radius of 1 was rejected twice in a row on typical sessions).
 pub(super) const MINIMAX_RADIUS: f64 = 1.0;
 
+/// A metric's first trust radius: [`MINIMAX_RADIUS`] for minimax,
+/// [`POLISH_RADIUS`] otherwise.
+pub(super) fn first_radius(metric: Metric) -> f64 {
+    if metric == Metric::Minimax {
+        MINIMAX_RADIUS
+    } else {
+        POLISH_RADIUS
+    }
+}
+
 /// Iterations the stall test looks back over.
 const STALL_WINDOW: usize = 3;
 
@@ -837,6 +847,11 @@ impl Walk {
     /// Where the run is.
     pub(super) fn map(&self) -> ThumbMap {
         self.map
+    }
+
+    /// The merit where the run is ([`merit`] of [`Walk::map`], kept by the run).
+    pub(super) fn merit(&self) -> f64 {
+        self.phi
     }
 
     /// Iterations so far.
@@ -1163,10 +1178,8 @@ mod tests {
     fn a_paused_walk_goes_on_as_one_run() {
         let (p, initial) = problem();
         let o = Options::default();
-        for (metric, radius) in [
-            (Metric::Minimax, MINIMAX_RADIUS),
-            (Metric::LeastSquares, POLISH_RADIUS),
-        ] {
+        for metric in [Metric::Minimax, Metric::LeastSquares] {
+            let radius = first_radius(metric);
             let (whole, n) = run(&p, initial, metric, &o, radius);
             assert!(n > 6, "{metric:?}: the run took {n} iterations");
             let mut w = Walk::new(&p, initial, metric, &o, radius);
