@@ -170,3 +170,23 @@ fn a_calibration_becomes_glove_to_hand_mappings() {
     assert_eq!(rows.len(), 22);
     assert!(rows.iter().all(|r| r.split_whitespace().count() == 20));
 }
+
+/// A bad point in Shadow's calibration is reported at its own line and
+/// column, not at the top of the file.
+#[test]
+fn a_bad_point_names_its_line() {
+    let text = "# a comment\n{'cyberglove_calibration': [\n['G_ThumbRotate', [[0.05,-55.0],[0.31,58.0]]],\n['G_ThumbMPJ', [[0.42,.nan],[0.505,31.0]]],\n]}\n";
+    let e = glovemap::shadow::parse_calibration(text, "y.yaml")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("y.yaml: line 4, column 17: entry 2: G_ThumbMPJ"),
+        "{e}"
+    );
+    let text =
+        "{'cyberglove_calibration': [\n['G_ThumbRotate', [[0.05,-55.0],[0.31,58.0]]],\n  7,\n]}\n";
+    let e = glovemap::shadow::parse_calibration(text, "y.yaml")
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("y.yaml: line 3, column 3: entry 2"), "{e}");
+}

@@ -167,7 +167,8 @@ impl ShadowCalibration {
 enum Val {
     Str(String),
     Num(f64),
-    List(Vec<Val>),
+    /// Items with the byte offset each starts at (for errors).
+    List(Vec<(usize, Val)>),
     Map(Vec<(String, Val)>),
 }
 
@@ -180,7 +181,12 @@ struct Reader<'a> {
 
 impl Reader<'_> {
     fn fail(&self, message: impl Into<String>) -> ShadowError {
-        let before = &self.text[..self.at.min(self.text.len())];
+        self.fail_at(self.at, message)
+    }
+
+    /// An error at byte offset `at`.
+    fn fail_at(&self, at: usize, message: impl Into<String>) -> ShadowError {
+        let before = &self.text[..at.min(self.text.len())];
         let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
         let column = before.iter().rev().take_while(|&&b| b != b'\n').count() + 1;
         ShadowError::Syntax {
@@ -233,7 +239,9 @@ impl Reader<'_> {
                         self.at += 1;
                         break;
                     }
-                    items.push(self.value()?);
+                    self.skip();
+                    let at = self.at;
+                    items.push((at, self.value()?));
                     match self.peek() {
                         Some(b',') => self.at += 1,
                         Some(b']') => {}
@@ -349,33 +357,34 @@ pub fn parse_calibration(text: &str, file: &str) -> Result<ShadowCalibration, Sh
         });
     };
     let mut sensors = BTreeMap::new();
-    for (k, item) in list.into_iter().enumerate() {
-        let bad = |m: &str| ShadowError::Syntax {
-            file: file.into(),
-            line: 1,
-            column: 1,
-            message: format!("entry {}: {m}", k + 1),
-        };
+    for (k, (at, item)) in list.into_iter().enumerate() {
+        // Each error names where its entry, or its point, starts.
+        let bad = |at: usize, m: &str| r.fail_at(at, format!("entry {}: {m}", k + 1));
         let Val::List(pair) = item else {
-            return Err(bad("expected [name, [[raw, degrees], ...]]"));
+            return Err(bad(at, "expected [name, [[raw, degrees], ...]]"));
         };
-        let [Val::Str(name), Val::List(points)] = pair.as_slice() else {
-            return Err(bad("expected [name, [[raw, degrees], ...]]"));
+        let [(_, Val::Str(name)), (_, Val::List(points))] = pair.as_slice() else {
+            return Err(bad(at, "expected [name, [[raw, degrees], ...]]"));
         };
         let mut pts = Vec::new();
-        for p in points {
+        for (p_at, p) in points {
             match p {
                 Val::List(xy) => match xy.as_slice() {
-                    [Val::Num(x), Val::Num(y)] if x.is_finite() && y.is_finite() => {
+                    [(_, Val::Num(x)), (_, Val::Num(y))] if x.is_finite() && y.is_finite() => {
                         pts.push((*x, *y))
                     }
-                    _ => return Err(bad(&format!("{name}: a point is [raw, degrees], finite"))),
+                    _ => {
+                        return Err(bad(
+                            *p_at,
+                            &format!("{name}: a point is [raw, degrees], finite"),
+                        ))
+                    }
                 },
-                _ => return Err(bad(&format!("{name}: a point is [raw, degrees]"))),
+                _ => return Err(bad(*p_at, &format!("{name}: a point is [raw, degrees]"))),
             }
         }
         if sensors.insert(name.clone(), pts).is_some() {
-            return Err(bad(&format!("{name} given twice")));
+            return Err(bad(at, &format!("{name} given twice")));
         }
     }
     Ok(ShadowCalibration { sensors })
