@@ -124,3 +124,52 @@ fn an_input_that_ends_early_writes_nothing() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("after 0 of 9"));
 }
+
+/// The session is written when every grasp is in: an output the recorder
+/// could not write at the end is refused before the first grasp, not after
+/// the operator's last (the whole input here would make a full session).
+#[test]
+fn an_output_that_cannot_be_written_is_refused_before_the_first_grasp() {
+    let dir = tempfile::tempdir().unwrap();
+    let g = [[100.0, 90.0, 80.0, 70.0, 120.0, 130.0, 110.0, 100.0]; 9];
+    let g: Vec<[f64; 8]> = g
+        .iter()
+        .enumerate()
+        .map(|(k, r)| r.map(|v| v + 3.0 * k as f64))
+        .collect();
+    let input = operator(&g, 50);
+    let good = dir.path().join("good.csv");
+    let o = record(&input, &good);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    for out in [dir.path().join("nowhere/rec.csv"), dir.path().to_path_buf()] {
+        let o = record(&input, &out);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains("cannot write"), "{err}");
+        assert!(!err.contains("captured"), "refused before any grasp: {err}");
+    }
+    assert!(!dir.path().join("nowhere").exists());
+}
+
+/// A grasp is named by its object and trial: an object listed twice would
+/// write two grasps under one name, read back as one averaged pose.
+#[test]
+fn an_object_listed_twice_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("rec.csv");
+    let o = Command::new(bin())
+        .args(["record", "--objects", "10,20,10", "--out"])
+        .arg(&out)
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("10 mm is listed twice (place 3)"), "{err}");
+    assert!(!out.exists());
+}

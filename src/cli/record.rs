@@ -71,6 +71,9 @@ pub fn record(a: RecordArgs) -> Result<()> {
             a.input
         )));
     };
+    // The session is written once every grasp is in: a path that cannot
+    // take it must fail now, not after the operator's last grasp.
+    glovemap::files::check_writable(&a.out)?;
     let mut frames = FrameStream::open(source, true)?;
     let say = |s: &str| eprintln!("record: {s}");
     if let Some((o, t, n, of)) = rec.current() {

@@ -61,6 +61,20 @@ impl Protocol {
         {
             return Err(format!("object {o} mm: give above 0 and at most {max} mm"));
         }
+        // A session names a grasp by object and trial: an object listed twice
+        // would write two grasps under one name, read back as one.
+        if let Some((k, o)) = self
+            .objects
+            .iter()
+            .enumerate()
+            .find(|(k, o)| self.objects[..*k].contains(o))
+        {
+            return Err(format!(
+                "object {} mm is listed twice (place {}): list each object once and give --trials for repeats",
+                crate::glove::fmt_num(*o),
+                k + 1
+            ));
+        }
         if self.trials == 0 || self.trials > 100 {
             return Err(format!("{} trials: give 1 to 100", self.trials));
         }
