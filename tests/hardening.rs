@@ -456,3 +456,230 @@ fn a_failing_input_still_reports_its_statistics() {
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("s.json")).unwrap()).unwrap();
     assert_eq!(s["ended_by"], "input failed");
 }
+
+/// Outputs written at the end of a long job (a stream's statistics, a
+/// study's report) are checked before it starts: nothing reaches the robot,
+/// and no study is run, when they could not be written.
+#[test]
+fn late_outputs_are_checked_before_the_job_starts() {
+    let dir = tempfile::tempdir().unwrap();
+    calibration_json(dir.path());
+    for stats in ["nowhere/s.json", "."] {
+        let (code, out, err) = glovemap(
+            &[
+                "stream",
+                "--calibration",
+                "cal.json",
+                "--input",
+                "/dev/null",
+                "--stats-json",
+                stats,
+            ],
+            dir.path(),
+        );
+        assert_eq!(code, 2, "{err}");
+        assert!(out.is_empty(), "nothing is sent: {out}");
+        assert!(err.contains("cannot write"), "{err}");
+    }
+    let (code, out, err) = glovemap(
+        &[
+            "reproduce",
+            "--no-render",
+            "--subjects",
+            "1",
+            "--out",
+            "nowhere/study",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(!out.contains("reproduced"), "{out}");
+    assert!(
+        err.contains("nowhere") && err.contains("does not exist"),
+        "{err}"
+    );
+    assert!(!dir.path().join("nowhere").exists());
+}
+
+/// A calibration applies its map through the glove profile and hand it was
+/// made for; another profile or hand is refused, naming the field and what
+/// to give, before anything is computed or sent.
+#[test]
+fn a_calibration_is_refused_with_another_glove_or_hand() {
+    let dir = tempfile::tempdir().unwrap();
+    let profile = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/gloves/cyberglove2-manual.toml"),
+    )
+    .unwrap();
+    let other = profile.replacen(
+        "name = \"CyberGlove II, manual calibration\"",
+        "name = \"someone else\"",
+        1,
+    );
+    assert_ne!(other, profile);
+    std::fs::write(dir.path().join("other.toml"), &other).unwrap();
+    let (code, _, err) = glovemap(
+        &["calibrate", "--glove", "other.toml", "--out", "other.json"],
+        dir.path(),
+    );
+    assert_eq!(code, 0, "{err}");
+    calibration_json(dir.path());
+    let runs: [&[&str]; 5] = [
+        &["evaluate", "--calibration", "other.json"],
+        &["grasp", "--calibration", "other.json", "--object-mm", "50"],
+        &[
+            "stream",
+            "--calibration",
+            "other.json",
+            "--input",
+            "/dev/null",
+        ],
+        &[
+            "evaluate",
+            "--calibration",
+            "cal.json",
+            "--glove",
+            "other.toml",
+        ],
+        &[
+            "evaluate",
+            "--calibration",
+            "cal.json",
+            "--hand",
+            "shadow-e3m5",
+        ],
+    ];
+    for args in runs {
+        let (code, out, err) = glovemap(args, dir.path());
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(out.is_empty(), "{args:?}: {out}");
+        let field = if args.contains(&"--hand") {
+            "`hand`"
+        } else {
+            "`glove`"
+        };
+        assert!(
+            err.contains("json: field ") && err.contains(field) && err.contains("was made for"),
+            "{args:?}: {err}"
+        );
+    }
+    // With its own profile it is used as before.
+    let (code, _, err) = glovemap(
+        &[
+            "evaluate",
+            "--calibration",
+            "other.json",
+            "--glove",
+            "other.toml",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 0, "{err}");
+}
+
+/// A session whose thumb readings do not change between grasps determines
+/// no map: refused, naming the file, and nothing written.
+#[test]
+fn a_session_with_a_still_thumb_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let (file, text) = glovemap::assets::CALIBRATION_SESSION;
+    let s = glovemap::Session::parse(text, file).unwrap();
+    let mut csv = format!(
+        "object_mm,trial,sample,{}\n",
+        glovemap::glove::SENSORS.join(",")
+    );
+    for g in s.grasps() {
+        for k in 0..3 {
+            csv += &format!(
+                "{},0,{k},128,128,128,128,{}\n",
+                glovemap::glove::fmt_num(g.object_mm),
+                g.index.map(|v| format!("{v:.0}")).join(",")
+            );
+        }
+    }
+    std::fs::write(dir.path().join("still.csv"), &csv).unwrap();
+    let (code, _, err) = glovemap(&["calibrate", "still.csv", "--out", "c.json"], dir.path());
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("still.csv") && err.contains("cannot determine a map"),
+        "{err}"
+    );
+    assert!(!dir.path().join("c.json").exists());
+}
+
+/// A glove profile has one table per sensor of the eight: another name (a
+/// typo) is named, not only the sensor it left missing.
+#[test]
+fn a_profile_table_that_is_no_sensor_is_named() {
+    let profile = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/gloves/cyberglove2-manual.toml"),
+    )
+    .unwrap();
+    let typo = profile.replacen("[sensor.thumb_mpj]", "[sensor.thumb_mjp]", 1);
+    assert_ne!(typo, profile);
+    let e = glovemap::glove::Profile::parse(&typo, "typo.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("typo.toml") && e.contains("sensor.thumb_mjp") && e.contains("not one of"),
+        "{e}"
+    );
+}
+
+/// Endpoints and numbers on the command line: what is expected is said, and
+/// a negative number reaches its own range check.
+#[test]
+fn endpoint_and_number_messages_say_what_is_expected() {
+    let dir = tempfile::tempdir().unwrap();
+    calibration_json(dir.path());
+    let (code, _, err) = glovemap(
+        &[
+            "stream",
+            "--calibration",
+            "cal.json",
+            "--input",
+            "-",
+            "--output",
+            "out.jsonl",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("ros://TOPIC") && !err.contains("session file"),
+        "{err}"
+    );
+    assert!(!dir.path().join("out.jsonl").exists());
+    let (code, _, err) = glovemap(
+        &[
+            "stream",
+            "--calibration",
+            "cal.json",
+            "--input",
+            "foo://bar",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("no input `foo://`"), "{err}");
+    let (code, _, err) = glovemap(
+        &["grasp", "--calibration", "cal.json", "--object-mm", "-5"],
+        dir.path(),
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--object-mm -5: give"), "{err}");
+    let (code, _, err) = glovemap(
+        &[
+            "grasp",
+            "--calibration",
+            "cal.json",
+            "--object-mm",
+            "50",
+            "--friction",
+            "0",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("above 0"), "{err}");
+}

@@ -81,6 +81,10 @@ pub fn glove_source(input: &str, allow_remote: bool) -> Result<Option<glovemap::
         Source::Udp(addr)
     } else if input.starts_with("serial://") {
         Source::Serial(io::parse_serial("--input", input).map_err(|e| bad(e.to_string()))?)
+    } else if let Some((scheme, _)) = input.split_once("://") {
+        return Err(bad(format!(
+            "--input {input:?}: no input `{scheme}://`; expected -, udp://HOST:PORT, serial://DEVICE or a session file"
+        )));
     } else {
         return Ok(None);
     }))

@@ -440,9 +440,9 @@ fn print_calibration(cal: &Calibration, file: &str) {
 }
 
 pub fn evaluate(a: EvaluateArgs) -> Result<()> {
-    let cal = Calibration::from_file(&a.calibration)?;
     let hand = Hand::load(&a.hand)?;
     let profile = Profile::load(a.glove.as_deref())?;
+    let cal = Calibration::from_file_for(&a.calibration, &profile, &hand)?;
     let (session, file) = crate::cli::args::session_or(&a.session, assets::TEST_SESSION)?;
     let grasps = robot_grasps(&hand, &profile, &cal.map, &session.grasps())?;
     let table = summarize(&grasps);
@@ -504,11 +504,15 @@ pub fn grasp(a: GraspArgs) -> Result<()> {
         .into());
     }
     if !(a.friction.is_finite() && a.friction > 0.0 && a.friction <= 10.0) {
-        return Err(BadInput(format!("--friction {}: give 0 to 10", a.friction)).into());
+        return Err(BadInput(format!(
+            "--friction {}: give above 0 and at most 10",
+            a.friction
+        ))
+        .into());
     }
-    let cal = Calibration::from_file(&a.calibration)?;
     let hand = Hand::load(&a.hand)?;
     let profile = Profile::load(a.glove.as_deref())?;
+    let cal = Calibration::from_file_for(&a.calibration, &profile, &hand)?;
     let robot = RobotHand::new(&hand)?;
     let no_geometry = || {
         BadInput(format!(

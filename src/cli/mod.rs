@@ -34,34 +34,49 @@ struct Cli {
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Forward kinematics of one chain: tip, pad normal and every frame, as JSON.
+    #[command(allow_negative_numbers = true)]
     Fk(FkArgs),
     /// Sample a chain's workspace; print its volume and bounding box.
+    #[command(allow_negative_numbers = true)]
     Workspace(WorkspaceArgs),
     /// Validate a session file and print its grasps.
+    #[command(allow_negative_numbers = true)]
     CheckSession(CheckSessionArgs),
     /// Calibrate the thumb map from a session (minimax by default).
+    #[command(allow_negative_numbers = true)]
     Calibrate(crate::cli::calib::CalibrateArgs),
     /// Apply a calibration to a test session: the paper's Table 3 figures.
+    #[command(allow_negative_numbers = true)]
     Evaluate(crate::cli::calib::EvaluateArgs),
     /// Full contact report (parry3d) of one grasp under a calibration.
+    #[command(allow_negative_numbers = true)]
     Grasp(crate::cli::calib::GraspArgs),
     /// Simulate operators wearing a CyberGlove II: sessions, profiles, truth.
+    #[command(allow_negative_numbers = true)]
     Simulate(SimulateArgs),
     /// The interactive viewer: both hands live, calibration, workspaces.
+    #[command(allow_negative_numbers = true)]
     View(crate::cli::view::ViewArgs),
     /// Render a scene to PNG without a window: workspaces, pose, calibration.
+    #[command(allow_negative_numbers = true)]
     Render(crate::cli::render::RenderArgs),
     /// Live teleoperation: glove frames in (stdin, UDP, a session), safe robot commands out.
+    #[command(allow_negative_numbers = true)]
     Stream(crate::cli::stream::StreamArgs),
     /// Send a session's samples as live glove frames over UDP (a glove stand-in).
+    #[command(allow_negative_numbers = true)]
     GloveFeed(crate::cli::stream::FeedArgs),
     /// Rerun the paper's whole study on simulated operators; write DIR/report.md and charts.
+    #[command(allow_negative_numbers = true)]
     Reproduce(ReproduceArgs),
     /// Record a calibration session live, object by object, from a glove input.
+    #[command(allow_negative_numbers = true)]
     Record(crate::cli::record::RecordArgs),
     /// A glove profile from Shadow's cyberglove calibration (YAML).
+    #[command(allow_negative_numbers = true)]
     GloveFromShadow(crate::cli::shadow::FromShadowArgs),
     /// A calibration as Shadow's GloveToHandMappings matrix (and what it cannot say).
+    #[command(allow_negative_numbers = true)]
     MappingToShadow(crate::cli::shadow::ToShadowArgs),
 }
 
@@ -121,7 +136,7 @@ struct SimulateArgs {
 
 #[derive(clap::Args, Debug)]
 struct FkArgs {
-    /// Hand: a bundled name (human-thumb, shadow-thumb-paper, shadow-e-2013) or a .toml path.
+    /// Hand: a bundled name (human-thumb, shadow-thumb-paper, shadow-e-2013, or from Shadow's URDF shadow-e3m5 and shadow-e-2013-urdf), a .toml path, or a URDF with its .binding.toml.
     #[arg(long)]
     hand: String,
     /// Chain of the hand (default: its first: `thumb`).
@@ -338,14 +353,22 @@ fn check_session(a: CheckSessionArgs) -> Result<()> {
             g.samples,
             g.thumb
                 .iter()
-                .map(|v| format!("{v:.1}"))
+                .map(|v| format!("{v:5.1}"))
                 .collect::<Vec<_>>()
                 .join(" "),
             g.index
                 .iter()
-                .map(|v| format!("{v:.1}"))
+                .map(|v| format!("{v:5.1}"))
                 .collect::<Vec<_>>()
                 .join(" ")
+        );
+    }
+    // Valid for calibration, but `stream --input` replays it by its time
+    // stamps: say so here rather than there.
+    if let Err(e) = glovemap::io::replay_times(&s, 100.0) {
+        eprintln!(
+            "check-session: warning: {}: {e}; `glovemap stream --input` cannot replay it",
+            a.file.display()
         );
     }
     Ok(())
@@ -407,6 +430,8 @@ fn reproduce(a: ReproduceArgs) -> Result<()> {
         trials,
     } = a.operators;
     args::check_min_angle(a.min_normal_angle)?;
+    // The report is written when the study is done: fail now if it cannot be.
+    glovemap::files::check_output_dir(&a.out)?;
     let hand = Hand::load(glovemap::hand::SHADOW_E_2013)?;
     let options = StudyOptions {
         subjects,

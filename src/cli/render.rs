@@ -119,7 +119,7 @@ pub fn calibration_or_default(
     profile: &Profile,
 ) -> Result<Calibration> {
     match path {
-        Some(p) => Ok(Calibration::from_file(p)?),
+        Some(p) => Ok(Calibration::from_file_for(p, profile, hand)?),
         None => {
             let (file, text) = assets::CALIBRATION_SESSION;
             let session = Session::parse(text, file)?;
@@ -223,7 +223,7 @@ pub fn build_frame(a: &RenderArgs) -> Result<Frame> {
             let (session, _) =
                 crate::cli::args::session_or(&a.session, assets::CALIBRATION_SESSION)?;
             let cal = match &a.calibration {
-                Some(p) => Calibration::from_file(p)?,
+                Some(p) => Calibration::from_file_for(p, &profile, &hand)?,
                 None => {
                     let problem = Problem::from_session(&hand, &profile, &session, "session")?;
                     calibrate::calibrate(&problem, &profile, Metric::Minimax, &Options::default())

@@ -59,9 +59,9 @@ pub fn from_shadow(a: FromShadowArgs) -> Result<()> {
 }
 
 pub fn to_shadow(a: ToShadowArgs) -> Result<()> {
-    let cal = Calibration::from_file(&a.calibration)?;
     let profile = Profile::load(a.glove.as_deref())?;
     let hand = Hand::load(&a.hand)?;
+    let cal = Calibration::from_file_for(&a.calibration, &profile, &hand)?;
     let (text, file) = glovemap::files::read_text(&a.shadow_calibration)
         .map_err(|(file, e)| crate::cli::error::bad(format!("{file}: {e}")))?;
     let shadow = glovemap::shadow::parse_calibration(&text, &file)?;

@@ -87,9 +87,9 @@ fn within(v: f64, what: &str, lo: f64, hi: f64, unit: &str) -> Result<f64> {
 }
 
 pub fn stream(a: StreamArgs) -> Result<()> {
-    let cal = Calibration::from_file(&a.calibration)?;
     let hand = Hand::load(&a.hand)?;
     let profile = Profile::load(a.glove.as_deref())?;
+    let cal = Calibration::from_file_for(&a.calibration, &profile, &hand)?;
     let chains = RobotChains::of_hand(&hand)?;
     let mut options = Pipeline::default_options(&chains);
     if a.no_velocity_limit {
@@ -101,6 +101,11 @@ pub fn stream(a: StreamArgs) -> Result<()> {
         options.lowpass_hz = Some(within(hz, "--lowpass-hz", 0.01, 10_000.0, "Hz")?);
     }
     let rate = within(a.rate, "--rate", 0.1, 10_000.0, "Hz")?;
+    // The statistics are written when the stream ends: a path that cannot
+    // take them fails before the robot moves.
+    if let Some(path) = &a.stats_json {
+        glovemap::files::check_writable(path)?;
+    }
     let timeout = within(a.timeout_ms, "--timeout-ms", 1.0, 60_000.0, "ms")?;
     let max_age = within(
         a.max_age_ms,
@@ -125,8 +130,13 @@ pub fn stream(a: StreamArgs) -> Result<()> {
         Sink::Stdout
     } else if a.output.starts_with("ros://") || a.output.starts_with("ros-joints://") {
         Sink::Ros(io::parse_ros("--output", &a.output).map_err(|e| bad(e.to_string()))?)
-    } else {
+    } else if a.output.starts_with("udp://") {
         Sink::Udp(io::parse_udp("--output", &a.output).map_err(|e| bad(e.to_string()))?)
+    } else {
+        return Err(bad(format!(
+            "--output {:?}: expected - (standard output), udp://HOST:PORT, ros://TOPIC or ros-joints://",
+            a.output
+        )));
     };
     let tee = a
         .tee

@@ -46,9 +46,14 @@ impl Blamed for crate::calibrate::CalibError {
     fn blame(&self) -> Blame {
         use crate::calibrate::CalibError as E;
         match self {
-            E::TooFewGrasps { .. } | E::Hand { .. } | E::File { .. } | E::NotFinite { .. } => {
-                Blame::Input
-            }
+            E::TooFewGrasps { .. }
+            | E::StillThumb { .. }
+            | E::Hand { .. }
+            | E::File { .. }
+            | E::Read { .. }
+            | E::Syntax { .. }
+            | E::Mismatch { .. }
+            | E::NotFinite { .. } => Blame::Input,
             E::Unwritable { .. } => Blame::Internal,
         }
     }

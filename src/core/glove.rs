@@ -547,7 +547,7 @@ struct RawProfile {
 pub struct Profile {
     /// Its name, carried into calibration files.
     pub name: String,
-    /// Every sensor the file calibrates (at least the eight of [`SENSORS`]).
+    /// Every sensor the file calibrates (the eight of [`SENSORS`]).
     pub sensors: BTreeMap<String, SensorCal>,
 }
 
@@ -592,6 +592,15 @@ impl Profile {
             return Err(field(
                 "format".into(),
                 format!("is `{}`, expected `{GLOVE_FORMAT}`", raw.format),
+            ));
+        }
+        // The format has one table per sensor of the eight: another name is
+        // a typo (`thumb_mjp`) that would otherwise only show as a missing
+        // sensor, or a table nothing reads.
+        if let Some(other) = raw.sensor.keys().find(|k| !SENSORS.contains(&k.as_str())) {
+            return Err(field(
+                format!("sensor.{other}"),
+                format!("not one of the eight sensors ({})", SENSORS.join(", ")),
             ));
         }
         for s in SENSORS {

@@ -41,8 +41,9 @@ const BACKLOG: usize = 8;
 /// Errors of the stream's setup and sockets.
 #[derive(Debug, thiserror::Error)]
 pub enum StreamError {
-    /// An address that is not `udp://HOST:PORT`.
-    #[error("{what} {text:?}: expected '-' , 'udp://HOST:PORT' or a session file ({why})")]
+    /// An address or endpoint that cannot be used (`why` says what was
+    /// expected).
+    #[error("{what} {text:?}: {why}")]
     BadAddress {
         /// `--input` or `--output`.
         what: String,
@@ -95,9 +96,9 @@ pub fn parse_udp(what: &str, text: &str) -> Result<SocketAddr, StreamError> {
     };
     let rest = text
         .strip_prefix("udp://")
-        .ok_or_else(|| bad("no udp:// prefix"))?;
+        .ok_or_else(|| bad("expected udp://HOST:PORT"))?;
     rest.to_socket_addrs()
-        .map_err(|e| bad(&e.to_string()))?
+        .map_err(|e| bad(&format!("expected udp://HOST:PORT: {e}")))?
         .next()
         .ok_or_else(|| bad("the host has no address"))
 }

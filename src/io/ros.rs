@@ -55,7 +55,7 @@ pub fn parse_ros(what: &str, text: &str) -> Result<RosTarget, StreamError> {
     };
     let (kind, rest) = text
         .split_once("://")
-        .ok_or_else(|| bad("no ros:// or ros-joints:// prefix".into()))?;
+        .ok_or_else(|| bad("expected ros://TOPIC or ros-joints://".into()))?;
     let (path, query) = rest.split_once('?').unwrap_or((rest, ""));
     let mut opts: Vec<(&str, &str)> = Vec::new();
     for kv in query.split('&').filter(|s| !s.is_empty()) {

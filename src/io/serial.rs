@@ -61,7 +61,7 @@ pub fn parse_serial(what: &str, text: &str) -> Result<SerialSpec, StreamError> {
     };
     let rest = text
         .strip_prefix("serial://")
-        .ok_or_else(|| bad("no serial:// prefix".into()))?;
+        .ok_or_else(|| bad("expected serial://DEVICE[?mode=stream|poll&hz=N]".into()))?;
     let (path, query) = rest.split_once('?').unwrap_or((rest, ""));
     if path.is_empty() {
         return Err(bad("no device path (serial:///dev/ttyUSB0)".into()));

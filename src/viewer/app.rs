@@ -398,7 +398,7 @@ impl ViewerApp {
         };
         let (map, map_name, calibration) = match &s.calibration {
             Some(p) => {
-                let c = Calibration::from_file(p)?;
+                let c = Calibration::from_file_for(p, &profile, &hand)?;
                 (
                     c.map,
                     format!("{} ({})", p.display(), c.metric.name()),
@@ -1048,7 +1048,7 @@ impl ViewerApp {
             self.save_path.clone()
         };
         let p = PathBuf::from(path.trim());
-        match Calibration::from_file(&p) {
+        match Calibration::from_file_for(&p, &self.profile, &self.hand) {
             Ok(c) => {
                 if as_compare {
                     let errors = session_errors(&self.hand, &self.profile, &self.session, &c.map)

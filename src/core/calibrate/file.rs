@@ -140,10 +140,16 @@ impl Calibration {
             message,
         };
         let j: CalibrationJson = serde_json::from_str(text).map_err(|e| {
-            ferr(
-                "(json)",
-                format!("line {} column {}: {e}", e.line(), e.column()),
-            )
+            // serde_json's message ends with the place; it is given first.
+            let place = format!(" at line {} column {}", e.line(), e.column());
+            let message = e.to_string();
+            let message = message.strip_suffix(&place).unwrap_or(&message);
+            CalibError::Syntax {
+                file: file.to_string(),
+                line: e.line(),
+                column: e.column(),
+                message: message.to_string(),
+            }
         })?;
         if j.format != CALIBRATION_FORMAT {
             return Err(ferr(
@@ -197,11 +203,62 @@ impl Calibration {
     /// Reads a calibration file.
     pub fn from_file(path: &std::path::Path) -> Result<Calibration, CalibError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| CalibError::File {
+        let text = std::fs::read_to_string(path).map_err(|source| CalibError::Read {
             file: file.clone(),
-            field: "(file)".into(),
-            message: e.to_string(),
+            source,
         })?;
         Calibration::from_json(&text, &file)
+    }
+
+    /// Reads a calibration file made for this glove profile and hand
+    /// ([`Calibration::check_made_for`]): what every command that applies a
+    /// calibration's map reads it with.
+    pub fn from_file_for(
+        path: &std::path::Path,
+        profile: &crate::glove::Profile,
+        hand: &crate::hand::Hand,
+    ) -> Result<Calibration, CalibError> {
+        let c = Calibration::from_file(path)?;
+        c.check_made_for(&path.display().to_string(), profile, hand)?;
+        Ok(c)
+    }
+
+    /// Checks that the glove profile and the hand in use are the ones the
+    /// calibration was made for (by name: the file records their names), so
+    /// that a map is never applied through another operator's profile or
+    /// another hand's kinematics. `file` names the calibration in the error.
+    pub fn check_made_for(
+        &self,
+        file: &str,
+        profile: &crate::glove::Profile,
+        hand: &crate::hand::Hand,
+    ) -> Result<(), CalibError> {
+        let mismatch = |field, what, recorded: &str, given: &str, fix| CalibError::Mismatch {
+            file: file.to_string(),
+            field,
+            what,
+            recorded: recorded.to_string(),
+            given: given.to_string(),
+            fix,
+        };
+        if self.glove != profile.name {
+            return Err(mismatch(
+                "glove",
+                "glove profile",
+                &self.glove,
+                &profile.name,
+                "give the profile it was calibrated with (--glove)",
+            ));
+        }
+        if self.hand != hand.name {
+            return Err(mismatch(
+                "hand",
+                "hand",
+                &self.hand,
+                &hand.name,
+                "give the hand it was calibrated with (--hand)",
+            ));
+        }
+        Ok(())
     }
 }

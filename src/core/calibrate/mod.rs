@@ -69,6 +69,15 @@ pub enum CalibError {
         /// How many are needed.
         needed: usize,
     },
+    /// The thumb readings are (all but) the same in every grasp: the session
+    /// cannot tell one map from another.
+    #[error("{file}: the thumb readings hardly change from grasp to grasp (at most {spread} counts on any thumb sensor, the glove resolves 1): the session cannot determine a map; record the grasps with the glove worn and the thumb moving between objects")]
+    StillThumb {
+        /// The session.
+        file: String,
+        /// The largest range of a thumb sensor's grasp means, counts.
+        spread: f64,
+    },
     /// The hand lacks a chain the calibration needs.
     #[error("hand `{hand}` lacks chain `{chain}` (needs `thumb` with hardware limits and `ff`)")]
     Hand {
@@ -90,6 +99,43 @@ pub enum CalibError {
     /// (a fault of the calibrator: it came from valid input).
     #[error("the calibration {message}")]
     Unwritable {
+        /// What is wrong.
+        message: String,
+    },
+    /// A calibration file cannot be read.
+    #[error("{file}: {source}")]
+    Read {
+        /// The file.
+        file: String,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// A calibration used with another glove profile or hand than it was
+    /// made for: its map means nothing through them.
+    #[error("{file}: field `{field}`: the calibration was made for the {what} `{recorded}`, not `{given}`; {fix}")]
+    Mismatch {
+        /// The calibration file.
+        file: String,
+        /// `glove` or `hand`.
+        field: &'static str,
+        /// "glove profile" or "hand".
+        what: &'static str,
+        /// The name the file records.
+        recorded: String,
+        /// The name of the one in use.
+        given: String,
+        /// How to give the right one.
+        fix: &'static str,
+    },
+    /// A calibration file is not JSON, or not of the format's shape.
+    #[error("{file}: line {line}, column {column}: {message}")]
+    Syntax {
+        /// The file.
+        file: String,
+        /// 1-based.
+        line: usize,
+        /// 1-based.
+        column: usize,
         /// What is wrong.
         message: String,
     },
@@ -478,10 +524,12 @@ impl StartKind {
             StartKind::Initial => "initial map".into(),
             StartKind::InitialLeastSquares => "initial map, least squares".into(),
             StartKind::InitialMinimax => "initial map, minimax".into(),
-            StartKind::Restart { k } => format!("initial map, restart {}", k + 1),
-            StartKind::Kick { of, k } => format!("kick {k} of start {}", of + 1),
+            // The numbers the calibration file gives (`k`, and `of` an
+            // index into its `starts`, from 0), so that the two read alike.
+            StartKind::Restart { k } => format!("initial map, restart {k}"),
+            StartKind::Kick { of, k } => format!("kick {k} of start {of}"),
             StartKind::ViaLeastSquares { of } => {
-                format!("least-squares optimum from start {}", of + 1)
+                format!("least-squares optimum from start {of}")
             }
         }
     }

@@ -100,6 +100,10 @@ pub const LIMIT_MARGIN: f64 = 0.5;
 /// mean readings may go (see [`Problem::mean_bounds`]).
 pub const MEAN_MARGIN: f64 = 0.05;
 
+/// A session whose every thumb sensor's grasp means span less than this
+/// (counts: the glove's resolution) is refused: it determines no map.
+pub const STILL_THUMB_COUNTS: f64 = 1.0;
+
 impl Problem {
     /// Sets up the problem from a session's grasps, the first finger's pose
     /// taken from the readings ([`FingerPose::Readings`]).
@@ -150,6 +154,22 @@ impl Problem {
             .iter()
             .map(|g| target_of(profile, &ff, g, finger))
             .collect::<Result<Vec<_>, _>>()?;
+        let spread = (0..4)
+            .map(|c| {
+                let (lo, hi) = targets
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), t| {
+                        (lo.min(t.beta[c]), hi.max(t.beta[c]))
+                    });
+                hi - lo
+            })
+            .fold(0.0, f64::max);
+        if spread < STILL_THUMB_COUNTS {
+            return Err(CalibError::StillThumb {
+                file: file.into(),
+                spread,
+            });
+        }
         Ok(Problem {
             thumb,
             ff,
