@@ -120,14 +120,17 @@ pub fn study_charts(study: &Study) -> Result<Vec<Figure>, ReportError> {
         &[],
         true,
     );
+    // The cone limit the study's calibrations were solved under.
+    let limit = study.options.min_normal_angle_deg;
+    let limit_text = glovemap_core::glove::fmt_num(limit);
     let c2 = bar_chart(
-        "Angle between the pad normals (dashes: 150° and 120°)",
+        &format!("Angle between the pad normals (dashes: 150° and {limit_text}°)"),
         "Test object",
         "Angle (°)",
         &groups,
         &ang,
         None,
-        &[150.0, 120.0],
+        &[150.0, limit],
         false,
     );
     let xs: Vec<f64> = glovemap_core::sim::CALIBRATION_OBJECTS.to_vec();
@@ -160,7 +163,7 @@ pub fn study_charts(study: &Study) -> Result<Vec<Figure>, ReportError> {
         },
         Figure {
             file: "table3-angle.png",
-            caption: "Angle between the robot's pad normals per test object; dashes mark 150° and the 120° cone limit. As vectors for print: `table3-angle.svg`.".into(),
+            caption: format!("Angle between the robot's pad normals per test object; dashes mark 150° and the {limit_text}° cone limit. As vectors for print: `table3-angle.svg`."),
             png: png("table3-angle.png", &c2.to_canvas())?,
             svg: Some(c2.to_svg()),
         },

@@ -108,4 +108,19 @@ fn a_wider_required_angle_opposes_the_pads_better() {
         mean_angle(&b),
         mean_angle(&a)
     );
+    // The report and its angle chart name the bound the study was solved
+    // under, not the paper's.
+    let report = glovemap::report::study_report(&b, glovemap::report::Renders::Skip).unwrap();
+    assert!(report.markdown.contains("(≥ 140° in this study)"));
+    assert!(!report.markdown.contains("120° cone limit"));
+    let angle = report
+        .figures
+        .iter()
+        .find(|f| f.file == "table3-angle.png")
+        .unwrap();
+    assert!(
+        angle.caption.contains("the 140° cone limit"),
+        "{}",
+        angle.caption
+    );
 }

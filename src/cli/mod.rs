@@ -511,10 +511,11 @@ fn reproduce(a: ReproduceArgs) -> Result<()> {
             w.iter().copied().fold(0.0, f64::max)
         );
     }
+    let svgs = report.figures.iter().filter(|f| f.svg.is_some()).count();
     println!(
-        "wrote {} (report.md and {} figures)",
+        "wrote {} (report.md and {} figures as PNG, {svgs} of them also as SVG)",
         a.out.display(),
-        files.len() - 1
+        report.figures.len()
     );
     Ok(())
 }

@@ -314,10 +314,11 @@ impl Study {
              objects and its pad turns to face the thumb. The paper's operators pinch with human \
              postures mapped joint for joint; a human's thumb and index open in a fan, so their pads \
              face each other less as the aperture grows, and a calibration that only bounds the angle \
-             (≥ 120°) keeps that trend. The constraint is not an objective: `--min-normal-angle` raises \
+             (≥ {}° in this study) keeps that trend. The constraint is not an objective: `--min-normal-angle` raises \
              the floor when better opposition is wanted.\n",
             ang.join(" / "),
-            nat.join(" / ")
+            nat.join(" / "),
+            crate::glove::fmt_num(self.options.min_normal_angle_deg)
         );
         s
     }
