@@ -80,6 +80,48 @@ fn a_slider_moves_the_shadow_thumb() {
         .unwrap();
 }
 
+/// The sliders start at the first grasp's mean readings as they are, not
+/// rounded to whole counts: rounded, the 10 mm grasp's Δd read 2.7 mm in the
+/// panels against the calibration's 2.42 mm for the same grasp.
+#[test]
+fn the_sliders_keep_a_grasps_mean_readings() {
+    let Some(mut h) = harness(app()) else { return };
+    h.run();
+    let (file, text) = glovemap::assets::CALIBRATION_SESSION;
+    let first = glovemap::Session::parse(text, file).unwrap().grasps()[0].readings();
+    assert!(first.iter().any(|v| v.fract() != 0.0), "{first:?}");
+    assert_eq!(h.state().sliders, first);
+}
+
+/// The calibration panel's file field is the calibration the viewer opened
+/// with, so that save and load act on it (it showed `calibration.json`).
+#[test]
+fn the_file_field_is_the_calibration_opened() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("mine.json");
+    let (file, text) = glovemap::assets::CALIBRATION_SESSION;
+    let session = glovemap::Session::parse(text, file).unwrap();
+    let hand = glovemap::hand::Hand::load(glovemap::hand::SHADOW_E_2013).unwrap();
+    let profile = glovemap::glove::Profile::bundled().unwrap();
+    let p = glovemap::calibrate::Problem::from_session(&hand, &profile, &session, file).unwrap();
+    let o = glovemap::calibrate::Options::default();
+    let cal =
+        glovemap::calibrate::calibrate(&p, &profile, glovemap::calibrate::Metric::Minimax, &o);
+    std::fs::write(&path, cal.to_json().unwrap()).unwrap();
+    let app = ViewerApp::new(&Startup {
+        workspace_samples: 20_000,
+        hide_timings: true,
+        calibration: Some(path.clone()),
+        ..Startup::default()
+    })
+    .unwrap();
+    assert_eq!(app.save_path, path.display().to_string());
+    assert_eq!(
+        ViewerApp::new(&Startup::default()).unwrap().save_path,
+        "calibration.json"
+    );
+}
+
 /// The derived state is brought up to date before the panels that show it:
 /// one frame after a slider moves, the contact panel already shows the new tip
 /// (it used to be a frame behind).

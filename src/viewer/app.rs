@@ -460,7 +460,11 @@ impl ViewerApp {
             compare_path: String::new(),
             metric: Metric::Minimax,
             job: None,
-            save_path: "calibration.json".into(),
+            // Save and load act on the calibration the viewer opened with.
+            save_path: s
+                .calibration
+                .as_ref()
+                .map_or_else(|| "calibration.json".into(), |p| p.display().to_string()),
             status: String::new(),
             session_errors: errors,
             layout: Layout::SideBySide,
@@ -1806,9 +1810,14 @@ impl ViewerApp {
                     let angle = if k < 4 { ta[k] } else { ia[k - 4] };
                     ui.horizontal(|ui| {
                         ui.add(
+                            // Not stepped to whole counts: a grasp's mean
+                            // readings are fractional, and rounding them
+                            // moved the pose the panels report (the 10 mm
+                            // grasp showed Δd 2.7 mm against the
+                            // calibration's 2.42).
                             egui::Slider::new(&mut self.sliders[k], 0.0..=255.0)
                                 .text(*name)
-                                .step_by(1.0),
+                                .max_decimals(1),
                         )
                         .on_hover_text("Raw sensor counts (0-255), as the glove sends them");
                         ui.label(format!("{:.1}°", angle.to_degrees()))
