@@ -683,3 +683,42 @@ fn endpoint_and_number_messages_say_what_is_expected() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("above 0"), "{err}");
 }
+
+/// `--max-velocity` can only lower the hand file's joint speeds: a limit
+/// above the hardware's is refused before anything is sent.
+#[test]
+fn a_speed_limit_above_the_hands_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    calibration_json(dir.path());
+    let (code, out, err) = glovemap(
+        &[
+            "stream",
+            "--calibration",
+            "cal.json",
+            "--input",
+            "-",
+            "--max-velocity",
+            "100",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(out.is_empty(), "{out}");
+    assert!(
+        err.contains("above THJ1's speed in the hand file (2 rad/s)"),
+        "{err}"
+    );
+    let (code, _, err) = glovemap(
+        &[
+            "stream",
+            "--calibration",
+            "cal.json",
+            "--input",
+            "-",
+            "--max-velocity",
+            "1.5",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 0, "{err}");
+}

@@ -62,7 +62,7 @@ impl Master {
             );
             let _ = writeln!(
                 std::io::stderr(),
-                "SKIPPED: no ROS master (apt-get install ros-core python3-rospy python3-std-msgs python3-trajectory-msgs; GLOVEMAP_REQUIRE_ROS=1 fails instead)"
+                "SKIPPED: no ROS master (apt-get install ros-core python3-rospy python3-std-msgs python3-trajectory-msgs python3-sensor-msgs; GLOVEMAP_REQUIRE_ROS=1 fails instead)"
             );
             return None;
         }
@@ -138,6 +138,8 @@ fn stream(
     let mut child = Command::new(bin())
         .args(["stream", "--no-velocity-limit", "--calibration"])
         .arg(cal)
+        // No hand publishes joint states here (see the test of that).
+        .args(["--start-pose", "none"])
         .args(["--output", output, "--stats-json"])
         .arg(stats)
         .env("ROS_MASTER_URI", &m.uri)
@@ -400,4 +402,111 @@ fn a_master_that_goes_away_and_comes_back_is_survived() {
         serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
     assert!(s["ros"]["master_lost"].as_u64().unwrap() >= 1, "{s}");
     assert!(s["ros"]["readvertised"].as_u64().unwrap() >= 1, "{s}");
+}
+
+/// With a ROS output the stream starts from the hand's pose: it reads
+/// /joint_states (here a rospy stand-in for the hand's driver naming rh_
+/// joints and the wrist) before the first command, and limits the first
+/// command's speed from it; with no joint states it refuses to start.
+#[test]
+fn the_stream_starts_from_the_hands_joint_states() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(m) = Master::start(11514) else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let cal = calibration(dir.path());
+    let run = |frames: usize| {
+        let mut child = Command::new(bin())
+            .args(["stream", "--calibration"])
+            .arg(&cal)
+            .args(["--output", "ros:///rh_trajectory_controller/command"])
+            .env("ROS_MASTER_URI", &m.uri)
+            .env("ROS_HOSTNAME", "127.0.0.1")
+            .stdin(Stdio::piped())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut stdin: ChildStdin = child.stdin.take().unwrap();
+        let feeder = std::thread::spawn(move || {
+            let _ = writeln!(stdin, "{}", SENSORS.join(","));
+            for k in 0..frames {
+                let r = readings(k).map(|v| v.to_string()).join(",");
+                if writeln!(stdin, "{r}").is_err() {
+                    return;
+                }
+                std::thread::sleep(Duration::from_millis(10));
+            }
+        });
+        (child, feeder)
+    };
+    // No hand: refused, nothing published.
+    let (child, feeder) = run(500);
+    let out = child.wait_with_output().unwrap();
+    let _ = feeder.join();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("no /joint_states message"), "{err}");
+    // The hand at a pose far from the glove's first frames.
+    let hand = [1.2, 0.5, 0.2, 1.0, 0.8, 0.1, 1.4, 1.3, 0.3];
+    let mut publisher = Command::new("/usr/bin/python3")
+        .arg(root().join("tests/ros/joint_states.py"))
+        .arg("rh_")
+        .args(hand.map(|v| v.to_string()))
+        .env("ROS_MASTER_URI", &m.uri)
+        .env("ROS_HOSTNAME", "127.0.0.1")
+        .spawn()
+        .unwrap();
+    let e = Expect::new(&cal);
+    assert!(
+        (0..N_JOINTS).any(|j| (e.target(0)[j] - hand[j]).abs() > 0.5),
+        "the glove starts far from the hand"
+    );
+    let started = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_secs_f64();
+    let (child, feeder) = run(3000);
+    let got = subscribe(
+        &m,
+        &dir.path().join("got.json"),
+        50,
+        20.0,
+        &["/rh_trajectory_controller/command:trajectory".into()],
+    );
+    let err = finish(child, feeder);
+    let _ = publisher.kill();
+    let _ = publisher.wait();
+    let shown = e
+        .chains
+        .names
+        .iter()
+        .zip(hand)
+        .map(|(n, v)| format!("{n} {v:.3}"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    assert!(
+        err.contains(&format!(
+            "starting from the hand's pose (joint states): {shown}"
+        )),
+        "{err}"
+    );
+    // However late the subscriber joined, no joint is farther from the hand
+    // than the speed limit allows since the stream started (2 rad/s, one
+    // 0.05 s step besides).
+    let msgs = got["/rh_trajectory_controller/command"].as_array().unwrap();
+    assert!(!msgs.is_empty(), "{got}");
+    let first = &msgs[0];
+    let p: Vec<f64> = serde_json::from_value(first["points"][0]["positions"].clone()).unwrap();
+    let since = first["t"].as_f64().unwrap() - started;
+    for j in 0..N_JOINTS {
+        assert!(
+            (p[j] - hand[j]).abs() <= 2.0 * since + 0.1 + 1e-9,
+            "{} at {} after {since:.2} s, the hand at {}",
+            e.chains.names[j],
+            p[j],
+            hand[j]
+        );
+    }
 }

@@ -141,6 +141,62 @@ fn velocity_limit_bounds_every_step_and_converges() {
     }
 }
 
+/// Started from the hand's pose, the first command is within its speed step
+/// of that pose (not wherever the glove first points), and so is every one
+/// after; a pose that is not finite, or a start after the first command, is
+/// refused; a pose a hair past a limit is taken into it.
+#[test]
+fn a_stream_started_from_the_hands_pose_ramps_from_it() {
+    let c = chains();
+    let profile = Profile::bundled().unwrap();
+    let cal_map = glovemap::calibrate::Problem::initial_map(&profile);
+    let opts = Pipeline::default_options(&c);
+    let vmax = opts.max_velocity;
+    let limits = c.limits();
+    let mut p = Pipeline::new(c.clone(), cal_map, profile.clone(), opts.clone()).unwrap();
+    // The hand at the lower limit of every joint (FFJ1 ≤ FFJ2 holds), THJ1
+    // a hair below its limit.
+    let mut hand: [f64; N_JOINTS] = std::array::from_fn(|k| limits[k].0);
+    hand[0] -= 1e-3;
+    let from = p.start_from(&hand).unwrap();
+    assert_eq!(from[0], limits[0].0);
+    let b = frame(220.0);
+    let target = c.target(&cal_map, &profile, &b.readings);
+    assert!(
+        (0..N_JOINTS).any(|j| (target[j] - from[j]).abs() > 0.5),
+        "the glove points far from the hand"
+    );
+    let mut prev = from;
+    let dt = 0.01;
+    for k in 1..=400 {
+        let cmd = p.step(&b, k as f64 * dt).unwrap().joints;
+        assert_safe(&c, &cmd);
+        for j in 0..N_JOINTS {
+            let step = (cmd[j] - prev[j]).abs();
+            assert!(
+                step <= vmax[j] * dt + 1e-9,
+                "joint {j} step {step} at frame {k}"
+            );
+        }
+        prev = cmd;
+    }
+    for j in 0..N_JOINTS {
+        assert!(
+            (prev[j] - target[j]).abs() < 1e-9,
+            "joint {j} did not get there"
+        );
+    }
+    // Before any frame the watchdog holds the hand where it is.
+    let mut q = Pipeline::new(c.clone(), cal_map, profile.clone(), opts.clone()).unwrap();
+    q.start_from(&hand).unwrap();
+    assert_eq!(q.hold(0.5).unwrap().joints, from);
+    assert!(p.start_from(&hand).is_err(), "started after a command");
+    let mut r = Pipeline::new(c.clone(), cal_map, profile, opts).unwrap();
+    let mut bad = hand;
+    bad[3] = f64::NAN;
+    assert!(r.start_from(&bad).is_err());
+}
+
 #[test]
 fn lowpass_smooths_a_step() {
     let c = chains();

@@ -48,15 +48,26 @@ pub struct StreamArgs {
     /// Watchdog: hold the last safe pose when no valid frame came for this long, ms.
     #[arg(long, default_value_t = 250.0)]
     pub timeout_ms: f64,
-    /// Joint speed limit for every joint, rad/s (default: each joint's from the hand file).
+    /// Joint speed limit for every joint, rad/s (default: each joint's from the
+    /// hand file). It can only lower the hand file's speeds: a value above any
+    /// joint's is refused.
     #[arg(long)]
     pub max_velocity: Option<f64>,
-    /// Turn the speed limit off (limits and couplings still hold).
+    /// Turn the speed limit off (limits and couplings still hold): for a
+    /// simulated hand, never a real one (said on stderr).
     #[arg(long, conflicts_with = "max_velocity")]
     pub no_velocity_limit: bool,
     /// First-order low-pass on the joint commands, cut-off in Hz.
     #[arg(long)]
     pub lowpass_hz: Option<f64>,
+    /// Where the speed limit starts from: `joint-states` (the hand's pose,
+    /// read from ROS's /joint_states before the first command, or
+    /// `joint-states=TOPIC`; the default with a ros:// or ros-joints://
+    /// output, which then refuses to start without it), nine radians in
+    /// command order (THJ1..THJ5, FFJ1..FFJ4), or `none` (the first command is
+    /// not limited: the default for other outputs).
+    #[arg(long, allow_hyphen_values = true)]
+    pub start_pose: Option<String>,
     /// Send a copy of every accepted glove frame (JSON) here: `glovemap view
     /// --live` attaches to it.
     #[arg(long)]
@@ -93,9 +104,22 @@ pub fn stream(a: StreamArgs) -> Result<()> {
     let chains = RobotChains::of_hand(&hand)?;
     let mut options = Pipeline::default_options(&chains);
     if a.no_velocity_limit {
+        eprintln!(
+            "stream: warning: --no-velocity-limit: commands may jump as fast as the glove moves; use it only with a simulated hand"
+        );
         options.max_velocity = [f64::INFINITY; N_JOINTS];
     } else if let Some(v) = a.max_velocity {
-        options.max_velocity = [within(v, "--max-velocity", 1e-3, 100.0, "rad/s")?; N_JOINTS];
+        let v = within(v, "--max-velocity", 1e-3, 100.0, "rad/s")?;
+        // The hand file's speeds are the hardware's: a limit above them
+        // would let commands outrun the joints.
+        if let Some(k) = (0..N_JOINTS).find(|&k| v > options.max_velocity[k]) {
+            return Err(bad(format!(
+                "--max-velocity {v}: above {}'s speed in the hand file ({} rad/s); it can only lower the hand's speeds",
+                chains.names[k],
+                glovemap::glove::fmt_num(options.max_velocity[k])
+            )));
+        }
+        options.max_velocity = [v; N_JOINTS];
     }
     if let Some(hz) = a.lowpass_hz {
         options.lowpass_hz = Some(within(hz, "--lowpass-hz", 0.01, 10_000.0, "Hz")?);
@@ -162,8 +186,66 @@ pub fn stream(a: StreamArgs) -> Result<()> {
             timeout
         );
     }
-    let pipeline = Pipeline::new(chains, cal.map, profile, options)
+    let mut pipeline = Pipeline::new(chains, cal.map, profile, options)
         .with_context(|| a.calibration.display().to_string())?;
+    // The first command is limited from the hand's pose when it is known.
+    let start = match a.start_pose.as_deref() {
+        None if matches!(sink, Sink::Ros(_)) => Some("joint-states"),
+        None | Some("none") => None,
+        Some(s) => Some(s),
+    };
+    if let Some(s) = start {
+        let names = pipeline.chains().names.clone();
+        let pose: Vec<f64> = if let Some(rest) = s.strip_prefix("joint-states") {
+            let topic = match rest.strip_prefix('=') {
+                Some(t) if t.starts_with('/') => t,
+                None if rest.is_empty() => io::ros::JOINT_STATES,
+                _ => {
+                    return Err(bad(format!(
+                        "--start-pose {s}: expected joint-states or joint-states=/TOPIC"
+                    )))
+                }
+            };
+            let Sink::Ros(target) = &sink else {
+                return Err(bad(format!(
+                    "--start-pose {s}: the hand's joint states are read from ROS; give a ros:// or ros-joints:// --output, or the pose itself"
+                )));
+            };
+            io::ros::current_pose(target, &names, topic, std::time::Duration::from_secs(3))
+                .map_err(|e| {
+                    bad(format!(
+                        "--start-pose {s}: {e}; the first command would not be limited from the hand's pose (give the pose, or --start-pose none to stream anyway)"
+                    ))
+                })?
+        } else {
+            crate::cli::args::parse_list(s, "--start-pose")?
+        };
+        let Ok(pose) = <[f64; N_JOINTS]>::try_from(pose) else {
+            return Err(bad(format!(
+                "--start-pose {s}: give {N_JOINTS} joint values in radians ({}), joint-states or none",
+                names.join(",")
+            )));
+        };
+        let from = pipeline
+            .start_from(&pose)
+            .map_err(|_| bad(format!("--start-pose {s}: not a usable pose")))?;
+        if !a.quiet {
+            eprintln!(
+                "stream: starting from the hand's pose ({}): {}",
+                if s.starts_with("joint-states") {
+                    "joint states"
+                } else {
+                    "given"
+                },
+                names
+                    .iter()
+                    .zip(from)
+                    .map(|(n, v)| format!("{n} {v:.3}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+        }
+    }
     let loop_options = LoopOptions {
         timeout: std::time::Duration::from_secs_f64(timeout / 1e3),
         hold_rate: rate,

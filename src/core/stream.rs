@@ -585,6 +585,25 @@ impl Pipeline {
         &self.chains
     }
 
+    /// Starts the speed limit (and the low-pass filter) from the robot's pose
+    /// at time 0, the stream's start, instead of from nothing: the first
+    /// command is then within its speed step of where the hand is, not
+    /// wherever the glove first points. `pose` is in command order, robot
+    /// convention; it is taken into the limits with FFJ1 ≤ FFJ2 (a hand's
+    /// measured pose can sit a hair past one). Refused when a value is not
+    /// finite or a command was already emitted.
+    pub fn start_from(&mut self, pose: &[f64; N_JOINTS]) -> Result<[f64; N_JOINTS], Refusal> {
+        if self.last.is_some() || !pose.iter().all(|v| v.is_finite()) {
+            return Err(Refusal::UnsafePose);
+        }
+        let mut p: [f64; N_JOINTS] =
+            std::array::from_fn(|k| pose[k].clamp(self.limits[k].0, self.limits[k].1));
+        p[FFJ1_SLOT] = p[FFJ1_SLOT].min(p[FFJ2_SLOT]);
+        self.last = Some((0.0, p));
+        self.filtered = Some(p);
+        Ok(p)
+    }
+
     /// The last command emitted, if any: the pose the watchdog holds.
     pub fn last(&self) -> Option<&[f64; N_JOINTS]> {
         self.last.as_ref().map(|(_, c)| c)

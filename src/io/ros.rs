@@ -154,7 +154,22 @@ pub struct RosCounts {
 pub const WATCH: std::time::Duration = std::time::Duration::from_millis(500);
 
 #[cfg(feature = "ros")]
-pub use enabled::RosSink;
+pub use enabled::{current_pose, RosSink};
+
+/// The topic the hand's driver publishes its joint states on
+/// (sensor_msgs/JointState; docs/HARDWARE.md C5: 125 Hz).
+pub const JOINT_STATES: &str = "/joint_states";
+
+/// Without the `ros` feature there is no hand to read.
+#[cfg(not(feature = "ros"))]
+pub fn current_pose(
+    _target: &RosTarget,
+    _names: &[String],
+    _topic: &str,
+    _wait: std::time::Duration,
+) -> Result<Vec<f64>, StreamError> {
+    Err(crate::no_ros())
+}
 
 #[cfg(feature = "ros")]
 mod enabled {
@@ -168,7 +183,11 @@ mod enabled {
 
     #[allow(missing_docs, clippy::all)]
     mod msg {
-        rosrust::rosmsg_include!(std_msgs / Float64, trajectory_msgs / JointTrajectory);
+        rosrust::rosmsg_include!(
+            std_msgs / Float64,
+            trajectory_msgs / JointTrajectory,
+            sensor_msgs / JointState
+        );
     }
 
     enum Pubs {
@@ -185,6 +204,62 @@ mod enabled {
         lost: Arc<AtomicU64>,
         readvertise: Arc<AtomicBool>,
         counts: RosCounts,
+    }
+
+    /// Starts this process's ROS node once (`glovemap`, master at
+    /// `ROS_MASTER_URI`).
+    fn init() -> Result<(), StreamError> {
+        if !rosrust::is_initialized() {
+            rosrust::try_init_with_options("glovemap", false).map_err(|e| {
+                StreamError::Ros(format!(
+                    "no ROS master at {} ({e}); start roscore or set ROS_MASTER_URI",
+                    std::env::var("ROS_MASTER_URI")
+                        .unwrap_or_else(|_| "http://localhost:11311".into())
+                ))
+            })?;
+        }
+        Ok(())
+    }
+
+    /// The hand's pose (radians, in the order of `names`, the command's) from
+    /// the first message on `topic` (sensor_msgs/JointState) that names every
+    /// joint, as `<prefix><name>` with the target's prefix or as the bare
+    /// name, within `wait`: where the stream's speed limit starts from.
+    pub fn current_pose(
+        target: &RosTarget,
+        names: &[String],
+        topic: &str,
+        wait: std::time::Duration,
+    ) -> Result<Vec<f64>, StreamError> {
+        init()?;
+        let prefix = match target {
+            RosTarget::Trajectory { prefix, .. } | RosTarget::Joints { prefix, .. } => {
+                prefix.clone()
+            }
+        };
+        let wanted = names.to_vec();
+        let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<f64>>(1);
+        let sub = rosrust::subscribe(topic, 1, move |m: msg::sensor_msgs::JointState| {
+            let at = |n: &String| {
+                m.name
+                    .iter()
+                    .position(|x| *x == format!("{prefix}{n}") || x == n)
+                    .and_then(|i| m.position.get(i).copied())
+            };
+            if let Some(pose) = wanted.iter().map(at).collect::<Option<Vec<f64>>>() {
+                let _ = tx.try_send(pose);
+            }
+        })
+        .map_err(ros_err(format!("subscribing to {topic}")))?;
+        let pose = rx.recv_timeout(wait).map_err(|_| {
+            StreamError::Ros(format!(
+                "no {topic} message naming {} came within {:.1} s",
+                names.join(", "),
+                wait.as_secs_f64()
+            ))
+        });
+        drop(sub);
+        pose
     }
 
     fn ros_err(what: String) -> impl FnOnce(rosrust::error::Error) -> StreamError {
@@ -212,15 +287,7 @@ mod enabled {
         /// Starts a ROS node (`glovemap`, master at `ROS_MASTER_URI`) and
         /// advertises the target's topics for joints `names` (command order).
         pub fn connect(target: RosTarget, names: &[String]) -> Result<RosSink, StreamError> {
-            if !rosrust::is_initialized() {
-                rosrust::try_init_with_options("glovemap", false).map_err(|e| {
-                    StreamError::Ros(format!(
-                        "no ROS master at {} ({e}); start roscore or set ROS_MASTER_URI",
-                        std::env::var("ROS_MASTER_URI")
-                            .unwrap_or_else(|_| "http://localhost:11311".into())
-                    ))
-                })?;
-            }
+            init()?;
             let pubs = advertise(&target, names)?;
             let lost = Arc::new(AtomicU64::new(0));
             let readvertise = Arc::new(AtomicBool::new(false));
