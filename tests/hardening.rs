@@ -722,3 +722,38 @@ fn a_speed_limit_above_the_hands_is_refused() {
     );
     assert_eq!(code, 0, "{err}");
 }
+
+/// A frame whose `seq` goes back (a reordered or repeated datagram) is
+/// dropped and counted `out-of-order`: the commands' `in_seq` only go up.
+#[test]
+fn frames_out_of_order_are_dropped_and_counted() {
+    let dir = tempfile::tempdir().unwrap();
+    calibration_json(dir.path());
+    let mut input = format!("{},seq\n", glovemap::glove::SENSORS.join(","));
+    for (k, s) in [1, 2, 3, 2, 3, 4, 1, 5].iter().enumerate() {
+        input += &format!("{},100,100,100,100,100,100,100,{s}\n", 100 + 5 * k);
+    }
+    std::fs::write(dir.path().join("frames.csv"), &input).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_glovemap"))
+        .args([
+            "stream",
+            "--calibration",
+            "cal.json",
+            "--stats-json",
+            "s.json",
+        ])
+        .current_dir(dir.path())
+        .stdin(std::fs::File::open(dir.path().join("frames.csv")).unwrap())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let seqs: Vec<u64> = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+        .filter_map(|c| c["in_seq"].as_u64())
+        .collect();
+    assert_eq!(seqs, [1, 2, 3, 4, 5]);
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("s.json")).unwrap()).unwrap();
+    assert_eq!(s["dropped_by_reason"]["out-of-order"], 3, "{s}");
+}

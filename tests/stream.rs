@@ -197,6 +197,28 @@ fn a_stream_started_from_the_hands_pose_ramps_from_it() {
     assert!(r.start_from(&bad).is_err());
 }
 
+/// Frames that carry a `seq`: a repeat, or one behind the last accepted by
+/// up to the reorder window, is refused (it would move the robot back to an
+/// older pose); a larger jump back is a sender that restarted; frames
+/// without one always go on.
+#[test]
+fn reordered_and_repeated_frames_are_refused() {
+    use glovemap::stream::{SeqGuard, REORDER_WINDOW};
+    let mut g = SeqGuard::default();
+    let admitted: Vec<bool> = [5, 6, 4, 6, 7, 0, 8]
+        .iter()
+        .map(|&s| g.admit(Some(s)))
+        .collect();
+    assert_eq!(admitted, [true, true, false, false, true, false, true]);
+    assert!(g.admit(None));
+    assert!(!g.admit(Some(8 - REORDER_WINDOW.min(8))));
+    let mut g = SeqGuard::default();
+    assert!(g.admit(Some(5000)));
+    assert!(g.admit(Some(3)), "a restarted sender");
+    assert!(g.admit(Some(4)));
+    assert!(!g.admit(Some(3)));
+}
+
 #[test]
 fn lowpass_smooths_a_step() {
     let c = chains();

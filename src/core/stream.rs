@@ -39,11 +39,15 @@ pub enum DropReason {
     /// Its pose was not finite and inside the limits (see
     /// [`Refusal::UnsafePose`]).
     UnsafePose,
+    /// Its `seq` repeats or is behind the last accepted frame's (a datagram
+    /// reordered or duplicated on the way): it would move the robot back
+    /// towards an older pose. See [`SeqGuard`].
+    OutOfOrder,
 }
 
 impl DropReason {
     /// Every reason, for tables.
-    pub const ALL: [DropReason; 7] = [
+    pub const ALL: [DropReason; 8] = [
         DropReason::Malformed,
         DropReason::NoHeader,
         DropReason::MissingSensor,
@@ -51,6 +55,7 @@ impl DropReason {
         DropReason::OutOfRange,
         DropReason::Stale,
         DropReason::UnsafePose,
+        DropReason::OutOfOrder,
     ];
 
     /// Short name (`out-of-range`).
@@ -63,11 +68,42 @@ impl DropReason {
             DropReason::OutOfRange => "out-of-range",
             DropReason::Stale => "stale",
             DropReason::UnsafePose => "unsafe-pose",
+            DropReason::OutOfOrder => "out-of-order",
         }
     }
 
     fn index(self) -> usize {
         self as usize
+    }
+}
+
+/// How far back (in `seq`) a frame counts as reordered: a sender whose `seq`
+/// goes back farther has restarted, and its frames are taken from there (one
+/// that restarts nearer is held by the watchdog until it passes its old
+/// `seq`: at most a second at 100 Hz).
+pub const REORDER_WINDOW: u64 = 100;
+
+/// The order of frames that carry a `seq`: a frame whose `seq` repeats the
+/// last accepted one, or is behind it by at most [`REORDER_WINDOW`], is
+/// refused ([`DropReason::OutOfOrder`]); a frame without one is always taken.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SeqGuard {
+    last: Option<u64>,
+}
+
+impl SeqGuard {
+    /// Whether a frame with this `seq` goes on; it becomes the last when so.
+    pub fn admit(&mut self, seq: Option<u64>) -> bool {
+        let Some(s) = seq else {
+            return true;
+        };
+        match self.last {
+            Some(l) if s <= l && l - s <= REORDER_WINDOW => false,
+            _ => {
+                self.last = Some(s);
+                true
+            }
+        }
     }
 }
 
@@ -736,7 +772,7 @@ pub struct Counters {
     /// Times the watchdog fired.
     pub stalls: u64,
     /// Dropped frames by reason, indexed like [`DropReason::ALL`].
-    pub dropped: [u64; 7],
+    pub dropped: [u64; DropReason::ALL.len()],
 }
 
 impl Counters {

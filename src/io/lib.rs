@@ -677,6 +677,7 @@ pub fn run(
     let mut summary = Summary::default();
     let mut last_valid = Instant::now();
     let mut stalled = false;
+    let mut order = glovemap_core::stream::SeqGuard::default();
     let hold_period = Duration::try_from_secs_f64(1.0 / options.hold_rate.max(0.1))
         .unwrap_or(Duration::from_secs(10));
     let mut next_hold = Instant::now();
@@ -807,6 +808,14 @@ pub fn run(
         let (frame, t, at) = match frame {
             Some((f, t, at)) => (Some(f), t, at),
             None => (None, 0.0, Instant::now()),
+        };
+        let frame = match frame {
+            // Refused, it is no valid frame: the watchdog below still runs.
+            Some(f) if !order.admit(f.seq) => {
+                summary.counters.drop_valid(DropReason::OutOfOrder);
+                None
+            }
+            other => other,
         };
         if let Some(f) = frame {
             if stalled && options.verbose {
