@@ -330,6 +330,17 @@ fn outputs_are_regular_files_symlinks_are_followed() {
         assert!(link.file_type().is_symlink(), "the link is kept");
         let real = std::fs::read_to_string(dir.path().join("real.json")).unwrap();
         assert!(real.contains("glovemap-calibration/1"));
+        // A link to a file not made yet makes it, beside the link.
+        std::os::unix::fs::symlink("new.json", dir.path().join("ahead.json")).unwrap();
+        let (code, _, err) = glovemap(&["calibrate", "--out", "ahead.json"], dir.path());
+        assert_eq!(code, 0, "{err}");
+        assert!(std::fs::symlink_metadata(dir.path().join("ahead.json"))
+            .unwrap()
+            .file_type()
+            .is_symlink());
+        assert!(std::fs::read_to_string(dir.path().join("new.json"))
+            .unwrap()
+            .contains("glovemap-calibration/1"));
         // A device node is not replaced.
         if Path::new("/dev/null").exists() {
             std::os::unix::fs::symlink("/dev/null", dir.path().join("null.json")).unwrap();

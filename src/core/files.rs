@@ -172,7 +172,18 @@ fn target_of(path: &Path) -> Result<(std::path::PathBuf, std::path::PathBuf), Wr
     // anything that exists and is not a regular file (a directory, a device
     // node, a pipe) is refused rather than renamed over.
     let target = match std::fs::symlink_metadata(path) {
-        Ok(m) if m.file_type().is_symlink() => std::fs::canonicalize(path).map_err(io)?,
+        Ok(m) if m.file_type().is_symlink() => match std::fs::canonicalize(path) {
+            Ok(t) => t,
+            // A link to a file not made yet: the file it names, beside the
+            // link when the name is relative.
+            Err(_) => {
+                let to = std::fs::read_link(path).map_err(io)?;
+                match path.parent() {
+                    Some(dir) if to.is_relative() => dir.join(to),
+                    _ => to,
+                }
+            }
+        },
         _ => path.to_path_buf(),
     };
     if let Ok(m) = std::fs::metadata(&target) {
