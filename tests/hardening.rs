@@ -32,6 +32,14 @@ fn shadow_text() -> &'static str {
         .1
 }
 
+/// The bundled glove profile's file text.
+fn bundled_profile_text() -> String {
+    std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/gloves/cyberglove2-manual.toml"),
+    )
+    .unwrap()
+}
+
 /// A calibrated map written by glovemap, as JSON text.
 fn calibration_json(dir: &Path) -> String {
     let (code, _, err) = glovemap(&["calibrate", "--out", "cal.json"], dir);
@@ -189,10 +197,7 @@ fn a_robot_thumb_has_five_joints_and_a_first_finger_four() {
 
 #[test]
 fn profiles_and_sessions_are_validated_to_physical_ranges() {
-    let profile = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/gloves/cyberglove2-manual.toml"),
-    )
-    .unwrap();
+    let profile = bundled_profile_text();
     let tiny = profile.replacen("gain = 0.0110", "gain = 1e-320", 1);
     assert_ne!(tiny, profile);
     let e = glovemap::glove::Profile::parse(&tiny, "tiny.toml")
@@ -518,10 +523,7 @@ fn late_outputs_are_checked_before_the_job_starts() {
 #[test]
 fn a_calibration_is_refused_with_another_glove_or_hand() {
     let dir = tempfile::tempdir().unwrap();
-    let profile = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/gloves/cyberglove2-manual.toml"),
-    )
-    .unwrap();
+    let profile = bundled_profile_text();
     let other = profile.replacen(
         "name = \"CyberGlove II, manual calibration\"",
         "name = \"someone else\"",
@@ -622,10 +624,7 @@ fn a_session_with_a_still_thumb_is_refused() {
 /// typo) is named, not only the sensor it left missing.
 #[test]
 fn a_profile_table_that_is_no_sensor_is_named() {
-    let profile = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/gloves/cyberglove2-manual.toml"),
-    )
-    .unwrap();
+    let profile = bundled_profile_text();
     let typo = profile.replacen("[sensor.thumb_mpj]", "[sensor.thumb_mjp]", 1);
     assert_ne!(typo, profile);
     let e = glovemap::glove::Profile::parse(&typo, "typo.toml")

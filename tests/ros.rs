@@ -135,13 +135,31 @@ fn stream(
     stats: &Path,
     frames: usize,
 ) -> (Child, std::thread::JoinHandle<()>) {
+    let stats = stats.display().to_string();
+    // No hand publishes joint states here (see the test of that).
+    let args = [
+        "--no-velocity-limit",
+        "--start-pose",
+        "none",
+        "--stats-json",
+        &stats,
+    ];
+    stream_with(m, cal, output, &args, frames)
+}
+
+/// [`stream`] with the options given.
+fn stream_with(
+    m: &Master,
+    cal: &Path,
+    output: &str,
+    options: &[&str],
+    frames: usize,
+) -> (Child, std::thread::JoinHandle<()>) {
     let mut child = Command::new(bin())
-        .args(["stream", "--no-velocity-limit", "--calibration"])
+        .args(["stream", "--calibration"])
         .arg(cal)
-        // No hand publishes joint states here (see the test of that).
-        .args(["--start-pose", "none"])
-        .args(["--output", output, "--stats-json"])
-        .arg(stats)
+        .args(["--output", output])
+        .args(options)
         .env("ROS_MASTER_URI", &m.uri)
         .env("ROS_HOSTNAME", "127.0.0.1")
         .stdin(Stdio::piped())
@@ -416,31 +434,8 @@ fn the_stream_starts_from_the_hands_joint_states() {
     };
     let dir = tempfile::tempdir().unwrap();
     let cal = calibration(dir.path());
-    let run = |frames: usize| {
-        let mut child = Command::new(bin())
-            .args(["stream", "--calibration"])
-            .arg(&cal)
-            .args(["--output", "ros:///rh_trajectory_controller/command"])
-            .env("ROS_MASTER_URI", &m.uri)
-            .env("ROS_HOSTNAME", "127.0.0.1")
-            .stdin(Stdio::piped())
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
-        let mut stdin: ChildStdin = child.stdin.take().unwrap();
-        let feeder = std::thread::spawn(move || {
-            let _ = writeln!(stdin, "{}", SENSORS.join(","));
-            for k in 0..frames {
-                let r = readings(k).map(|v| v.to_string()).join(",");
-                if writeln!(stdin, "{r}").is_err() {
-                    return;
-                }
-                std::thread::sleep(Duration::from_millis(10));
-            }
-        });
-        (child, feeder)
-    };
+    let trajectory = "ros:///rh_trajectory_controller/command";
+    let run = |frames: usize| stream_with(&m, &cal, trajectory, &[], frames);
     // No hand: refused, nothing published.
     let (child, feeder) = run(500);
     let out = child.wait_with_output().unwrap();
