@@ -767,3 +767,61 @@ fn frames_out_of_order_are_dropped_and_counted() {
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("s.json")).unwrap()).unwrap();
     assert_eq!(s["dropped_by_reason"]["out-of-order"], 3, "{s}");
 }
+
+/// `--start-pose` given by hand: the first command is the pose (the replay
+/// starts at 0 s) and the next ones ramp from it at the limit; a pose of the
+/// wrong length, a value that is not finite, or a topic that is not one is
+/// refused before anything is sent.
+#[test]
+fn a_given_start_pose_starts_the_ramp() {
+    let dir = tempfile::tempdir().unwrap();
+    calibration_json(dir.path());
+    let session = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/sessions/example-test.csv");
+    let session = session.to_str().unwrap();
+    let (code, out, err) = glovemap(
+        &[
+            "stream",
+            "--calibration",
+            "cal.json",
+            "--input",
+            session,
+            "--fast",
+            "--start-pose",
+            "0,0,0,0,0,0,0,0,0",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 0, "{err}");
+    let cmds: Vec<serde_json::Value> = out
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let names = [
+        "THJ1", "THJ2", "THJ3", "THJ4", "THJ5", "FFJ1", "FFJ2", "FFJ3", "FFJ4",
+    ];
+    for n in names {
+        assert_eq!(cmds[0][n].as_f64(), Some(0.0), "{n}: {}", cmds[0]);
+        let dt = cmds[1]["t_s"].as_f64().unwrap() - cmds[0]["t_s"].as_f64().unwrap();
+        assert!(cmds[1][n].as_f64().unwrap().abs() <= 2.0 * dt + 1e-9, "{n}");
+    }
+    for bad in ["0,0", "0,0,nan,0,0,0,0,0,0", "joint-states=x"] {
+        let (code, out, err) = glovemap(
+            &[
+                "stream",
+                "--calibration",
+                "cal.json",
+                "--input",
+                session,
+                "--fast",
+                "--start-pose",
+                bad,
+            ],
+            dir.path(),
+        );
+        assert_eq!(code, 2, "{bad}: {err}");
+        assert!(
+            out.is_empty() && err.contains("--start-pose"),
+            "{bad}: {err}"
+        );
+    }
+}

@@ -97,6 +97,41 @@ fn within(v: f64, what: &str, lo: f64, hi: f64, unit: &str) -> Result<f64> {
     }
 }
 
+/// Where the stream's speed limit starts from (`--start-pose`).
+enum StartPose {
+    /// Read from the hand's joint states on this ROS topic.
+    JointStates(String),
+    /// Given, in command order, radians.
+    Given([f64; N_JOINTS]),
+    /// Not known: the first command is not limited.
+    Unknown,
+}
+
+impl StartPose {
+    /// `joint-states[=/TOPIC]`, nine radians, or `none`.
+    fn parse(s: &str, names: &[String]) -> Result<StartPose> {
+        if s == "none" {
+            return Ok(StartPose::Unknown);
+        }
+        if let Some(rest) = s.strip_prefix("joint-states") {
+            return match rest.strip_prefix('=') {
+                Some(t) if t.starts_with('/') => Ok(StartPose::JointStates(t.into())),
+                None if rest.is_empty() => Ok(StartPose::JointStates(io::ros::JOINT_STATES.into())),
+                _ => Err(bad(format!(
+                    "--start-pose {s}: expected joint-states or joint-states=/TOPIC"
+                ))),
+            };
+        }
+        let v = crate::cli::args::parse_list(s, "--start-pose")?;
+        <[f64; N_JOINTS]>::try_from(v).map(StartPose::Given).map_err(|_| {
+            bad(format!(
+                "--start-pose {s}: give {N_JOINTS} joint values in radians ({}), joint-states or none",
+                names.join(",")
+            ))
+        })
+    }
+}
+
 pub fn stream(a: StreamArgs) -> Result<()> {
     let hand = Hand::load(&a.hand)?;
     let profile = Profile::load(a.glove.as_deref())?;
@@ -189,53 +224,44 @@ pub fn stream(a: StreamArgs) -> Result<()> {
     let mut pipeline = Pipeline::new(chains, cal.map, profile, options)
         .with_context(|| a.calibration.display().to_string())?;
     // The first command is limited from the hand's pose when it is known.
+    let names = pipeline.chains().names.clone();
     let start = match a.start_pose.as_deref() {
-        None if matches!(sink, Sink::Ros(_)) => Some("joint-states"),
-        None | Some("none") => None,
-        Some(s) => Some(s),
+        None if matches!(sink, Sink::Ros(_)) => {
+            StartPose::JointStates(io::ros::JOINT_STATES.into())
+        }
+        None => StartPose::Unknown,
+        Some(s) => StartPose::parse(s, &names)?,
     };
-    if let Some(s) = start {
-        let names = pipeline.chains().names.clone();
-        let pose: Vec<f64> = if let Some(rest) = s.strip_prefix("joint-states") {
-            let topic = match rest.strip_prefix('=') {
-                Some(t) if t.starts_with('/') => t,
-                None if rest.is_empty() => io::ros::JOINT_STATES,
-                _ => {
-                    return Err(bad(format!(
-                        "--start-pose {s}: expected joint-states or joint-states=/TOPIC"
-                    )))
-                }
-            };
+    let pose = match &start {
+        StartPose::Unknown => None,
+        StartPose::Given(p) => Some(*p),
+        StartPose::JointStates(topic) => {
             let Sink::Ros(target) = &sink else {
-                return Err(bad(format!(
-                    "--start-pose {s}: the hand's joint states are read from ROS; give a ros:// or ros-joints:// --output, or the pose itself"
-                )));
+                return Err(bad(
+                    "--start-pose joint-states: the hand's joint states are read from ROS; give a ros:// or ros-joints:// --output, or the pose itself",
+                ));
             };
-            io::ros::current_pose(target, &names, topic, std::time::Duration::from_secs(3))
+            let p = io::ros::current_pose(target, &names, topic, std::time::Duration::from_secs(3))
                 .map_err(|e| {
                     bad(format!(
-                        "--start-pose {s}: {e}; the first command would not be limited from the hand's pose (give the pose, or --start-pose none to stream anyway)"
+                        "--start-pose joint-states: {e}; the first command would not be limited from the hand's pose (give the pose, or --start-pose none to stream anyway)"
                     ))
-                })?
-        } else {
-            crate::cli::args::parse_list(s, "--start-pose")?
-        };
-        let Ok(pose) = <[f64; N_JOINTS]>::try_from(pose) else {
-            return Err(bad(format!(
-                "--start-pose {s}: give {N_JOINTS} joint values in radians ({}), joint-states or none",
-                names.join(",")
-            )));
-        };
+                })?;
+            Some(<[f64; N_JOINTS]>::try_from(p).map_err(|_| {
+                bad("--start-pose joint-states: the joint states gave another number of joints")
+            })?)
+        }
+    };
+    if let Some(pose) = pose {
         let from = pipeline
             .start_from(&pose)
-            .map_err(|_| bad(format!("--start-pose {s}: not a usable pose")))?;
+            .map_err(|_| bad("--start-pose: not a usable pose (every value finite)"))?;
         if !a.quiet {
             eprintln!(
                 "stream: starting from the hand's pose ({}): {}",
-                if s.starts_with("joint-states") {
-                    "joint states"
-                } else {
-                    "given"
+                match start {
+                    StartPose::JointStates(_) => "joint states",
+                    _ => "given",
                 },
                 names
                     .iter()
