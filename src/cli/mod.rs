@@ -34,49 +34,34 @@ struct Cli {
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Forward kinematics of one chain: tip, pad normal and every frame, as JSON.
-    #[command(allow_negative_numbers = true)]
     Fk(FkArgs),
     /// Sample a chain's workspace; print its volume and bounding box.
-    #[command(allow_negative_numbers = true)]
     Workspace(WorkspaceArgs),
     /// Validate a session file and print its grasps.
-    #[command(allow_negative_numbers = true)]
     CheckSession(CheckSessionArgs),
     /// Calibrate the thumb map from a session (minimax by default).
-    #[command(allow_negative_numbers = true)]
     Calibrate(crate::cli::calib::CalibrateArgs),
     /// Apply a calibration to a test session: the paper's Table 3 figures.
-    #[command(allow_negative_numbers = true)]
     Evaluate(crate::cli::calib::EvaluateArgs),
     /// Full contact report (parry3d) of one grasp under a calibration.
-    #[command(allow_negative_numbers = true)]
     Grasp(crate::cli::calib::GraspArgs),
     /// Simulate operators wearing a CyberGlove II: sessions, profiles, truth.
-    #[command(allow_negative_numbers = true)]
     Simulate(SimulateArgs),
     /// The interactive viewer: both hands live, calibration, workspaces.
-    #[command(allow_negative_numbers = true)]
     View(crate::cli::view::ViewArgs),
     /// Render a scene to PNG without a window: workspaces, pose, calibration.
-    #[command(allow_negative_numbers = true)]
     Render(crate::cli::render::RenderArgs),
     /// Live teleoperation: glove frames in (stdin, UDP, a session), safe robot commands out.
-    #[command(allow_negative_numbers = true)]
     Stream(crate::cli::stream::StreamArgs),
     /// Send a session's samples as live glove frames over UDP (a glove stand-in).
-    #[command(allow_negative_numbers = true)]
     GloveFeed(crate::cli::stream::FeedArgs),
     /// Rerun the paper's whole study on simulated operators; write DIR/report.md and charts.
-    #[command(allow_negative_numbers = true)]
     Reproduce(ReproduceArgs),
     /// Record a calibration session live, object by object, from a glove input.
-    #[command(allow_negative_numbers = true)]
     Record(crate::cli::record::RecordArgs),
     /// A glove profile from Shadow's cyberglove calibration (YAML).
-    #[command(allow_negative_numbers = true)]
     GloveFromShadow(crate::cli::shadow::FromShadowArgs),
     /// A calibration as Shadow's GloveToHandMappings matrix (and what it cannot say).
-    #[command(allow_negative_numbers = true)]
     MappingToShadow(crate::cli::shadow::ToShadowArgs),
 }
 
@@ -181,7 +166,13 @@ struct CheckSessionArgs {
 
 /// Parses and runs the command line.
 pub fn run() -> Result<()> {
-    let cli = Cli::parse();
+    // Every subcommand takes negative numbers as values (`--object-mm -5`
+    // reaches its range check instead of clap's "unexpected argument").
+    let matches = <Cli as clap::CommandFactory>::command()
+        .mut_subcommands(|c| c.allow_negative_numbers(true))
+        .get_matches();
+    let cli =
+        <Cli as clap::FromArgMatches>::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
     match cli.command {
         Command::Fk(a) => fk(a),
         Command::Workspace(a) => workspace(a),

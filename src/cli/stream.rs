@@ -247,9 +247,7 @@ pub fn stream(a: StreamArgs) -> Result<()> {
                         "--start-pose joint-states: {e}; the first command would not be limited from the hand's pose (give the pose, or --start-pose none to stream anyway)"
                     ))
                 })?;
-            Some(<[f64; N_JOINTS]>::try_from(p).map_err(|_| {
-                bad("--start-pose joint-states: the joint states gave another number of joints")
-            })?)
+            Some(p)
         }
     };
     if let Some(pose) = pose {

@@ -164,10 +164,10 @@ pub const JOINT_STATES: &str = "/joint_states";
 #[cfg(not(feature = "ros"))]
 pub fn current_pose(
     _target: &RosTarget,
-    _names: &[String],
+    _names: &[String; glovemap_core::stream::N_JOINTS],
     _topic: &str,
     _wait: std::time::Duration,
-) -> Result<Vec<f64>, StreamError> {
+) -> Result<[f64; glovemap_core::stream::N_JOINTS], StreamError> {
     Err(crate::no_ros())
 }
 
@@ -176,7 +176,7 @@ mod enabled {
     use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
     use std::sync::Arc;
 
-    use glovemap_core::stream::Command;
+    use glovemap_core::stream::{Command, N_JOINTS};
 
     use super::{joint_topics, RosCounts, RosTarget, WATCH};
     use crate::StreamError;
@@ -227,28 +227,27 @@ mod enabled {
     /// name, within `wait`: where the stream's speed limit starts from.
     pub fn current_pose(
         target: &RosTarget,
-        names: &[String],
+        names: &[String; N_JOINTS],
         topic: &str,
         wait: std::time::Duration,
-    ) -> Result<Vec<f64>, StreamError> {
+    ) -> Result<[f64; N_JOINTS], StreamError> {
         init()?;
         let prefix = match target {
-            RosTarget::Trajectory { prefix, .. } | RosTarget::Joints { prefix, .. } => {
-                prefix.clone()
-            }
+            RosTarget::Trajectory { prefix, .. } | RosTarget::Joints { prefix, .. } => prefix,
         };
-        let wanted = names.to_vec();
-        let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<f64>>(1);
+        // Each joint as the driver may name it: prefixed, or bare.
+        let wanted: [(String, String); N_JOINTS] =
+            std::array::from_fn(|k| (format!("{prefix}{}", names[k]), names[k].clone()));
+        let (tx, rx) = std::sync::mpsc::sync_channel::<[f64; N_JOINTS]>(1);
         let sub = rosrust::subscribe(topic, 1, move |m: msg::sensor_msgs::JointState| {
-            let at = |n: &String| {
-                m.name
-                    .iter()
-                    .position(|x| *x == format!("{prefix}{n}") || x == n)
-                    .and_then(|i| m.position.get(i).copied())
-            };
-            if let Some(pose) = wanted.iter().map(at).collect::<Option<Vec<f64>>>() {
-                let _ = tx.try_send(pose);
+            let mut pose = [0.0; N_JOINTS];
+            for (p, (with, bare)) in pose.iter_mut().zip(&wanted) {
+                match m.name.iter().position(|x| x == with || x == bare) {
+                    Some(i) if i < m.position.len() => *p = m.position[i],
+                    _ => return,
+                }
             }
+            let _ = tx.try_send(pose);
         })
         .map_err(ros_err(format!("subscribing to {topic}")))?;
         let pose = rx.recv_timeout(wait).map_err(|_| {
