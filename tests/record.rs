@@ -51,8 +51,19 @@ fn record(input: &str, out: &std::path::Path) -> std::process::Output {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    c.stdin.take().unwrap().write_all(input.as_bytes()).unwrap();
-    c.wait_with_output().unwrap()
+    // Fed from a thread while the output is read, so that neither side
+    // waits on a full pipe. A recorder that refuses before reading (a bad
+    // output) closes its input: the rest of the frames then meet a broken
+    // pipe, which is what it should do, not a failure of the feed.
+    let mut stdin = c.stdin.take().unwrap();
+    let input = input.to_owned();
+    let feeder = std::thread::spawn(move || match stdin.write_all(input.as_bytes()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => panic!("feeding record: {e}"),
+        _ => {}
+    });
+    let out = c.wait_with_output().unwrap();
+    feeder.join().unwrap();
+    out
 }
 
 #[test]
