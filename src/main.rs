@@ -8,6 +8,7 @@ fn main() -> ExitCode {
     quiet_device_select();
     match cli::run() {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.is_stdout_closed() => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("glovemap: error: {e}");
             ExitCode::from(e.exit_code())

@@ -825,3 +825,49 @@ fn a_given_start_pose_starts_the_ramp() {
         );
     }
 }
+
+/// A reader that closes standard output early (`glovemap calibrate | head
+/// -1`) ends the printing quietly, with exit 0, not a panic (exit 101);
+/// the calibration file is written whole first.
+#[test]
+fn a_reader_that_closes_the_output_early_ends_it_quietly() {
+    let dir = tempfile::tempdir().unwrap();
+    let session =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/sessions/example-calibration.csv");
+    for args in [
+        &["calibrate", "--out", "cal.json"][..],
+        &["check-session", session.to_str().unwrap()][..],
+        &[
+            "workspace",
+            "--hand",
+            "shadow-e-2013",
+            "--samples",
+            "2000",
+            "--out",
+            "ws.csv",
+        ][..],
+    ] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_glovemap"))
+            .args(args)
+            .current_dir(dir.path())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        // The reader goes away before the command prints anything.
+        drop(child.stdout.take());
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {err}");
+        assert!(err.is_empty(), "{args:?}: {err}");
+    }
+    let text = std::fs::read_to_string(dir.path().join("cal.json")).unwrap();
+    assert!(serde_json::from_str::<serde_json::Value>(&text).is_ok());
+    assert!(
+        std::fs::read_to_string(dir.path().join("ws.csv"))
+            .unwrap()
+            .lines()
+            .count()
+            > 100
+    );
+}

@@ -257,28 +257,30 @@ pub fn calibrate(a: CalibrateArgs) -> Result<()> {
         );
     }
     let cal = calibrate::calibrate_model(&problem, &profile, a.model.into(), metric, &options);
-    print_calibration(&cal, &file);
-    print_search(&cal);
+    // Written before anything is printed: a reader that closes standard
+    // output early (`| head -1`) ends the printing, not the calibration.
     glovemap::files::write_atomic(&a.out, cal.to_json()?.as_bytes())
         .with_context(|| format!("writing {}", a.out.display()))?;
-    println!("wrote {}", a.out.display());
-    print_cone_check(&cal);
+    print_calibration(&cal, &file)?;
+    print_search(&cal)?;
+    outln!("wrote {}", a.out.display())?;
+    print_cone_check(&cal)?;
     Ok(())
 }
 
 /// What the search tried and which start won.
-fn print_search(cal: &Calibration) {
+fn print_search(cal: &Calibration) -> Result<()> {
     let s = &cal.search;
     if s.winning().is_none() {
-        return;
+        return Ok(());
     }
-    println!("search: {}", s.summary());
-    println!("time by stage: {}", s.stages_line());
+    outln!("search: {}", s.summary())?;
+    outln!("time by stage: {}", s.stages_line())?;
     let c = calibrate::subproblem_counts();
-    println!(
+    outln!(
         "subproblems: {} by glovemap's solver ({} failed, each then taken by Clarabel), {} by Clarabel ({} failed)",
         c.own, c.own_failed, c.clarabel, c.clarabel_failed
-    );
+    )?;
     let motion: Vec<String> = cal
         .joint_motion
         .iter()
@@ -297,13 +299,13 @@ fn print_search(cal: &Calibration) {
             )
         })
         .collect();
-    println!("joints over the grasps: {}", motion.join(", "));
+    outln!("joints over the grasps: {}", motion.join(", "))?;
     if let Some(t) = &cal.thj1 {
-        println!("{}", t.summary(cal.metric));
+        outln!("{}", t.summary(cal.metric))?;
     }
     for m in &cal.joint_motion {
         if m.share_of_range < 0.05 {
-            println!(
+            outln!(
                 "  {} barely moves across the session ({:.1}°): these pinches are best served with it {}; a quarter turn of the human joints it reads moves it {:.1}°{}",
                 m.joint,
                 (m.range_deg[1] - m.range_deg[0]).abs(),
@@ -320,7 +322,7 @@ fn print_search(cal: &Calibration) {
                 } else {
                     ""
                 }
-            );
+            )?;
         }
     }
     let id = &cal.identifiability;
@@ -333,7 +335,7 @@ fn print_search(cal: &Calibration) {
     };
     let (weak, not) = (by(Determined::Weakly), by(Determined::Not));
     if let (Some(first), Some(last)) = (id.singular_values.first(), id.singular_values.last()) {
-        println!(
+        outln!(
             "identifiability: singular values {:.3e} … {:.3e}; {} parameters well determined{}{}{}",
             first,
             last,
@@ -353,14 +355,15 @@ fn print_search(cal: &Calibration) {
             } else {
                 format!(" (set towards the initial map: {})", id.settled.join(" "))
             }
-        );
+        )?;
     }
+    Ok(())
 }
 
 /// For grasps left outside the cone: certified impossible, or maybe local.
-fn print_cone_check(cal: &Calibration) {
+fn print_cone_check(cal: &Calibration) -> Result<()> {
     if cal.cone_check.is_empty() {
-        return;
+        return Ok(());
     }
     let fmt = |v: &[&GraspCheck]| {
         v.iter()
@@ -403,10 +406,11 @@ fn print_cone_check(cal: &Calibration) {
             fmt(&undecided)
         );
     }
+    Ok(())
 }
 
-fn print_calibration(cal: &Calibration, file: &str) {
-    println!(
+fn print_calibration(cal: &Calibration, file: &str) -> Result<()> {
+    outln!(
         "{}{} calibration of {} ({} grasps), hand {}, glove \"{}\"",
         cal.metric.name(),
         if cal.eq8.is_some() {
@@ -418,25 +422,32 @@ fn print_calibration(cal: &Calibration, file: &str) {
         cal.grasps.len(),
         cal.hand,
         cal.glove
-    );
-    println!(
+    )?;
+    outln!(
         "{:>9}  {:>9}  {:>12}  {:>7}  {:>13}",
-        "object_mm", "error_mm", "normal_angle", "in_cone", "at_joint_limit"
-    );
+        "object_mm",
+        "error_mm",
+        "normal_angle",
+        "in_cone",
+        "at_joint_limit"
+    )?;
     for g in &cal.grasps {
-        println!(
+        outln!(
             "{:>9}  {:>9.3}  {:>11.1}°  {:>7}  {:>13}",
             glove::fmt_num(g.object_mm),
             g.error_mm,
             g.normal_angle_deg,
             if g.in_friction_cone { "yes" } else { "NO" },
             if g.at_joint_limit { "yes" } else { "no" }
-        );
+        )?;
     }
-    println!(
+    outln!(
         "worst error {:.3} mm, RMS {:.3} mm, solved in {:.2} ms ({} iterations)",
-        cal.worst_error_mm, cal.rms_error_mm, cal.solve_ms, cal.iterations
-    );
+        cal.worst_error_mm,
+        cal.rms_error_mm,
+        cal.solve_ms,
+        cal.iterations
+    )
 }
 
 pub fn evaluate(a: EvaluateArgs) -> Result<()> {
@@ -454,17 +465,17 @@ pub fn evaluate(a: EvaluateArgs) -> Result<()> {
             "objects": table,
             "grasps": grasps,
         });
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        outln!("{}", serde_json::to_string_pretty(&out)?)?;
         return Ok(());
     }
-    println!(
+    outln!(
         "{} calibration {} on {} ({} grasps)",
         cal.metric.name(),
         a.calibration.display(),
         file,
         grasps.len()
-    );
-    println!(
+    )?;
+    outln!(
         "{:>9}  {:>6}  {:>22}  {:>20}  {:>9}  {:>7}  contact outcomes",
         "object_mm",
         "grasps",
@@ -472,7 +483,7 @@ pub fn evaluate(a: EvaluateArgs) -> Result<()> {
         "angle ° (mean±std)",
         "worst Δd",
         "in cone"
-    );
+    )?;
     for r in &table {
         let outcomes: Vec<String> = r
             .outcomes
@@ -480,7 +491,7 @@ pub fn evaluate(a: EvaluateArgs) -> Result<()> {
             .filter(|(_, n)| *n > 0)
             .map(|(o, n)| format!("{} {n}", o.name()))
             .collect();
-        println!(
+        outln!(
             "{:>9}  {:>6}  {:>22}  {:>20}  {:>9.2}  {:>6.0}%  {}",
             glove::fmt_num(r.object_mm),
             r.grasps,
@@ -489,7 +500,7 @@ pub fn evaluate(a: EvaluateArgs) -> Result<()> {
             r.worst_error_mm,
             r.in_cone * 100.0,
             outcomes.join(", ")
-        );
+        )?;
     }
     Ok(())
 }
@@ -566,16 +577,16 @@ pub fn grasp(a: GraspArgs) -> Result<()> {
         .ok_or_else(no_geometry)?;
     let names = robot.names();
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&r)?);
+        outln!("{}", serde_json::to_string_pretty(&r)?)?;
         return Ok(());
     }
     let hw = robot.thumb_hardware(&pose);
-    println!(
+    outln!(
         "grasp of {} mm from {source}, {} calibration",
         glove::fmt_num(a.object_mm),
         cal.metric.name()
-    );
-    println!(
+    )?;
+    outln!(
         "thumb  {}",
         names
             .0
@@ -584,8 +595,8 @@ pub fn grasp(a: GraspArgs) -> Result<()> {
             .map(|(n, v)| format!("{n} {v:+.3}"))
             .collect::<Vec<_>>()
             .join("  ")
-    );
-    println!(
+    )?;
+    outln!(
         "ff     {}",
         names
             .1
@@ -594,19 +605,21 @@ pub fn grasp(a: GraspArgs) -> Result<()> {
             .map(|(n, v)| format!("{n} {v:+.3}"))
             .collect::<Vec<_>>()
             .join("  ")
-    );
-    println!(
+    )?;
+    outln!(
         "outcome: {} ({}; the pads give {} mm)",
         r.outcome.name(),
         r.thumb_depth(),
         glove::fmt_num(options.compliance)
-    );
-    println!(
+    )?;
+    outln!(
         "tip distance {:.2} mm, pad distance {:.2} mm, normals {:.1}° apart",
-        r.tip_distance_mm, r.pad_distance_mm, r.normal_angle_deg
-    );
+        r.tip_distance_mm,
+        r.pad_distance_mm,
+        r.normal_angle_deg
+    )?;
     for (who, c) in [("thumb", &r.thumb), ("ff", &r.finger)] {
-        println!(
+        outln!(
             "{who:>5} contact: {} ({:+.2} mm {}), pad angle {:.1}°, squeeze line {:.1}° from the normal ({} the {:.1}° cone)",
             match c.side {
                 glovemap::contact::Side::Pad => "pad",
@@ -619,16 +632,18 @@ pub fn grasp(a: GraspArgs) -> Result<()> {
             c.cone_angle_deg,
             if c.in_cone { "inside" } else { "OUTSIDE" },
             options.friction.atan().to_degrees()
-        );
+        )?;
     }
     if r.collisions.is_empty() {
-        println!("collisions: none");
+        outln!("collisions: none")?;
     }
     for c in &r.collisions {
-        println!(
+        outln!(
             "collision: thumb {} with {}, {:.2} mm deep",
-            c.thumb_link, c.other, c.depth_mm
-        );
+            c.thumb_link,
+            c.other,
+            c.depth_mm
+        )?;
     }
     Ok(())
 }

@@ -144,6 +144,30 @@ impl From<std::io::Error> for CliError {
     }
 }
 
+/// Standard output was closed by its reader (`glovemap calibrate | head -1`):
+/// the command stops there, with exit 0 and no message. Every file it
+/// writes is complete before it prints (see [`crate::cli`]'s `outln!`).
+#[derive(Debug, thiserror::Error)]
+#[error("standard output was closed by its reader")]
+pub struct StdoutClosed;
+
+/// The error of a write to standard output: [`StdoutClosed`] for a reader
+/// that went away, any other failure (a full disk) as ours to report.
+pub fn stdout_error(e: std::io::Error) -> CliError {
+    if e.kind() == std::io::ErrorKind::BrokenPipe {
+        CliError::internal(StdoutClosed)
+    } else {
+        CliError::internal(anyhow::Error::new(e).context("writing to standard output"))
+    }
+}
+
+impl CliError {
+    /// Whether this is only a closed standard output ([`StdoutClosed`]).
+    pub fn is_stdout_closed(&self) -> bool {
+        self.error.is::<StdoutClosed>()
+    }
+}
+
 /// `.context(..)` and `.with_context(..)` that keep the blame.
 pub trait Context<T> {
     /// Adds context to the error.

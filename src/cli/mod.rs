@@ -1,5 +1,15 @@
 //! Subcommands, argument parsing and exit codes (0 ok, 2 bad input, 1 internal).
 
+/// `println!` that returns the write's error instead of panicking on it: a
+/// reader that closes the pipe early ends the command quietly
+/// ([`error::StdoutClosed`]); used for everything the commands print.
+macro_rules! outln {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout().lock(), $($t)*).map_err($crate::cli::error::stdout_error)
+    }};
+}
+
 pub mod args;
 pub mod calib;
 pub mod error;
@@ -259,7 +269,7 @@ fn fk(a: FkArgs) -> Result<()> {
         "normal": vec3(pose.normal),
         "frames": frames,
     });
-    println!("{}", serde_json::to_string(&out)?);
+    outln!("{}", serde_json::to_string(&out)?)?;
     Ok(())
 }
 
@@ -300,24 +310,29 @@ fn workspace(a: WorkspaceArgs) -> Result<()> {
         glovemap::files::write_atomic(out, ws.to_csv(&names).as_bytes())
             .with_context(|| format!("writing {}", out.display()))?;
     }
-    println!(
+    outln!(
         "hand {} chain {}: {} points in {:.1} ms",
         hand.name,
         hc.chain.name,
         ws.len(),
         sample_ms
-    );
-    println!(
+    )?;
+    outln!(
         "convex-hull volume: {:.1} mm^3 ({:.2} cm^3)",
         volume,
         volume / 1000.0
-    );
-    println!(
+    )?;
+    outln!(
         "bounding box: x [{:.2}, {:.2}]  y [{:.2}, {:.2}]  z [{:.2}, {:.2}] mm",
-        ws.min.x, ws.max.x, ws.min.y, ws.max.y, ws.min.z, ws.max.z
-    );
+        ws.min.x,
+        ws.max.x,
+        ws.min.y,
+        ws.max.y,
+        ws.min.z,
+        ws.max.z
+    )?;
     if let Some(out) = &a.out {
-        println!("wrote {}", out.display());
+        outln!("wrote {}", out.display())?;
     }
     Ok(())
 }
@@ -325,19 +340,23 @@ fn workspace(a: WorkspaceArgs) -> Result<()> {
 fn check_session(a: CheckSessionArgs) -> Result<()> {
     let s = Session::from_file(&a.file)?;
     let grasps = s.grasps();
-    println!(
+    outln!(
         "{}: {} samples, {} grasps, sensors: {}",
         a.file.display(),
         s.rows.len(),
         grasps.len(),
         s.sensors.join(",")
-    );
-    println!(
+    )?;
+    outln!(
         "{:>9} {:>5} {:>7}  {:>28}  {:>28}",
-        "object_mm", "trial", "samples", "thumb RT/ABD/MPJ/IJ", "index ABD/MPJ/PIJ/DIJ"
-    );
+        "object_mm",
+        "trial",
+        "samples",
+        "thumb RT/ABD/MPJ/IJ",
+        "index ABD/MPJ/PIJ/DIJ"
+    )?;
     for g in &grasps {
-        println!(
+        outln!(
             "{:>9} {:>5} {:>7}  {:>28}  {:>28}",
             glove::fmt_num(g.object_mm),
             g.trial,
@@ -352,7 +371,7 @@ fn check_session(a: CheckSessionArgs) -> Result<()> {
                 .map(|v| format!("{v:5.1}"))
                 .collect::<Vec<_>>()
                 .join(" ")
-        );
+        )?;
     }
     // Valid for calibration, but `stream --input` replays it by its time
     // stamps: say so here rather than there.
@@ -401,13 +420,13 @@ fn simulate(a: SimulateArgs) -> Result<()> {
         bar.inc(1);
     }
     bar.finish_and_clear();
-    println!(
+    outln!(
         "simulated {} subject(s), seed {}: {} files under {}",
         subjects,
         seed,
         written.len(),
         a.out.display()
-    );
+    )?;
     Ok(())
 }
 
@@ -462,16 +481,20 @@ fn reproduce(a: ReproduceArgs) -> Result<()> {
     for (path, bytes) in &files {
         glovemap::files::write_atomic(path, bytes)?;
     }
-    println!(
+    outln!(
         "reproduced the study on {} subjects (seed {}) in {:.2} s",
         subjects,
         seed,
         t0.elapsed().as_secs_f64()
-    );
-    println!(
+    )?;
+    outln!(
         "{:>9}  {:>13}  {:>20}  {:>20}  {:>20}",
-        "object_mm", "paper", "minimax", "least-squares", "initial"
-    );
+        "object_mm",
+        "paper",
+        "minimax",
+        "least-squares",
+        "initial"
+    )?;
     let tables: Vec<_> = METHODS.iter().map(|m| study.table3(*m)).collect();
     for p in glovemap::evaluate::PAPER_TABLE3 {
         let cell = |t: &Vec<glovemap::evaluate::ObjectSummary>| {
@@ -484,29 +507,29 @@ fn reproduce(a: ReproduceArgs) -> Result<()> {
                     )
                 })
         };
-        println!(
+        outln!(
             "{:>9}  {:>13}  {:>20}  {:>20}  {:>20}",
             p.0,
             format!("{:.1}±{:.1} {:.0}°", p.1.mean, p.1.std, p.2.mean),
             cell(&tables[0]),
             cell(&tables[1]),
             cell(&tables[2])
-        );
+        )?;
     }
     for m in METHODS {
         let w = study.worst_errors(m);
-        println!(
+        outln!(
             "{:>14}: worst calibration error {:.2} mm mean, {:.2} mm max over subjects",
             m.name(),
             w.iter().sum::<f64>() / w.len().max(1) as f64,
             w.iter().copied().fold(0.0, f64::max)
-        );
+        )?;
     }
     let svgs = report.figures.iter().filter(|f| f.svg.is_some()).count();
-    println!(
+    outln!(
         "wrote {} (report.md and {} figures as PNG, {svgs} of them also as SVG)",
         a.out.display(),
         report.figures.len()
-    );
+    )?;
     Ok(())
 }

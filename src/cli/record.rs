@@ -157,6 +157,6 @@ pub fn record(a: RecordArgs) -> Result<()> {
     // What is written reads back as a session.
     Session::parse(&text, &file)?;
     glovemap::files::write_atomic(&a.out, text.as_bytes())?;
-    println!("wrote {file} ({} grasps)", rec.captured());
+    outln!("wrote {file} ({} grasps)", rec.captured())?;
     Ok(())
 }

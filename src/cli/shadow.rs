@@ -54,7 +54,7 @@ pub fn from_shadow(a: FromShadowArgs) -> Result<()> {
         eprintln!("glove-from-shadow: {n}");
     }
     glovemap::files::write_atomic(&a.out, toml.as_bytes())?;
-    println!("wrote {} (8 sensors from {file})", a.out.display());
+    outln!("wrote {} (8 sensors from {file})", a.out.display())?;
     Ok(())
 }
 
@@ -90,6 +90,6 @@ pub fn to_shadow(a: ToShadowArgs) -> Result<()> {
         &a.out,
         glovemap::shadow::mapping_text(&m, &comments).as_bytes(),
     )?;
-    println!("wrote {} (22 sensors x 20 joints)", a.out.display());
+    outln!("wrote {} (22 sensors x 20 joints)", a.out.display())?;
     Ok(())
 }
