@@ -595,6 +595,11 @@ fn udp_loopback_10k_frames_at_1khz_none_lost_order_kept() {
     let mut err = String::new();
     std::io::Read::read_to_string(&mut stream.stderr.take().unwrap(), &mut err).unwrap();
     assert!(err.contains("latency"), "{err}");
+    // A UDP output cannot see the hand: its unlimited first command is said.
+    assert!(
+        err.contains("the first command is not limited by --max-velocity"),
+        "{err}"
+    );
 }
 
 #[test]

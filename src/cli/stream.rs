@@ -229,7 +229,14 @@ pub fn stream(a: StreamArgs) -> Result<()> {
         None if matches!(sink, Sink::Ros(_)) => {
             StartPose::JointStates(io::ros::JOINT_STATES.into())
         }
-        None => StartPose::Unknown,
+        None => {
+            if matches!(sink, Sink::Udp(_)) {
+                eprintln!(
+                    "stream: warning: the hand's pose is not known (--start-pose), so the first command is not limited by --max-velocity: bring the hand near the glove's pose first, or give --start-pose R1,…,R9 (--start-pose none silences this)"
+                );
+            }
+            StartPose::Unknown
+        }
         Some(s) => StartPose::parse(s, &names)?,
     };
     let pose = match &start {
