@@ -408,6 +408,10 @@ fn a_huge_input_line_is_one_malformed_frame() {
         .args([
             "stream",
             "--quiet",
+            // 20 MB through a pipe beside other tests can take longer than
+            // the default watchdog: no hold command between the two frames.
+            "--timeout-ms",
+            "60000",
             "--calibration",
             "cal.json",
             "--stats-json",

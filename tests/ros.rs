@@ -136,11 +136,15 @@ fn stream(
     frames: usize,
 ) -> (Child, std::thread::JoinHandle<()>) {
     let stats = stats.display().to_string();
-    // No hand publishes joint states here (see the test of that).
+    // No hand publishes joint states here (see the test of that). A long
+    // watchdog: a feeder held up on a loaded machine must not make the
+    // stream repeat a pose, which would match a later frame's.
     let args = [
         "--no-velocity-limit",
         "--start-pose",
         "none",
+        "--timeout-ms",
+        "2000",
         "--stats-json",
         &stats,
     ];
@@ -205,6 +209,31 @@ fn subscribe(
     serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap()
 }
 
+/// Waits (up to 30 s) until a message is published on `topic`.
+fn wait_published(m: &Master, topic: &str) {
+    let mut echo = Command::new("rostopic")
+        .args(["echo", "-n", "1", topic])
+        .env("ROS_MASTER_URI", &m.uri)
+        .env("ROS_HOSTNAME", "127.0.0.1")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    loop {
+        if let Some(st) = echo.try_wait().unwrap() {
+            assert!(st.success(), "rostopic echo {topic}: {st:?}");
+            return;
+        }
+        if t0.elapsed() > Duration::from_secs(30) {
+            let _ = echo.kill();
+            let _ = echo.wait();
+            panic!("nothing published on {topic} within 30 s");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
 fn finish(mut child: Child, feeder: std::thread::JoinHandle<()>) -> String {
     let _ = Command::new("kill")
         .args(["-INT", &child.id().to_string()])
@@ -261,7 +290,9 @@ fn trajectory_commands_reach_a_ros_subscriber() {
     let dir = tempfile::tempdir().unwrap();
     let cal = calibration(dir.path());
     let stats = dir.path().join("stats.json");
-    let frames = 600;
+    // Frames for 30 s: the subscriber (rospy's start-up) joins when it can;
+    // the stream is stopped once it has its messages.
+    let frames = 3000;
     let (child, feeder) = stream(
         &m,
         &cal,
@@ -272,13 +303,13 @@ fn trajectory_commands_reach_a_ros_subscriber() {
     let got = subscribe(
         &m,
         &dir.path().join("got.json"),
-        100,
-        20.0,
+        300,
+        25.0,
         &["/rh_trajectory_controller/command:trajectory".into()],
     );
     finish(child, feeder);
     let msgs = got["/rh_trajectory_controller/command"].as_array().unwrap();
-    assert_eq!(msgs.len(), 100, "{got}");
+    assert_eq!(msgs.len(), 300, "{got}");
     let e = Expect::new(&cal);
     let names: Vec<String> = e.chains.names.iter().map(|n| format!("rh_{n}")).collect();
     let hand = Hand::load("shadow-e-2013").unwrap();
@@ -319,14 +350,16 @@ fn trajectory_commands_reach_a_ros_subscriber() {
     }
     // Equal to the offline map of frames in order (as the JSON commands are).
     let ks = e.match_in_order(&joints, frames);
-    // The rate: 100 Hz in, 100 Hz out (receipt times over the 100 messages).
+    // The rate: 100 Hz in, 100 Hz out (receipt times over the 300 messages,
+    // 3 s: a feeder or subscriber held up for a moment and then catching up
+    // moves it little).
     let t = |i: usize| msgs[i]["t"].as_f64().unwrap();
-    let hz = 99.0 / (t(99) - t(0));
+    let hz = 299.0 / (t(299) - t(0));
     assert!((60.0..=140.0).contains(&hz), "{hz} Hz");
-    assert!(ks[99] - ks[0] < 130, "{ks:?}: messages lost");
+    assert!(ks[299] - ks[0] < 390, "{ks:?}: messages lost");
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
-    assert!(s["ros"]["published"].as_u64().unwrap() >= 100, "{s}");
+    assert!(s["ros"]["published"].as_u64().unwrap() >= 300, "{s}");
 }
 
 #[test]
@@ -338,7 +371,8 @@ fn per_joint_topics_carry_the_2013_names_and_ffj0() {
     let dir = tempfile::tempdir().unwrap();
     let cal = calibration(dir.path());
     let stats = dir.path().join("stats.json");
-    let (child, feeder) = stream(&m, &cal, "ros-joints://", &stats, 400);
+    // 30 s of frames: rospy's eight subscriptions connect when they can.
+    let (child, feeder) = stream(&m, &cal, "ros-joints://", &stats, 3000);
     let joints = [
         "thj1", "thj2", "thj3", "thj4", "thj5", "ffj0", "ffj3", "ffj4",
     ];
@@ -352,8 +386,9 @@ fn per_joint_topics_carry_the_2013_names_and_ffj0() {
     let idx = |n: &str| e.chains.names.iter().position(|x| x == n).unwrap();
     // Every value of every topic is that joint in some frame's command
     // (the topics are subscribed independently, so frames are matched per
-    // topic): FFJ0 is FFJ1 + FFJ2 of the same command.
-    let targets: Vec<[f64; N_JOINTS]> = (0..400).map(|k| e.target(k)).collect();
+    // topic): FFJ0 is FFJ1 + FFJ2 of the same command. The frames repeat
+    // every 256.
+    let targets: Vec<[f64; N_JOINTS]> = (0..256).map(|k| e.target(k)).collect();
     for j in joints {
         let vals = got[format!("/sh_{j}_position_controller/command")]
             .as_array()
@@ -462,6 +497,9 @@ fn the_stream_starts_from_the_hands_joint_states() {
         .duration_since(std::time::UNIX_EPOCH)
         .unwrap()
         .as_secs_f64();
+    // The stream waits 3 s for joint states: the stand-in is publishing
+    // before it starts (rospy's start-up is slow on a loaded machine).
+    wait_published(&m, "/joint_states");
     let (child, feeder) = run(3000);
     let got = subscribe(
         &m,

@@ -213,6 +213,12 @@ fn a_streaming_glove_drives_the_robot_and_every_bad_record_is_counted() {
         good.push(a);
         good.push(b);
     }
+    // A last good record after the last unterminated one: its arrival is
+    // what shows the record before it unterminated, and the test waits for
+    // its command before it stops the stream (else the count raced the stop).
+    let sentinel = sensors(2 * cycles);
+    script.push(record(&sentinel, 0b101, &[]));
+    good.push(sentinel);
     let halt = Arc::new(AtomicBool::new(false));
     let glove = fake_glove(master, script, halt.clone());
     let stats = dir.path().join("stats.json");
@@ -244,9 +250,9 @@ fn a_streaming_glove_drives_the_robot_and_every_bad_record_is_counted() {
     let g = &s["glove"];
     let n = cycles as u64;
     assert_eq!(g["sensors"].as_u64(), Some(22));
-    // Every good record and every light-off one is a record; the light-off
-    // ones are dropped before the stream.
-    assert_eq!(g["records"].as_u64(), Some(3 * n), "{g}");
+    // Every good record and every light-off one is a record (and the
+    // sentinel); the light-off ones are dropped before the stream.
+    assert_eq!(g["records"].as_u64(), Some(3 * n + 1), "{g}");
     assert_eq!(g["light_off"].as_u64(), Some(n), "{g}");
     assert_eq!(g["torn"].as_u64(), Some(n), "{g}");
     assert_eq!(g["unterminated"].as_u64(), Some(n), "{g}");
@@ -271,7 +277,9 @@ fn an_unplugged_glove_is_reconnected_while_the_robot_holds() {
     let halt = Arc::new(AtomicBool::new(false));
     let glove = fake_glove(master, first, halt.clone());
     let stats = dir.path().join("stats.json");
-    let mut child = stream(&cal_path, &link, &stats, "100");
+    // A watchdog of 500 ms: a fake glove or driver held up for a moment on a
+    // loaded machine gives no hold while it streams.
+    let mut child = stream(&cal_path, &link, &stats, "500");
     let mut out = BufReader::new(child.stdout.take().unwrap());
     let before = read_commands(&mut out, 20);
     assert_eq!(before.len(), 20, "no holds while the glove streams");
@@ -280,7 +288,7 @@ fn an_unplugged_glove_is_reconnected_while_the_robot_holds() {
     glove.join().unwrap();
     drop(slave);
     let _ = std::fs::remove_file(&link);
-    // The robot holds meanwhile (watchdog 100 ms, holds at 50 Hz).
+    // The robot holds meanwhile (watchdog 500 ms, holds at 50 Hz).
     let t0 = Instant::now();
     let mut held = 0;
     while held < 5 {

@@ -294,6 +294,10 @@ fn xvfb_run() -> Option<PathBuf> {
 /// `glovemap ARGS` in a real window: under xvfb-run where it is installed,
 /// else on the display there is; None (skipped) with neither.
 fn in_a_window(args: &[&std::ffi::OsStr]) -> Option<std::process::Output> {
+    // One window at a time: `xvfb-run -a` picks a free display by its lock
+    // file, and two started together can pick the same one.
+    static ONE_WINDOW: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _one = ONE_WINDOW.lock().unwrap_or_else(|e| e.into_inner());
     let bin = env!("CARGO_BIN_EXE_glovemap");
     Some(match xvfb_run() {
         Some(x) => std::process::Command::new(x)
