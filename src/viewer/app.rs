@@ -1536,7 +1536,17 @@ impl ViewerApp {
                     gpu_ui_ms: b.gpu_ui.percentiles(),
                     adapter: self.viewport.as_ref().map(|v| v.describe()),
                 };
-                println!("{}", serde_json::to_string(&t).unwrap_or_default());
+                // One JSON line on stdout; a closed stdout or a value that
+                // does not serialise is said on stderr, not a panic.
+                let written = serde_json::to_string(&t)
+                    .map_err(std::io::Error::other)
+                    .and_then(|j| {
+                        use std::io::Write as _;
+                        writeln!(std::io::stdout().lock(), "{j}")
+                    });
+                if let Err(e) = written {
+                    eprintln!("view: the frame times were not written: {e}");
+                }
                 self.bench = None;
                 self.close_requested = true;
                 ui.ctx().send_viewport_cmd(egui::ViewportCommand::Close);
