@@ -477,7 +477,7 @@ fn the_stream_starts_from_the_hands_joint_states() {
     let _ = feeder.join();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(err.contains("no /joint_states message"), "{err}");
+    assert!(err.contains("no /joint_states message came"), "{err}");
     // The hand at a pose far from the glove's first frames.
     let hand = [1.2, 0.5, 0.2, 1.0, 0.8, 0.1, 1.4, 1.3, 0.3];
     let mut publisher = Command::new("/usr/bin/python3")
@@ -500,6 +500,18 @@ fn the_stream_starts_from_the_hands_joint_states() {
     // The stream waits 3 s for joint states: the stand-in is publishing
     // before it starts (rospy's start-up is slow on a loaded machine).
     wait_published(&m, "/joint_states");
+    // The 2013 per-joint topics look for bare names (no ?prefix=): rh_
+    // names are refused, and the refusal shows the names it saw.
+    let (child, feeder) = stream_with(&m, &cal, "ros-joints://", &[], 500);
+    let out = child.wait_with_output().unwrap();
+    let _ = feeder.join();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("the /joint_states messages name rh_WRJ1, rh_THJ1")
+            && err.contains("?prefix="),
+        "{err}"
+    );
     let (child, feeder) = run(3000);
     let got = subscribe(
         &m,
@@ -542,4 +554,25 @@ fn the_stream_starts_from_the_hands_joint_states() {
             hand[j]
         );
     }
+}
+
+/// A trajectory point is reached in its time_from_start, so the stream's
+/// speed limit takes no step longer than that (the first command after a
+/// start or a pause had covered 50 ms in 20); the position controllers take
+/// no time with a command.
+#[test]
+fn a_trajectory_step_is_no_longer_than_its_time_from_start() {
+    let t = glovemap::io::parse_ros(
+        "--output",
+        "ros:///rh_trajectory_controller/command?time_from_start=0.03",
+    )
+    .unwrap();
+    assert_eq!(t.longest_step_s(), Some(0.03));
+    let t = glovemap::io::parse_ros("--output", "ros:///rh_trajectory_controller/command").unwrap();
+    assert_eq!(
+        t.longest_step_s(),
+        Some(glovemap::io::ros::TIME_FROM_START_S)
+    );
+    let j = glovemap::io::parse_ros("--output", "ros-joints://").unwrap();
+    assert_eq!(j.longest_step_s(), None);
 }

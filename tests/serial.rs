@@ -337,21 +337,28 @@ fn a_polled_glove_answers_one_record_per_g() {
     let cal_path = calibration(dir.path());
     let link = dir.path().join("glove");
     let (master, _slave) = pty_at(&link);
-    let script: Vec<Vec<u8>> = (0..15).map(|k| record(&sensors(k), 0b101, &[])).collect();
+    let script: Vec<Vec<u8>> = (0..45).map(|k| record(&sensors(k), 0b101, &[])).collect();
     let halt = Arc::new(AtomicBool::new(false));
     let glove = fake_glove(master, script, halt.clone());
     let stats = dir.path().join("stats.json");
-    let input = format!("serial://{}?mode=poll&hz=50", link.display());
+    let input = format!("serial://{}?mode=poll&hz=100", link.display());
     let mut child = stream_with(&cal_path, &input, &stats, "2000");
     let mut out = BufReader::new(child.stdout.take().unwrap());
-    let got = read_commands(&mut out, 10);
+    let got = read_commands(&mut out, 40);
     stop(child);
     halt.store(true, Ordering::Relaxed);
     let seen = glove.join().unwrap();
-    // 50 Hz: `t 2304 1`, no `S`, one `G` per record.
-    assert!(seen.contains(&"t 2304 1\r".to_string()), "{seen:?}");
+    // 100 Hz: `t 1152 1`, no `S`, one `G` per record.
+    assert!(seen.contains(&"t 1152 1\r".to_string()), "{seen:?}");
     assert!(!seen.contains(&"S".to_string()), "{seen:?}");
-    assert!(seen.iter().filter(|c| *c == "G").count() >= 10, "{seen:?}");
+    assert!(seen.iter().filter(|c| *c == "G").count() >= 40, "{seen:?}");
+    // At the rate asked for: 40 records polled at 100 Hz are 0.39 s of the
+    // stream's clock (each read had waited 50 ms after a reply: 20 Hz,
+    // 1.95 s); the bound leaves half a second for a loaded machine.
+    let t = |v: &serde_json::Value| v["t_s"].as_f64().unwrap();
+    let frames: Vec<&serde_json::Value> = got.iter().filter(|v| v.get("hold").is_none()).collect();
+    let span = t(frames[39]) - t(frames[0]);
+    assert!(span < 0.9, "40 polled records took {span:.2} s");
     let c = RobotChains::of_hand(&Hand::load("shadow-e-2013").unwrap()).unwrap();
     let cal = Calibration::from_file(&cal_path).unwrap();
     let profile = Profile::bundled().unwrap();
@@ -362,15 +369,26 @@ fn a_polled_glove_answers_one_record_per_g() {
             c.target(&cal.map, &profile, &readings(&sensors(k)))
         );
     }
-    // Bad inputs are refused before anything opens.
-    let out = Command::new(bin())
-        .args(["stream", "--calibration"])
-        .arg(&cal_path)
-        .args(["--input", "serial:///dev/null?mode=fast"])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("mode=fast"));
+    // Bad inputs are refused before anything opens: a bad option, a
+    // relative path (two slashes), a device that is not there (not waited
+    // for: a mistyped path), a port given without its scheme (it had been
+    // read as a session file that never ends).
+    for (input, says) in [
+        ("serial:///dev/null?mode=fast", "mode=fast"),
+        ("serial://dev/ttyUSB0", "three slashes"),
+        ("serial:///dev/ttyUSB-none", "no such device"),
+        ("/dev/null", "--input serial:///dev/null"),
+    ] {
+        let out = Command::new(bin())
+            .args(["stream", "--calibration"])
+            .arg(&cal_path)
+            .args(["--input", input])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{input}: {err}");
+        assert!(err.contains(says), "{input}: {err}");
+    }
 }
 
 /// `view --live serial://…`: the viewer's live input reads the glove through

@@ -86,6 +86,17 @@ pub fn glove_source(input: &str, allow_remote: bool) -> Result<Option<glovemap::
             "--input {input:?}: no input `{scheme}://`; expected -, udp://HOST:PORT, serial://DEVICE or a session file"
         )));
     } else {
+        // A serial port named without its scheme would be read as a session
+        // file, waiting for an end of file that never comes.
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::FileTypeExt;
+            if std::fs::metadata(input).is_ok_and(|m| m.file_type().is_char_device()) {
+                return Err(bad(format!(
+                    "--input {input}: a device, not a session file; a glove on this port is --input serial://{input}"
+                )));
+            }
+        }
         return Ok(None);
     }))
 }

@@ -221,6 +221,15 @@ pub fn stream(a: StreamArgs) -> Result<()> {
             timeout
         );
     }
+    // A trajectory point is to be reached in its time_from_start: without
+    // this, the first command after the start or a pause (a 50 ms step) asked
+    // the controller for 2.5 times the limit in 20 ms.
+    if let Some(s) = match &sink {
+        Sink::Ros(t) => t.longest_step_s(),
+        _ => None,
+    } {
+        options.max_dt = options.max_dt.min(s);
+    }
     let mut pipeline = Pipeline::new(chains, cal.map, profile, options)
         .with_context(|| a.calibration.display().to_string())?;
     // The first command is limited from the hand's pose when it is known.
@@ -251,7 +260,7 @@ pub fn stream(a: StreamArgs) -> Result<()> {
             let p = io::ros::current_pose(target, &names, topic, std::time::Duration::from_secs(3))
                 .map_err(|e| {
                     bad(format!(
-                        "--start-pose joint-states: {e}; the first command would not be limited from the hand's pose (give the pose, or --start-pose none to stream anyway)"
+                        "--start-pose joint-states: {e}; without the hand's pose the first command is not limited and goes straight to the glove's pose: give the pose (--start-pose R1,…,R9), or, knowing that, --start-pose none"
                     ))
                 })?;
             Some(p)

@@ -171,6 +171,7 @@ fn spawn_source(
 ) -> Result<(), StreamError> {
     match src {
         Source::Serial(spec) => {
+            serial::check_present(&spec)?;
             let (stats, verbose) = serial_stats.unwrap_or_default();
             serial::start(spec, start, stats, verbose, move |e| match e {
                 SerialEvent::Frame(f, t, at) => tx.send(Msg::Frame(f, t, at)).is_ok(),

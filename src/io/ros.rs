@@ -6,10 +6,13 @@
 //! stream's last stage are published: within the limits, the speed limit and
 //! FFJ1 ≤ FFJ2.
 //!
-//! A ROS master that goes away does not end the stream: subscribers already
-//! connected keep receiving; a watcher thread asks the master every
-//! [`WATCH`] and, once it answers again, the topics are advertised anew so
-//! that new subscribers (a restarted controller) find them. Both are counted.
+//! A ROS master that goes away does not end the stream: while it is away,
+//! subscribers already connected keep receiving; a watcher thread asks the
+//! master every [`WATCH`] and, once it answers again, the topics are
+//! advertised anew so that new subscribers (a restarted controller) find
+//! them. Both are counted. Advertising anew drops the old publishers and so
+//! their connections (rosrust registers a topic with the master once, when
+//! its first publisher is made).
 //!
 //! Addresses are parsed without the `ros` feature too ([`parse_ros`]), so a
 //! build without it says so instead of reading `ros://` as a file name.
@@ -39,6 +42,22 @@ pub enum RosTarget {
         /// `position_controller` or `mixed_position_velocity_controller`.
         controller: String,
     },
+}
+
+impl RosTarget {
+    /// The longest interval one command may cover at the speed limit, s: a
+    /// trajectory point is to be reached in its `time_from_start`, so a step
+    /// longer than the limit covers in that time would ask the controller
+    /// for more than the limit. `None` for the position controllers, which
+    /// take no time with the command.
+    pub fn longest_step_s(&self) -> Option<f64> {
+        match self {
+            RosTarget::Trajectory {
+                time_from_start, ..
+            } => Some(*time_from_start),
+            RosTarget::Joints { .. } => None,
+        }
+    }
 }
 
 /// The `time_from_start` of a trajectory point unless given: the 0.02 s of
@@ -239,23 +258,42 @@ mod enabled {
         let wanted: [(String, String); N_JOINTS] =
             std::array::from_fn(|k| (format!("{prefix}{}", names[k]), names[k].clone()));
         let (tx, rx) = std::sync::mpsc::sync_channel::<[f64; N_JOINTS]>(1);
+        // The names of a message that lacked some joint, for the error: a
+        // driver whose names carry another prefix is told apart from none.
+        let seen: Arc<std::sync::Mutex<Option<Vec<String>>>> = Arc::default();
+        let seen_in = seen.clone();
         let sub = rosrust::subscribe(topic, 1, move |m: msg::sensor_msgs::JointState| {
             let mut pose = [0.0; N_JOINTS];
             for (p, (with, bare)) in pose.iter_mut().zip(&wanted) {
                 match m.name.iter().position(|x| x == with || x == bare) {
                     Some(i) if i < m.position.len() => *p = m.position[i],
-                    _ => return,
+                    _ => {
+                        if let Ok(mut g) = seen_in.lock() {
+                            *g = Some(m.name.clone());
+                        }
+                        return;
+                    }
                 }
             }
             let _ = tx.try_send(pose);
         })
         .map_err(ros_err(format!("subscribing to {topic}")))?;
         let pose = rx.recv_timeout(wait).map_err(|_| {
-            StreamError::Ros(format!(
-                "no {topic} message naming {} came within {:.1} s",
-                names.join(", "),
-                wait.as_secs_f64()
-            ))
+            let seen = seen.lock().ok().and_then(|g| g.clone());
+            StreamError::Ros(match seen {
+                Some(got) => format!(
+                    "the {topic} messages name {} but not every joint as {prefix}THJ1 or THJ1 …: the output's ?prefix= must be the one the hand's joint names carry",
+                    if got.len() > 6 {
+                        format!("{}, … ({} joints)", got[..6].join(", "), got.len())
+                    } else {
+                        got.join(", ")
+                    }
+                ),
+                None => format!(
+                    "no {topic} message came within {:.1} s (is the hand's driver running?)",
+                    wait.as_secs_f64()
+                ),
+            })
         });
         drop(sub);
         pose

@@ -66,6 +66,13 @@ pub fn parse_serial(what: &str, text: &str) -> Result<SerialSpec, StreamError> {
     if path.is_empty() {
         return Err(bad("no device path (serial:///dev/ttyUSB0)".into()));
     }
+    // `serial://dev/ttyUSB0` (two slashes) would be a path relative to the
+    // working directory, which no device is.
+    if !path.starts_with('/') {
+        return Err(bad(format!(
+            "the device path {path:?} is not absolute: serial:///dev/ttyUSB0 has three slashes"
+        )));
+    }
     let mut spec = SerialSpec {
         path: path.to_string(),
         mode: SerialMode::Stream,
@@ -166,6 +173,22 @@ impl SerialStats {
 const REOPEN: Duration = Duration::from_millis(300);
 /// How long the glove has to answer `?S`.
 const ANSWER: Duration = Duration::from_millis(1000);
+/// Longest a read waits for bytes before the loop looks around (polls,
+/// checks that the glove still talks).
+const READ_WAIT: Duration = Duration::from_millis(50);
+
+/// Whether the device is there to open: a path that does not exist when
+/// the stream starts is a mistyped device or an adapter not plugged in, and
+/// is refused, not waited for (a glove unplugged later is reopened).
+pub fn check_present(spec: &SerialSpec) -> Result<(), StreamError> {
+    match std::fs::metadata(&spec.path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Err(StreamError::Glove(format!(
+            "{}: no such device; is the glove's serial adapter plugged in (ls /dev/ttyUSB* /dev/rfcomm*)?",
+            spec.path
+        ))),
+        _ => Ok(()),
+    }
+}
 
 /// Starts the reading thread: events go to `sink`, which returns `false`
 /// once nobody listens (the thread then ends).
@@ -185,7 +208,7 @@ pub fn start(
                 .parity(serialport::Parity::None)
                 .stop_bits(serialport::StopBits::One)
                 .flow_control(serialport::FlowControl::None)
-                .timeout(Duration::from_millis(50))
+                .timeout(READ_WAIT)
                 .open_native();
             match port {
                 Err(e) => {
@@ -358,6 +381,16 @@ fn session(
             next_poll += period;
             if next_poll < Instant::now() {
                 next_poll = Instant::now() + period;
+            }
+        }
+        // Polled, a read waits no longer than the next poll is due (a 50 ms
+        // wait after each reply had held 100 Hz polling to 20).
+        if spec.mode == SerialMode::Poll {
+            let wait = next_poll
+                .saturating_duration_since(Instant::now())
+                .clamp(Duration::from_millis(1), READ_WAIT);
+            if let Err(e) = port.set_timeout(wait) {
+                return lost("setting the read timeout", e);
             }
         }
         match port.read(&mut chunk) {

@@ -81,6 +81,7 @@ impl LiveInput {
     /// when it goes away; the age of the newest frame says so meanwhile).
     fn serial(addr: &str) -> Result<LiveInput, ViewError> {
         let spec = glovemap_io::parse_serial("live input", addr)?;
+        glovemap_io::serial::check_present(&spec)?;
         let live = LiveInput::idle();
         let (l, f, d, s) = live.handles();
         let q = live.queue.clone();
