@@ -13,9 +13,19 @@ fn bin() -> &'static str {
     env!("CARGO_BIN_EXE_glovemap")
 }
 
-/// Frames of an operator: for each grasp, a move towards it, a still hold
-/// (a ±0.5 count jitter that averages out), a release.
+/// The operator's open, relaxed hand: far from every pinch.
+const REST: [f64; 8] = [20.0; 8];
+
+/// Frames of an operator: the rest pose held, then for each grasp a move
+/// towards it, a still hold (a ±0.5 count jitter that averages out), a
+/// release.
 fn operator(grasps: &[[f64; 8]], hold_frames: usize) -> String {
+    operator_resting(grasps, hold_frames, 0)
+}
+
+/// [`operator`] who rests the hand open for `rest_frames` after each
+/// release (and before the first grasp).
+fn operator_resting(grasps: &[[f64; 8]], hold_frames: usize, rest_frames: usize) -> String {
     let mut s = format!("{}\n", SENSORS.join(","));
     let line = |r: [f64; 8]| {
         r.iter()
@@ -25,6 +35,9 @@ fn operator(grasps: &[[f64; 8]], hold_frames: usize) -> String {
             + "\n"
     };
     let away = |r: [f64; 8]| r.map(|v| if v > 200.0 { v - 30.0 } else { v + 30.0 });
+    for _ in 0..40 + rest_frames {
+        s += &line(REST);
+    }
     for g in grasps {
         for k in 0..10 {
             let f = k as f64 / 10.0;
@@ -37,6 +50,9 @@ fn operator(grasps: &[[f64; 8]], hold_frames: usize) -> String {
         }
         for _ in 0..15 {
             s += &line(away(*g));
+        }
+        for _ in 0..rest_frames {
+            s += &line(REST);
         }
     }
     s
@@ -119,6 +135,36 @@ fn a_live_recording_reads_back_and_calibrates_as_the_poses_played() {
     let played_path = dir.path().join("played.csv");
     std::fs::write(&played_path, text).unwrap();
     assert!((cal(&out) - cal(&played_path)).abs() < 1e-6);
+}
+
+/// An operator who rests the open hand still for a second after each
+/// release (and before the first grasp): the rest is never taken for the
+/// next object; the session is the grasps played, each under its object.
+#[test]
+fn a_hand_resting_between_grasps_is_not_taken_for_a_grasp() {
+    let (file, text) = glovemap::assets::CALIBRATION_SESSION;
+    let played = Session::parse(text, file).unwrap();
+    let grasps: Vec<[f64; 8]> = played.grasps().iter().map(|g| g.readings()).collect();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("rec.csv");
+    let o = record(&operator_resting(&grasps, 50, 100), &out);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("rest pose taken"), "{err}");
+    assert!(
+        err.contains("the hand is at rest; pinch the 20 mm object"),
+        "{err}"
+    );
+    let got = Session::from_file(&out).unwrap().grasps();
+    assert_eq!(got.len(), 9);
+    for (g, want) in got.iter().zip(&grasps) {
+        let r = g.readings();
+        assert!(
+            (0..8).all(|k| (r[k] - want[k]).abs() < 1e-9),
+            "{} mm: {r:?} vs {want:?}",
+            g.object_mm
+        );
+    }
 }
 
 #[test]

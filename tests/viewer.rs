@@ -808,6 +808,14 @@ fn a_session_is_recorded_live_with_redo_and_skip_then_calibrated_and_saved() {
             .map_or(usize::MAX, |r| r.recorder.captured())
     };
     let release = |r: &[f64; 8]| r.map(|v| if v < 200.0 { v + 40.0 } else { v - 40.0 });
+    // First the open hand's rest pose.
+    assert!(h.query_by_label_contains("rest pose").is_some());
+    send(&[20.0; 8], 12);
+    wait_for(&mut h, "the rest pose", &|a| {
+        a.recording
+            .as_ref()
+            .is_some_and(|r| r.recorder.rest().is_some())
+    });
     // The first grasp, a bad pinch: captured, then redone with the right one.
     let bad = release(&grasps[0].readings());
     send(&bad, 12);

@@ -76,13 +76,16 @@ pub fn record(a: RecordArgs) -> Result<()> {
     glovemap::files::check_writable(&a.out)?;
     let mut frames = FrameStream::open(source, true)?;
     let say = |s: &str| eprintln!("record: {s}");
-    if let Some((o, t, n, of)) = rec.current() {
-        say(&format!(
-            "grasp {n} of {of}: pinch the {} mm object{} between the thumb and index pads and hold still",
-            fmt_num(o),
-            if a.trials > 1 { format!(" (trial {t})") } else { String::new() }
-        ));
-    }
+    let first_grasp = |rec: &Recorder| {
+        if let Some((o, t, n, of)) = rec.current() {
+            say(&format!(
+                "grasp {n} of {of}: pinch the {} mm object{} between the thumb and index pads and hold still",
+                fmt_num(o),
+                if a.trials > 1 { format!(" (trial {t})") } else { String::new() }
+            ));
+        }
+    };
+    say("first, the rest pose: hold the hand open and relaxed, still (a hand at rest is never taken for a grasp)");
     let started = Instant::now();
     let mut last_frame = Instant::now();
     while !rec.done() {
@@ -110,6 +113,19 @@ pub fn record(a: RecordArgs) -> Result<()> {
         last_frame = Instant::now();
         match rec.push(f.readings) {
             Step::Capturing | Step::Waiting => {}
+            Step::Rested { mean } => {
+                let m: Vec<String> = mean.iter().map(|v| format!("{v:.0}")).collect();
+                say(&format!("rest pose taken (mean {})", m.join(" ")));
+                first_grasp(&rec);
+            }
+            Step::AtRest => {
+                if let Some((o, _, n, of)) = rec.current() {
+                    say(&format!(
+                        "grasp {n} of {of}: the hand is at rest; pinch the {} mm object and hold still",
+                        fmt_num(o)
+                    ));
+                }
+            }
             Step::Moved => say("moved: hold still"),
             Step::Captured {
                 object_mm, mean, ..

@@ -1,12 +1,15 @@
 //! Recording a calibration session live, pure: the paper's protocol (the
 //! operator pinches each object in turn, 10–90 mm) as a state machine fed
-//! glove readings. A grasp is captured once the readings hold still (every
-//! sensor within [`Protocol::steady_counts`] over [`Protocol::steady_frames`]
-//! frames), then [`Protocol::samples`] more frames that stay within it; the
-//! next object waits until the hand has let go (a sensor
-//! [`Protocol::release_counts`] away from the grasp), so one pose is never
-//! taken for two objects. The result is a session file (docs/FORMATS.md)
-//! that reads back as it was recorded.
+//! glove readings. First the hand's rest pose (open, relaxed, held still);
+//! then a grasp is captured once the readings hold still (every sensor
+//! within [`Protocol::steady_counts`] over [`Protocol::steady_frames`]
+//! frames) away from the rest pose (a sensor [`Protocol::release_counts`]
+//! from it: a hand resting between grasps is not a pinch), then
+//! [`Protocol::samples`] more frames that stay within it; the next object
+//! waits until the hand has let go (a sensor [`Protocol::release_counts`]
+//! away from the grasp), so one pose is never taken for two objects. The
+//! result is a session file (docs/FORMATS.md) that reads back as it was
+//! recorded.
 
 use std::collections::VecDeque;
 use std::fmt::Write as _;
@@ -112,6 +115,14 @@ impl Protocol {
 pub enum Step {
     /// Nothing new.
     Waiting,
+    /// The rest pose was taken (its mean readings): now the first grasp.
+    Rested {
+        /// The mean of the still window.
+        mean: Readings,
+    },
+    /// The hand holds still at its rest pose while a grasp is awaited: not
+    /// captured (said once each time the hand comes to rest).
+    AtRest,
     /// The readings hold still: the capture of this grasp began.
     Capturing,
     /// The hand moved during the capture: waiting for stillness again.
@@ -138,6 +149,7 @@ pub enum Step {
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Phase {
+    Rest,
     Waiting,
     Capturing,
     Release,
@@ -155,6 +167,10 @@ pub struct Recorder {
     capture: Vec<Readings>,
     rows: Vec<(f64, u32, Vec<Readings>)>,
     last_mean: Readings,
+    /// The hand's rest pose, once taken.
+    rest: Option<Readings>,
+    /// [`Step::AtRest`] was said for this stay at rest.
+    said_at_rest: bool,
 }
 
 fn spread(w: &VecDeque<Readings>) -> f64 {
@@ -183,11 +199,26 @@ impl Recorder {
             grasps: protocol.grasps(),
             protocol,
             at: 0,
-            phase: Phase::Waiting,
+            phase: Phase::Rest,
             window: VecDeque::new(),
             capture: Vec::new(),
             rows: Vec::new(),
             last_mean: [0.0; 8],
+            rest: None,
+            said_at_rest: false,
+        })
+    }
+
+    /// The hand's rest pose (mean readings), once taken.
+    pub fn rest(&self) -> Option<Readings> {
+        self.rest
+    }
+
+    /// Whether `r` is the rest pose: no sensor [`Protocol::release_counts`]
+    /// from it.
+    fn at_rest(&self, r: &Readings) -> bool {
+        self.rest.is_some_and(|rest| {
+            (0..8).all(|k| (r[k] - rest[k]).abs() <= self.protocol.release_counts)
         })
     }
 
@@ -209,23 +240,40 @@ impl Recorder {
         let p = &self.protocol;
         match self.phase {
             Phase::Done => Step::Done,
-            Phase::Waiting => {
+            Phase::Rest | Phase::Waiting => {
                 self.window.push_back(r);
                 while self.window.len() > p.steady_frames {
                     self.window.pop_front();
                 }
-                if self.window.len() == p.steady_frames && spread(&self.window) <= p.steady_counts {
-                    self.phase = Phase::Capturing;
-                    self.capture.clear();
-                    Step::Capturing
-                } else {
-                    Step::Waiting
+                if !(self.window.len() == p.steady_frames
+                    && spread(&self.window) <= p.steady_counts)
+                {
+                    return Step::Waiting;
                 }
+                let m = mean(self.window.make_contiguous());
+                if self.phase == Phase::Rest {
+                    self.rest = Some(m);
+                    self.phase = Phase::Waiting;
+                    self.window.clear();
+                    return Step::Rested { mean: m };
+                }
+                if self.at_rest(&m) {
+                    // Still, but at rest: not a pinch.
+                    if std::mem::replace(&mut self.said_at_rest, true) {
+                        return Step::Waiting;
+                    }
+                    return Step::AtRest;
+                }
+                self.said_at_rest = false;
+                self.phase = Phase::Capturing;
+                self.capture.clear();
+                Step::Capturing
             }
             Phase::Capturing => {
                 let m = mean(self.window.make_contiguous());
                 if (0..8).any(|k| (r[k] - m[k]).abs() > p.steady_counts) {
                     self.phase = Phase::Waiting;
+                    self.said_at_rest = false;
                     self.window.clear();
                     self.window.push_back(r);
                     return Step::Moved;
@@ -253,6 +301,7 @@ impl Recorder {
                     match self.grasps.get(self.at) {
                         Some(&(object_mm, trial)) => {
                             self.phase = Phase::Waiting;
+                            self.said_at_rest = false;
                             Step::Next { object_mm, trial }
                         }
                         None => {
@@ -281,6 +330,9 @@ impl Recorder {
     pub fn instruction(&self) -> String {
         match (self.phase, self.current()) {
             (Phase::Done, _) | (_, None) => "done: every grasp is recorded".into(),
+            (Phase::Rest, _) => {
+                "first, the rest pose: hold the hand open and relaxed, still".into()
+            }
             (Phase::Waiting, Some((o, t, k, n))) => format!(
                 "grasp {k} of {n}: pinch the {} mm object{} and hold still",
                 fmt_num(o),
@@ -332,6 +384,8 @@ impl Recorder {
         self.capture.clear();
         self.phase = if self.at >= self.grasps.len() {
             Phase::Done
+        } else if self.rest.is_none() {
+            Phase::Rest
         } else {
             Phase::Waiting
         };
@@ -347,6 +401,15 @@ impl Recorder {
             for line in c.lines() {
                 let _ = writeln!(s, "# {line}");
             }
+        }
+        if let Some(rest) = self.rest {
+            let vals: Vec<String> = rest.iter().map(|v| format!("{v:.1}")).collect();
+            let _ = writeln!(
+                s,
+                "# rest pose (open hand, not a grasp; {}): {}",
+                SENSORS.join(" "),
+                vals.join(" ")
+            );
         }
         let _ = writeln!(s, "object_mm,trial,sample,{}", SENSORS.join(","));
         for (o, t, samples) in &self.rows {
@@ -374,6 +437,11 @@ mod tests {
         let mut r = Recorder::new(proto).unwrap();
         let hold = |v: f64| [v; 8];
         let mut steps = Vec::new();
+        // The rest pose first.
+        for _ in 0..4 {
+            steps.push(r.push(hold(10.0)));
+        }
+        assert!(matches!(steps.last(), Some(Step::Rested { mean }) if mean[0] == 10.0));
         // Moving, then still: captured; still again: not captured twice.
         for v in [
             50.0, 60.0, 70.0, 80.0, 80.0, 81.0, 80.0, 80.0, 80.0, 80.0, 80.0, 80.0, 80.0,
@@ -408,6 +476,8 @@ mod tests {
         let hold =
             |r: &mut Recorder, v: f64, n: usize| (0..n).map(|_| r.push([v; 8])).collect::<Vec<_>>();
         assert!(!r.redo(), "nothing to redo yet");
+        assert!(r.instruction().contains("rest pose"), "{}", r.instruction());
+        hold(&mut r, 10.0, 3);
         assert!(r.instruction().contains("pinch the 10 mm object"));
         hold(&mut r, 50.0, 6);
         assert_eq!(r.captured(), 1);
@@ -431,5 +501,45 @@ mod tests {
         assert_eq!(objects, vec![10.0, 30.0]);
         // The redone grasp holds the second pinch's readings.
         assert_eq!(s.grasps()[0].thumb[0], 60.0);
+    }
+
+    /// A hand resting still between grasps (or before the first) is not
+    /// taken for the next object: only a still pose away from the rest pose
+    /// is captured, and the labels stay with their objects.
+    #[test]
+    fn a_hand_at_rest_is_not_a_grasp() {
+        let proto = Protocol {
+            objects: vec![10.0, 20.0],
+            samples: 3,
+            steady_frames: 3,
+            ..Protocol::default()
+        };
+        let mut r = Recorder::new(proto).unwrap();
+        let hold =
+            |r: &mut Recorder, v: f64, n: usize| (0..n).map(|_| r.push([v; 8])).collect::<Vec<_>>();
+        // Rest, then resting on (a pause before the first grasp): nothing
+        // captured, said once.
+        hold(&mut r, 30.0, 3);
+        assert_eq!(r.rest(), Some([30.0; 8]));
+        let steps = hold(&mut r, 35.0, 20);
+        assert_eq!(steps.iter().filter(|s| **s == Step::AtRest).count(), 1);
+        assert_eq!(r.captured(), 0);
+        // The 10 mm pinch, let go back to rest and rest there a while.
+        hold(&mut r, 100.0, 6);
+        assert_eq!(r.captured(), 1);
+        let steps = hold(&mut r, 30.0, 20);
+        assert!(steps
+            .iter()
+            .any(|s| matches!(s, Step::Next { object_mm, .. } if *object_mm == 20.0)));
+        assert!(steps.contains(&Step::AtRest));
+        assert_eq!(r.captured(), 1, "the rest is not the 20 mm grasp");
+        // The 20 mm pinch.
+        hold(&mut r, 140.0, 7);
+        assert!(r.done());
+        let s = crate::glove::Session::parse(&r.session_text(&[]), "rec.csv").unwrap();
+        let g = s.grasps();
+        assert_eq!((g[0].object_mm, g[0].thumb[0]), (10.0, 100.0));
+        assert_eq!((g[1].object_mm, g[1].thumb[0]), (20.0, 140.0));
+        assert!(r.session_text(&[]).contains("# rest pose (open hand"));
     }
 }

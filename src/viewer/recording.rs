@@ -105,6 +105,10 @@ impl Recording {
                     );
                 }
                 Step::Moved => self.last = "moved during the capture: hold still".into(),
+                Step::Rested { .. } => self.last = "rest pose taken".into(),
+                Step::AtRest => {
+                    self.last = "the hand is at rest: not a grasp; pinch the object".into()
+                }
                 Step::Done => return true,
                 _ => {}
             }
