@@ -875,3 +875,46 @@ fn a_reader_that_closes_the_output_early_ends_it_quietly() {
             > 100
     );
 }
+
+/// A session where two objects have one pose (here the 30 mm grasp recorded
+/// as the 10 mm one: what a hand at rest taken for grasps gives) is said to
+/// be so by check-session and calibrate; the bundled session is not.
+#[test]
+fn grasps_of_two_objects_with_one_pose_are_warned_of() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/sessions/example-calibration.csv"),
+    )
+    .unwrap();
+    let ten: Vec<&str> = text.lines().filter(|l| l.starts_with("10,")).collect();
+    let mut k = 0;
+    let alike: String = text
+        .lines()
+        .map(|l| {
+            if l.starts_with("30,") {
+                // The 30 mm row with the 10 mm row's readings.
+                let (_, rest) = ten[k % ten.len()].split_once(',').unwrap();
+                k += 1;
+                format!("30,{rest}\n")
+            } else {
+                format!("{l}\n")
+            }
+        })
+        .collect();
+    assert!(k > 0);
+    std::fs::write(dir.path().join("alike.csv"), alike).unwrap();
+    let (code, _, err) = glovemap(&["check-session", "alike.csv"], dir.path());
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.contains("the grasps of 10 and 30 mm have the same readings"),
+        "{err}"
+    );
+    let (code, _, err) = glovemap(&["calibrate", "alike.csv", "--out", "c.json"], dir.path());
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("10 and 30 mm have the same readings"), "{err}");
+    let bundled =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/sessions/example-calibration.csv");
+    let (code, _, err) = glovemap(&["check-session", bundled.to_str().unwrap()], dir.path());
+    assert_eq!(code, 0, "{err}");
+    assert!(!err.contains("same readings"), "{err}");
+}

@@ -234,6 +234,9 @@ pub fn calibrate(a: CalibrateArgs) -> Result<()> {
         },
         ..Options::default()
     };
+    if let Some(w) = glove::alike_grasps_warning(&session.grasps()) {
+        eprintln!("glovemap: warning: {file}: {w}");
+    }
     let conflicts = problem.coupling_conflicts();
     if !conflicts.is_empty() {
         eprintln!(

@@ -373,6 +373,9 @@ fn check_session(a: CheckSessionArgs) -> Result<()> {
                 .join(" ")
         )?;
     }
+    if let Some(w) = glove::alike_grasps_warning(&grasps) {
+        eprintln!("check-session: warning: {}: {w}", a.file.display());
+    }
     // Valid for calibration, but `stream --input` replays it by its time
     // stamps: say so here rather than there.
     if let Err(e) = glovemap::io::replay_times(&s, 100.0) {

@@ -163,6 +163,54 @@ impl Grasp {
     }
 }
 
+/// Grasps of different objects closer than this on every sensor (counts)
+/// are one pose: see [`alike_grasps`].
+pub const ALIKE_GRASP_COUNTS: f64 = 2.0;
+
+/// The pairs of grasps (indices into `grasps`) of different objects whose
+/// mean readings are one pose, every sensor within [`ALIKE_GRASP_COUNTS`]:
+/// a hand at rest recorded as grasps, or one pinch recorded under two
+/// objects. The calibration cannot tell such objects apart.
+pub fn alike_grasps(grasps: &[Grasp]) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    for (i, a) in grasps.iter().enumerate() {
+        for (j, b) in grasps.iter().enumerate().skip(i + 1) {
+            let (ra, rb) = (a.readings(), b.readings());
+            if a.object_mm != b.object_mm
+                && (0..8).all(|k| (ra[k] - rb[k]).abs() <= ALIKE_GRASP_COUNTS)
+            {
+                out.push((i, j));
+            }
+        }
+    }
+    out
+}
+
+/// [`alike_grasps`] in words, for a warning, or `None` when there are none.
+pub fn alike_grasps_warning(grasps: &[Grasp]) -> Option<String> {
+    let pairs = alike_grasps(grasps);
+    if pairs.is_empty() {
+        return None;
+    }
+    let named: Vec<String> = pairs
+        .iter()
+        .take(4)
+        .map(|&(i, j)| {
+            format!(
+                "{} and {} mm",
+                fmt_num(grasps[i].object_mm),
+                fmt_num(grasps[j].object_mm)
+            )
+        })
+        .collect();
+    Some(format!(
+        "the grasps of {}{} have the same readings (every sensor within {} counts): a hand at rest recorded as a grasp, or one pinch recorded twice? A calibration cannot tell those objects apart",
+        named.join(", "),
+        if pairs.len() > 4 { ", …" } else { "" },
+        fmt_num(ALIKE_GRASP_COUNTS)
+    ))
+}
+
 impl Session {
     /// Reads a session file.
     pub fn from_file(path: &Path) -> Result<Session, GloveError> {
