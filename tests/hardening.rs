@@ -918,3 +918,20 @@ fn grasps_of_two_objects_with_one_pose_are_warned_of() {
     assert_eq!(code, 0, "{err}");
     assert!(!err.contains("same readings"), "{err}");
 }
+
+/// A calibration that is not there, or a file that is not one (a session),
+/// says what a calibration is and how to make one.
+#[test]
+fn a_missing_or_wrong_calibration_says_how_to_make_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let session =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/sessions/example-calibration.csv");
+    for (cal, says) in [
+        ("nothere.json", "make one from a session with `glovemap calibrate SESSION --out FILE`"),
+        (session.to_str().unwrap(), "line 1, column 1: expected value (a calibration is the JSON file `glovemap calibrate --out` writes)"),
+    ] {
+        let (code, _, err) = glovemap(&["evaluate", "--calibration", cal], dir.path());
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains(says), "{err}");
+    }
+}

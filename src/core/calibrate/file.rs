@@ -144,11 +144,17 @@ impl Calibration {
             let place = format!(" at line {} column {}", e.line(), e.column());
             let message = e.to_string();
             let message = message.strip_suffix(&place).unwrap_or(&message);
+            // Not JSON at all (a session CSV, a profile): say what is wanted.
+            let what = if e.is_syntax() {
+                " (a calibration is the JSON file `glovemap calibrate --out` writes)"
+            } else {
+                ""
+            };
             CalibError::Syntax {
                 file: file.to_string(),
                 line: e.line(),
                 column: e.column(),
-                message: message.to_string(),
+                message: format!("{message}{what}"),
             }
         })?;
         if j.format != CALIBRATION_FORMAT {
@@ -205,6 +211,11 @@ impl Calibration {
         let file = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|source| CalibError::Read {
             file: file.clone(),
+            hint: if source.kind() == std::io::ErrorKind::NotFound {
+                "; make one from a session with `glovemap calibrate SESSION --out FILE`"
+            } else {
+                ""
+            },
             source,
         })?;
         Calibration::from_json(&text, &file)

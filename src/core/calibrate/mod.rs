@@ -103,12 +103,14 @@ pub enum CalibError {
         message: String,
     },
     /// A calibration file cannot be read.
-    #[error("{file}: {source}")]
+    #[error("{file}: {source}{hint}")]
     Read {
         /// The file.
         file: String,
         /// The OS error.
         source: std::io::Error,
+        /// What to do, for a file that is not there.
+        hint: &'static str,
     },
     /// A calibration used with another glove profile or hand than it was
     /// made for: its map means nothing through them.
