@@ -808,7 +808,13 @@ fn a_given_start_pose_starts_the_ramp() {
         let dt = cmds[1]["t_s"].as_f64().unwrap() - cmds[0]["t_s"].as_f64().unwrap();
         assert!(cmds[1][n].as_f64().unwrap().abs() <= 2.0 * dt + 1e-9, "{n}");
     }
-    for bad in ["0,0", "0,0,nan,0,0,0,0,0,0", "joint-states=x"] {
+    // (THJ4 75: degrees typed for radians, outside the hand's limits.)
+    for bad in [
+        "0,0",
+        "0,0,nan,0,0,0,0,0,0",
+        "joint-states=x",
+        "0,0,0,75,0,0,0,0,0",
+    ] {
         let (code, out, err) = glovemap(
             &[
                 "stream",
@@ -934,4 +940,26 @@ fn a_missing_or_wrong_calibration_says_how_to_make_one() {
         assert_eq!(code, 2, "{err}");
         assert!(err.contains(says), "{err}");
     }
+}
+
+/// A session that does not determine a usable map (here six of nine grasps
+/// are the open hand: tests/data/sessions/open-hand-as-grasps.csv, from a
+/// user trial) is refused as the session's fault (exit 2), naming it and
+/// check-session, not as an internal error (exit 1); nothing is written.
+#[test]
+fn a_session_that_determines_no_usable_map_is_refused_as_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let session =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/sessions/open-hand-as-grasps.csv");
+    let (code, _, err) = glovemap(
+        &["calibrate", session.to_str().unwrap(), "--out", "c.json"],
+        dir.path(),
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("the session does not determine a usable map")
+            && err.contains("check-session"),
+        "{err}"
+    );
+    assert!(!dir.path().join("c.json").exists());
 }

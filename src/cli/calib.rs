@@ -262,7 +262,15 @@ pub fn calibrate(a: CalibrateArgs) -> Result<()> {
     let cal = calibrate::calibrate_model(&problem, &profile, a.model.into(), metric, &options);
     // Written before anything is printed: a reader that closes standard
     // output early (`| head -1`) ends the printing, not the calibration.
-    glovemap::files::write_atomic(&a.out, cal.to_json()?.as_bytes())
+    // A map that cannot be written (a gain past the file's bounds) comes of
+    // a session that does not determine one: said as the session's fault,
+    // with where to look, not as an internal error.
+    let json = cal.to_json().map_err(|e| {
+        crate::cli::error::bad(format!(
+            "{file}: the session does not determine a usable map ({e}); `glovemap check-session {file}` shows its grasps"
+        ))
+    })?;
+    glovemap::files::write_atomic(&a.out, json.as_bytes())
         .with_context(|| format!("writing {}", a.out.display()))?;
     print_calibration(&cal, &file)?;
     print_search(&cal)?;

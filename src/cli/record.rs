@@ -38,7 +38,8 @@ pub struct RecordArgs {
     /// "Still": every sensor within this many counts over those frames.
     #[arg(long, default_value_t = 3.0)]
     pub steady_counts: f64,
-    /// "Let go": a sensor this many counts from the last grasp before the next.
+    /// "Let go": a sensor this many counts from the last grasp before the next; also
+    /// "at rest": a still pose with every sensor within this of the rest pose is not a grasp.
     #[arg(long, default_value_t = 12.0)]
     pub release_counts: f64,
     /// Give up when no frame comes for this long, s.
@@ -81,7 +82,7 @@ pub fn record(a: RecordArgs) -> Result<()> {
             say(&format!(
                 "grasp {n} of {of}: pinch the {} mm object{} between the thumb and index pads and hold still",
                 fmt_num(o),
-                if a.trials > 1 { format!(" (trial {t})") } else { String::new() }
+                if a.trials > 1 { format!(" (trial {})", t + 1) } else { String::new() }
             ));
         }
     };
@@ -144,7 +145,7 @@ pub fn record(a: RecordArgs) -> Result<()> {
                     "grasp {n} of {of}: pinch the {} mm object{} and hold still",
                     fmt_num(object_mm),
                     if a.trials > 1 {
-                        format!(" (trial {trial})")
+                        format!(" (trial {})", trial + 1)
                     } else {
                         String::new()
                     }

@@ -97,6 +97,10 @@ fn within(v: f64, what: &str, lo: f64, hi: f64, unit: &str) -> Result<f64> {
     }
 }
 
+/// How far past a joint's limit a start pose may be (rad): a measured
+/// pose sits a hair past one; farther, it is not this hand's pose.
+const START_POSE_SLACK: f64 = 0.05;
+
 /// Where the stream's speed limit starts from (`--start-pose`).
 enum StartPose {
     /// Read from the hand's joint states on this ROS topic.
@@ -267,6 +271,30 @@ pub fn stream(a: StreamArgs) -> Result<()> {
         }
     };
     if let Some(pose) = pose {
+        // The pose the speed limit starts from must be the hand's: a value
+        // far outside the hand's limits (degrees typed for radians) would be
+        // clamped into them, and the first command limited from a pose the
+        // hand is not in. A measured pose may sit a hair past a limit.
+        let limits = pipeline.chains().limits();
+        if let Some(k) = (0..N_JOINTS).find(|&k| {
+            pose[k].is_finite()
+                && !(pose[k] >= limits[k].0 - START_POSE_SLACK
+                    && pose[k] <= limits[k].1 + START_POSE_SLACK)
+        }) {
+            let msg = format!(
+                "{} {} is outside the hand's limits [{}, {}] (radians)",
+                names[k],
+                glovemap::glove::fmt_num(pose[k]),
+                glovemap::glove::fmt_num(limits[k].0),
+                glovemap::glove::fmt_num(limits[k].1)
+            );
+            return Err(bad(match start {
+                StartPose::JointStates(_) => format!(
+                    "--start-pose joint-states: the hand reports {msg}: is the stream's --hand the hand that is running?"
+                ),
+                _ => format!("--start-pose: {msg}; give the hand's pose in radians"),
+            }));
+        }
         let from = pipeline
             .start_from(&pose)
             .map_err(|_| bad("--start-pose: not a usable pose (every value finite)"))?;

@@ -16,6 +16,10 @@ use std::fmt::Write as _;
 
 use crate::glove::{fmt_num, Readings, SENSORS, SESSION_MAGIC};
 
+/// The rest pose holds still within this many times
+/// [`Protocol::steady_counts`].
+pub const REST_STILLNESS: f64 = 2.0;
+
 /// What to record and when a grasp counts as held.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Protocol {
@@ -245,9 +249,14 @@ impl Recorder {
                 while self.window.len() > p.steady_frames {
                     self.window.pop_front();
                 }
-                if !(self.window.len() == p.steady_frames
-                    && spread(&self.window) <= p.steady_counts)
-                {
+                // A relaxed hand in the air wobbles more than one pressed on
+                // an object: the rest pose is still within twice the counts.
+                let still = if self.phase == Phase::Rest {
+                    REST_STILLNESS * p.steady_counts
+                } else {
+                    p.steady_counts
+                };
+                if !(self.window.len() == p.steady_frames && spread(&self.window) <= still) {
                     return Step::Waiting;
                 }
                 let m = mean(self.window.make_contiguous());
@@ -356,11 +365,18 @@ impl Recorder {
     }
 
     /// Records the last captured grasp again: it is dropped and the recorder
-    /// waits for it (the operator noticed a bad pinch). False when nothing
-    /// is captured yet.
+    /// waits for it (the operator noticed a bad pinch); before the first
+    /// grasp, the rest pose is taken again (it was not the open hand). False
+    /// when there is nothing to redo.
     pub fn redo(&mut self) -> bool {
         let Some((o, t, _)) = self.rows.pop() else {
-            return false;
+            if self.rest.take().is_none() {
+                return false;
+            }
+            self.phase = Phase::Rest;
+            self.window.clear();
+            self.said_at_rest = false;
+            return true;
         };
         self.at = self
             .grasps
@@ -477,7 +493,12 @@ mod tests {
             |r: &mut Recorder, v: f64, n: usize| (0..n).map(|_| r.push([v; 8])).collect::<Vec<_>>();
         assert!(!r.redo(), "nothing to redo yet");
         assert!(r.instruction().contains("rest pose"), "{}", r.instruction());
+        // A rest taken wrongly is taken again.
+        hold(&mut r, 40.0, 3);
+        assert!(r.redo());
+        assert_eq!(r.rest(), None);
         hold(&mut r, 10.0, 3);
+        assert_eq!(r.rest(), Some([10.0; 8]));
         assert!(r.instruction().contains("pinch the 10 mm object"));
         hold(&mut r, 50.0, 6);
         assert_eq!(r.captured(), 1);
