@@ -963,3 +963,21 @@ fn a_session_that_determines_no_usable_map_is_refused_as_input() {
     );
     assert!(!dir.path().join("c.json").exists());
 }
+
+/// `view --live` refuses an address that cannot work before a window opens,
+/// as `stream` does: a device that is not there, a relative device path, a
+/// port without its scheme.
+#[test]
+fn a_live_view_of_an_address_that_cannot_work_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    for (live, says) in [
+        ("serial:///dev/ttyUSB-none", "no such device"),
+        ("serial://dev/ttyUSB0", "three slashes"),
+        ("/dev/ttyUSB0", "--live serial:///dev/ttyUSB0"),
+        ("udp://nowhere", "udp://HOST:PORT"),
+    ] {
+        let (code, _, err) = glovemap(&["view", "--live", live], dir.path());
+        assert_eq!(code, 2, "{live}: {err}");
+        assert!(err.contains(says), "{live}: {err}");
+    }
+}
