@@ -621,7 +621,7 @@ fn udp_loopback_10k_frames_at_1khz_none_lost_order_kept() {
     assert!(err.contains("latency"), "{err}");
     // A UDP output cannot see the hand: its unlimited first command is said.
     assert!(
-        err.contains("the first command is not limited by --max-velocity"),
+        err.contains("the first command is not limited by the speed limit"),
         "{err}"
     );
 }

@@ -245,7 +245,7 @@ pub fn stream(a: StreamArgs) -> Result<()> {
         None => {
             if matches!(sink, Sink::Udp(_)) {
                 eprintln!(
-                    "stream: warning: the hand's pose is not known (--start-pose), so the first command is not limited by --max-velocity: bring the hand near the glove's pose first, or give --start-pose R1,…,R9 (--start-pose none silences this)"
+                    "stream: warning: the hand's pose is not known (--start-pose), so the first command is not limited by the speed limit: bring the hand near the glove's pose first, or give --start-pose R1,…,R9 (--start-pose none silences this)"
                 );
             }
             StartPose::Unknown

@@ -204,7 +204,7 @@ pub fn alike_grasps_warning(grasps: &[Grasp]) -> Option<String> {
         })
         .collect();
     Some(format!(
-        "the grasps of {}{} have the same readings (every sensor within {} counts): a hand at rest recorded as a grasp, or one pinch recorded twice? A calibration cannot tell those objects apart",
+        "the grasps of {}{} have the same readings (every sensor within {} counts): a hand at rest recorded as a grasp, one pinch recorded twice, or objects too close in size for the glove? A calibration cannot tell those objects apart",
         named.join(", "),
         if pairs.len() > 4 { ", …" } else { "" },
         fmt_num(ALIKE_GRASP_COUNTS)

@@ -144,8 +144,9 @@ impl Calibration {
             let place = format!(" at line {} column {}", e.line(), e.column());
             let message = e.to_string();
             let message = message.strip_suffix(&place).unwrap_or(&message);
-            // Not JSON at all (a session CSV, a profile): say what is wanted.
-            let what = if e.is_syntax() {
+            // Not JSON at all (a session CSV, a profile), or JSON of another
+            // kind (a stream's statistics): say what is wanted.
+            let what = if e.is_syntax() || e.is_data() {
                 " (a calibration is the JSON file `glovemap calibrate --out` writes)"
             } else {
                 ""
