@@ -981,3 +981,45 @@ fn a_live_view_of_an_address_that_cannot_work_is_refused() {
         assert!(err.contains(says), "{live}: {err}");
     }
 }
+
+/// A calibration records its profile's digest: a profile of the same name
+/// with other sensor tables (two operators' gloves made from one Shadow
+/// file) is refused; the same tables pass.
+#[test]
+fn a_profile_of_the_same_name_with_other_tables_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = bundled_profile_text();
+    std::fs::write(dir.path().join("same.toml"), &text).unwrap();
+    let other = text.replacen("offset = 128.0", "offset = 118.0", 1);
+    assert_ne!(other, text);
+    std::fs::write(dir.path().join("other.toml"), other).unwrap();
+    let json = calibration_json(dir.path());
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(v["glove_digest"].as_str().map(str::len), Some(16), "{v}");
+    let (code, _, err) = glovemap(
+        &[
+            "evaluate",
+            "--calibration",
+            "cal.json",
+            "--glove",
+            "same.toml",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = glovemap(
+        &[
+            "evaluate",
+            "--calibration",
+            "cal.json",
+            "--glove",
+            "other.toml",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("field `glove_digest`") && err.contains("other sensor tables"),
+        "{err}"
+    );
+}

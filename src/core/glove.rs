@@ -600,6 +600,26 @@ pub struct Profile {
 }
 
 impl Profile {
+    /// A digest of the eight sensors' tables (gain and offset, exact bits;
+    /// FNV-1a, 16 hex digits): two profiles with one name but other tables
+    /// (two operators' gloves from one Shadow file) differ by it.
+    pub fn digest(&self) -> String {
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for name in SENSORS {
+            let c = self.sensors.get(name).copied().unwrap_or(SensorCal {
+                gain: f64::NAN,
+                offset: f64::NAN,
+            });
+            for v in [c.gain, c.offset] {
+                for byte in v.to_bits().to_le_bytes() {
+                    h ^= u64::from(byte);
+                    h = h.wrapping_mul(0x0100_0000_01b3);
+                }
+            }
+        }
+        format!("{h:016x}")
+    }
+
     /// The bundled CyberGlove II profile.
     pub fn bundled() -> Result<Profile, GloveError> {
         Profile::parse(DEFAULT_PROFILE, DEFAULT_PROFILE_PATH)

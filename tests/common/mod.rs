@@ -58,6 +58,7 @@ pub fn known_map_problem(seed: u64, noise: f64) -> (Problem, ThumbMap) {
         targets,
         hand: hand.name.clone(),
         glove: profile.name.clone(),
+        glove_digest: profile.digest(),
         finger: glovemap::calibrate::FingerPose::Readings,
         thumb_gains: glovemap::glove::THUMB_SENSORS.map(|n| profile.cal(n).gain),
     };

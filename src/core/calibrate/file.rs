@@ -20,6 +20,9 @@ struct CalibrationJson {
     metric: String,
     hand: String,
     glove: String,
+    /// The profile's digest (optional: files before it have none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    glove_digest: Option<String>,
     #[serde(rename = "A")]
     a: [[f64; 4]; 5],
     b: [f64; 4],
@@ -89,6 +92,7 @@ impl Calibration {
             metric: self.metric.name().into(),
             hand: self.hand.clone(),
             glove: self.glove.clone(),
+            glove_digest: self.glove_digest.clone(),
             a: self.map.a,
             b: self.map.b,
             initial: MapJson {
@@ -182,6 +186,7 @@ impl Calibration {
             metric,
             hand: j.hand,
             glove: j.glove,
+            glove_digest: j.glove_digest,
             map,
             initial: ThumbMap {
                 a: j.initial.a,
@@ -261,6 +266,17 @@ impl Calibration {
                 &profile.name,
                 "give the profile it was calibrated with (--glove)",
             ));
+        }
+        if let Some(d) = &self.glove_digest {
+            if *d != profile.digest() {
+                return Err(mismatch(
+                    "glove_digest",
+                    "sensor tables (the profile's digest)",
+                    d,
+                    &profile.digest(),
+                    "a profile of this name with other sensor tables: give the one it was calibrated with (--glove)",
+                ));
+            }
         }
         if self.hand != hand.name {
             return Err(mismatch(

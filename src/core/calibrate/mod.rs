@@ -342,6 +342,9 @@ pub struct Calibration {
     pub hand: String,
     /// The glove profile's name.
     pub glove: String,
+    /// The glove profile's [`Profile::digest`] (`None` in files written
+    /// before it was recorded).
+    pub glove_digest: Option<String>,
     /// The calibrated map.
     pub map: ThumbMap,
     /// Where the solver started.
@@ -440,6 +443,7 @@ fn summarize(
         metric,
         hand: p.hand.clone(),
         glove: p.glove.clone(),
+        glove_digest: Some(p.glove_digest.clone()),
         map,
         initial,
         worst_error_mm: worst,

@@ -40,6 +40,8 @@ pub struct Problem {
     pub hand: String,
     /// The profile's name.
     pub glove: String,
+    /// The profile's [`Profile::digest`].
+    pub glove_digest: String,
     /// Where the first finger was taken to be in the grasps.
     pub finger: FingerPose,
     /// The profile's gains of the four thumb sensors (rad/count), in
@@ -176,6 +178,7 @@ impl Problem {
             targets,
             hand: hand.name.clone(),
             glove: profile.name.clone(),
+            glove_digest: profile.digest(),
             finger,
             thumb_gains: crate::glove::THUMB_SENSORS.map(|n| profile.cal(n).gain),
         })
