@@ -24,6 +24,11 @@ fn glovemap(args: &[&str], dir: &Path) -> (i32, String, String) {
     )
 }
 
+/// A file of the repository.
+fn repo(path: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
+}
+
 fn shadow_text() -> &'static str {
     glovemap::hand::BUNDLED
         .iter()
@@ -34,10 +39,7 @@ fn shadow_text() -> &'static str {
 
 /// The bundled glove profile's file text.
 fn bundled_profile_text() -> String {
-    std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/gloves/cyberglove2-manual.toml"),
-    )
-    .unwrap()
+    std::fs::read_to_string(repo("assets/gloves/cyberglove2-manual.toml")).unwrap()
 }
 
 /// A calibrated map written by glovemap, as JSON text.
@@ -780,7 +782,7 @@ fn frames_out_of_order_are_dropped_and_counted() {
 fn a_given_start_pose_starts_the_ramp() {
     let dir = tempfile::tempdir().unwrap();
     calibration_json(dir.path());
-    let session = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/sessions/example-test.csv");
+    let session = repo("assets/sessions/example-test.csv");
     let session = session.to_str().unwrap();
     let (code, out, err) = glovemap(
         &[
@@ -842,8 +844,7 @@ fn a_given_start_pose_starts_the_ramp() {
 #[test]
 fn a_reader_that_closes_the_output_early_ends_it_quietly() {
     let dir = tempfile::tempdir().unwrap();
-    let session =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/sessions/example-calibration.csv");
+    let session = repo("assets/sessions/example-calibration.csv");
     for args in [
         &["calibrate", "--out", "cal.json"][..],
         &["check-session", session.to_str().unwrap()][..],
@@ -888,10 +889,7 @@ fn a_reader_that_closes_the_output_early_ends_it_quietly() {
 #[test]
 fn grasps_of_two_objects_with_one_pose_are_warned_of() {
     let dir = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/sessions/example-calibration.csv"),
-    )
-    .unwrap();
+    let text = std::fs::read_to_string(repo("assets/sessions/example-calibration.csv")).unwrap();
     let ten: Vec<&str> = text.lines().filter(|l| l.starts_with("10,")).collect();
     let mut k = 0;
     let alike: String = text
@@ -918,8 +916,7 @@ fn grasps_of_two_objects_with_one_pose_are_warned_of() {
     let (code, _, err) = glovemap(&["calibrate", "alike.csv", "--out", "c.json"], dir.path());
     assert_eq!(code, 0, "{err}");
     assert!(err.contains("10 and 30 mm have the same readings"), "{err}");
-    let bundled =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/sessions/example-calibration.csv");
+    let bundled = repo("assets/sessions/example-calibration.csv");
     let (code, _, err) = glovemap(&["check-session", bundled.to_str().unwrap()], dir.path());
     assert_eq!(code, 0, "{err}");
     assert!(!err.contains("same readings"), "{err}");
@@ -930,8 +927,7 @@ fn grasps_of_two_objects_with_one_pose_are_warned_of() {
 #[test]
 fn a_missing_or_wrong_calibration_says_how_to_make_one() {
     let dir = tempfile::tempdir().unwrap();
-    let session =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/sessions/example-calibration.csv");
+    let session = repo("assets/sessions/example-calibration.csv");
     for (cal, says) in [
         ("nothere.json", "make one from a session with `glovemap calibrate SESSION --out FILE`"),
         (session.to_str().unwrap(), "line 1, column 1: expected value (a calibration is the JSON file `glovemap calibrate --out` writes)"),
@@ -949,8 +945,7 @@ fn a_missing_or_wrong_calibration_says_how_to_make_one() {
 #[test]
 fn a_session_that_determines_no_usable_map_is_refused_as_input() {
     let dir = tempfile::tempdir().unwrap();
-    let session =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/sessions/open-hand-as-grasps.csv");
+    let session = repo("tests/data/sessions/open-hand-as-grasps.csv");
     let (code, _, err) = glovemap(
         &["calibrate", session.to_str().unwrap(), "--out", "c.json"],
         dir.path(),
@@ -973,7 +968,10 @@ fn a_live_view_of_an_address_that_cannot_work_is_refused() {
     for (live, says) in [
         ("serial:///dev/ttyUSB-none", "no such device"),
         ("serial://dev/ttyUSB0", "three slashes"),
-        ("/dev/ttyUSB0", "--live serial:///dev/ttyUSB0"),
+        (
+            "/dev/ttyUSB0",
+            "a glove on this port is serial:///dev/ttyUSB0",
+        ),
         ("udp://nowhere", "udp://HOST:PORT"),
     ] {
         let (code, _, err) = glovemap(&["view", "--live", live], dir.path());

@@ -82,22 +82,6 @@ pub fn view(a: ViewArgs) -> Result<()> {
         ))
         .into());
     }
-    // A live address that cannot work is refused now, as `stream` refuses
-    // it, not only said in the window's status line.
-    if let Some(live) = &a.live {
-        let refuse = |e: glovemap::io::StreamError| BadInput(e.to_string());
-        if live.starts_with("serial://") {
-            let spec = glovemap::io::parse_serial("--live", live).map_err(refuse)?;
-            glovemap::io::serial::check_present(&spec).map_err(refuse)?;
-        } else if live.starts_with("udp://") {
-            glovemap::io::parse_udp("--live", live).map_err(refuse)?;
-        } else {
-            return Err(BadInput(format!(
-                "--live {live}: expected udp://127.0.0.1:PORT or serial://DEVICE (a glove on this port is --live serial://{live})"
-            ))
-            .into());
-        }
-    }
     if a.live.is_some() && a.calibration.is_none() {
         eprintln!(
             "view: warning: --live without --calibration draws the robot under the profile's \

@@ -510,8 +510,11 @@ impl ViewerApp {
             screenshot_msg: Arc::new(Mutex::new(None)),
             close_requested: false,
         };
+        // The start-up's live input is the command's: one that cannot work
+        // is refused (exit 2), not only said in the status line.
         if let Some(addr) = &s.live {
-            app.connect_live(addr.clone());
+            let live = LiveInput::connect(addr)?;
+            app.attach_live(addr, live);
         }
         Ok(app)
     }
@@ -618,17 +621,19 @@ impl ViewerApp {
 
     fn connect_live(&mut self, addr: String) {
         match LiveInput::connect(&addr) {
-            Ok(l) => {
-                self.status = if addr.starts_with("serial://") {
-                    format!("reading the glove on {addr}")
-                } else {
-                    format!("listening on {addr}")
-                };
-                self.live = Some(l);
-                self.input = InputMode::Live;
-            }
+            Ok(l) => self.attach_live(&addr, l),
             Err(e) => self.status = e.to_string(),
         }
+    }
+
+    fn attach_live(&mut self, addr: &str, live: LiveInput) {
+        self.status = if addr.starts_with("serial://") {
+            format!("reading the glove on {addr}")
+        } else {
+            format!("listening on {addr}")
+        };
+        self.live = Some(live);
+        self.input = InputMode::Live;
     }
 
     fn apply_map(&mut self, map: ThumbMap, name: String) {

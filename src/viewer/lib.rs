@@ -142,10 +142,12 @@ fn timed_device() -> egui_wgpu::WgpuConfiguration {
 
 /// Opens the window and runs until it is closed.
 pub fn run(startup: Startup, size: [f32; 2]) -> Result<(), ViewError> {
+    // The inputs first (a live address that cannot work is the command's
+    // error with a display or without), then the window.
+    let app = ViewerApp::new(&startup)?;
     if !display_available() {
         return Err(ViewError::NoDisplay);
     }
-    let app = ViewerApp::new(&startup)?;
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
             .with_title("glovemap view")

@@ -37,6 +37,15 @@ impl LiveInput {
         if addr.starts_with("serial://") {
             return LiveInput::serial(addr);
         }
+        if !addr.starts_with("udp://") {
+            return Err(ViewError::Address(glovemap_io::StreamError::BadAddress {
+                what: "live input".into(),
+                text: addr.into(),
+                why: format!(
+                    "expected udp://127.0.0.1:PORT or serial://DEVICE (a glove on this port is serial://{addr})"
+                ),
+            }));
+        }
         let a = glovemap_io::parse_udp("live input", addr)?;
         if !a.ip().is_loopback() {
             return Err(ViewError::NotLoopback(addr.into()));
