@@ -82,11 +82,17 @@ fn record(input: &str, out: &std::path::Path) -> std::process::Output {
     out
 }
 
-#[test]
-fn a_live_recording_reads_back_and_calibrates_as_the_poses_played() {
+/// The bundled calibration session's text and its grasps' readings: the
+/// poses an operator plays.
+fn played() -> (&'static str, Vec<[f64; 8]>) {
     let (file, text) = glovemap::assets::CALIBRATION_SESSION;
     let played = Session::parse(text, file).unwrap();
-    let grasps: Vec<[f64; 8]> = played.grasps().iter().map(|g| g.readings()).collect();
+    (text, played.grasps().iter().map(|g| g.readings()).collect())
+}
+
+#[test]
+fn a_live_recording_reads_back_and_calibrates_as_the_poses_played() {
+    let (text, grasps) = played();
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("rec.csv");
     let o = record(&operator(&grasps, 50), &out);
@@ -142,9 +148,7 @@ fn a_live_recording_reads_back_and_calibrates_as_the_poses_played() {
 /// next object; the session is the grasps played, each under its object.
 #[test]
 fn a_hand_resting_between_grasps_is_not_taken_for_a_grasp() {
-    let (file, text) = glovemap::assets::CALIBRATION_SESSION;
-    let played = Session::parse(text, file).unwrap();
-    let grasps: Vec<[f64; 8]> = played.grasps().iter().map(|g| g.readings()).collect();
+    let (_, grasps) = played();
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("rec.csv");
     let o = record(&operator_resting(&grasps, 50, 100), &out);

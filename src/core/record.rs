@@ -442,6 +442,11 @@ impl Recorder {
 mod tests {
     use super::*;
 
+    /// `n` frames of one pose, every sensor at `v`; what each did.
+    fn hold(r: &mut Recorder, v: f64, n: usize) -> Vec<Step> {
+        (0..n).map(|_| r.push([v; 8])).collect()
+    }
+
     #[test]
     fn steady_grasps_are_captured_once_each() {
         let proto = Protocol {
@@ -451,27 +456,27 @@ mod tests {
             ..Protocol::default()
         };
         let mut r = Recorder::new(proto).unwrap();
-        let hold = |v: f64| [v; 8];
+        let pose = |v: f64| [v; 8];
         let mut steps = Vec::new();
         // The rest pose first.
         for _ in 0..4 {
-            steps.push(r.push(hold(10.0)));
+            steps.push(r.push(pose(10.0)));
         }
         assert!(matches!(steps.last(), Some(Step::Rested { mean }) if mean[0] == 10.0));
         // Moving, then still: captured; still again: not captured twice.
         for v in [
             50.0, 60.0, 70.0, 80.0, 80.0, 81.0, 80.0, 80.0, 80.0, 80.0, 80.0, 80.0, 80.0,
         ] {
-            steps.push(r.push(hold(v)));
+            steps.push(r.push(pose(v)));
         }
         assert!(steps
             .iter()
             .any(|s| matches!(s, Step::Captured { object_mm, .. } if *object_mm == 10.0)));
         assert_eq!(r.captured(), 1);
         // Let go, then the next object.
-        assert!(matches!(r.push(hold(120.0)), Step::Next { object_mm, .. } if object_mm == 20.0));
+        assert!(matches!(r.push(pose(120.0)), Step::Next { object_mm, .. } if object_mm == 20.0));
         for _ in 0..10 {
-            r.push(hold(120.0));
+            r.push(pose(120.0));
         }
         assert!(r.done());
         let text = r.session_text(&["test".into()]);
@@ -489,8 +494,6 @@ mod tests {
             ..Protocol::default()
         };
         let mut r = Recorder::new(proto).unwrap();
-        let hold =
-            |r: &mut Recorder, v: f64, n: usize| (0..n).map(|_| r.push([v; 8])).collect::<Vec<_>>();
         assert!(!r.redo(), "nothing to redo yet");
         assert!(r.instruction().contains("rest pose"), "{}", r.instruction());
         // A rest taken wrongly is taken again.
@@ -536,8 +539,6 @@ mod tests {
             ..Protocol::default()
         };
         let mut r = Recorder::new(proto).unwrap();
-        let hold =
-            |r: &mut Recorder, v: f64, n: usize| (0..n).map(|_| r.push([v; 8])).collect::<Vec<_>>();
         // Rest, then resting on (a pause before the first grasp): nothing
         // captured, said once.
         hold(&mut r, 30.0, 3);

@@ -268,12 +268,13 @@ impl Calibration {
             ));
         }
         if let Some(d) = &self.glove_digest {
-            if *d != profile.digest() {
+            let given = profile.digest();
+            if *d != given {
                 return Err(mismatch(
                     "glove_digest",
                     "sensor tables (the profile's digest)",
                     d,
-                    &profile.digest(),
+                    &given,
                     "a profile of this name with other sensor tables: give the one it was calibrated with (--glove)",
                 ));
             }
